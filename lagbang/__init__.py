@@ -1,0 +1,29 @@
+"""lagbang: time-optimal bang-bang controls by switching-time optimisation.
+
+The method is the constrained switching-time iteration of *Determination of
+Bang-Bang Controls for Large Nonlinear Systems* (the "thesis"), with Pinocchio
+supplying robot dynamics and their analytic derivatives.
+"""
+
+import logging
+
+from .exceptions import (
+    InvalidInputError,
+    InvalidScheduleError,
+    LagbangError,
+    LimitViolationError,
+    RobotModelError,
+)
+from .system import ControlAffineSystem, LinearSystem
+
+logging.getLogger(__name__).addHandler(logging.NullHandler())
+
+__all__ = [
+    "ControlAffineSystem",
+    "InvalidInputError",
+    "InvalidScheduleError",
+    "LagbangError",
+    "LimitViolationError",
+    "LinearSystem",
+    "RobotModelError",
+]

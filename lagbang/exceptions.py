@@ -1,0 +1,40 @@
+"""Exceptions raised by lagbang.
+
+Every error lagbang raises on misuse derives from :class:`LagbangError`, and the
+message names what to change. Failure to converge is *not* an exception: it is
+reported by the ``success``/``status``/``message`` fields of a result.
+"""
+
+from __future__ import annotations
+
+
+class LagbangError(Exception):
+    """Root of every exception raised by lagbang."""
+
+
+class InvalidInputError(LagbangError, ValueError):
+    """An argument has the wrong shape, a non-finite value or violates a bound.
+
+    Parameters
+    ----------
+    name
+        Name of the offending argument.
+    message
+        What is wrong and how to fix it.
+    """
+
+    def __init__(self, name: str, message: str) -> None:
+        self.name = name
+        super().__init__(f"{name}: {message}")
+
+
+class InvalidScheduleError(InvalidInputError):
+    """A switching schedule is not admissible (unordered, outside ``[0, t_f]``...)."""
+
+
+class RobotModelError(LagbangError):
+    """A robot description cannot be loaded or is not supported."""
+
+
+class LimitViolationError(LagbangError):
+    """A plan violates a joint position or velocity limit."""

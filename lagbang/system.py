@@ -1,0 +1,317 @@
+r"""Control-affine systems :math:`\dot X = G(X) + F(X) U` with box-bounded controls.
+
+This is the system class of the thesis (eq. 1.1). The switching-time engine only
+uses four methods of a system: :meth:`ControlAffineSystem.dynamics`,
+:meth:`~ControlAffineSystem.state_jacobian`,
+:meth:`~ControlAffineSystem.input_matrix` and
+:meth:`~ControlAffineSystem.propagate`; subclasses (:class:`LinearSystem`,
+:class:`lagbang.Robot`) override them with faster or exact versions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.differentiate import jacobian as _richardson_jacobian
+from scipy.integrate import ode
+from scipy.linalg import expm
+
+from ._validation import as_matrix, as_vector, check_bounds
+from .exceptions import InvalidInputError
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+#: Default relative tolerance of the ODE integrator (DOP853).
+DEFAULT_RTOL = 1e-12
+#: Default absolute tolerance of the ODE integrator (DOP853).
+DEFAULT_ATOL = 1e-13
+
+
+def _numerical_jacobian(func: Callable[[Vector], Any], x: Vector) -> Matrix:
+    """Jacobian of ``func`` at ``x`` by Richardson-extrapolated central differences.
+
+    Uses :func:`scipy.differentiate.jacobian` (order-8 stencils, adaptive step),
+    which is accurate to about 1e-12 relative on smooth functions. ``func`` need
+    not be vectorised: it is called once per stencil point.
+
+    Returns
+    -------
+    ndarray, shape (*out_shape, n)
+        ``J[..., k] = d func / d x_k``.
+    """
+
+    def batched(points: Vector) -> Vector:
+        flat = points.reshape(points.shape[0], -1)
+        values = [np.asarray(func(flat[:, i]), dtype=float) for i in range(flat.shape[1])]
+        out = np.stack(values, axis=-1)
+        return out.reshape(out.shape[:-1] + points.shape[1:])
+
+    result = _richardson_jacobian(batched, x, initial_step=1e-2)
+    return np.asarray(result.df, dtype=float)
+
+
+class ControlAffineSystem:
+    r"""A system :math:`\dot X = G(X) + F(X) U`, :math:`lower \le U \le upper` (eq. 1.1).
+
+    Parameters
+    ----------
+    drift
+        :math:`G`: ``drift(x) -> (n,)``.
+    input_matrix
+        :math:`F`: ``input_matrix(x) -> (n, m)``.
+    lower, upper
+        Control bounds, shape ``(m,)``; ``lower < upper`` elementwise.
+    drift_jacobian
+        :math:`\partial G/\partial X`: ``drift_jacobian(x) -> (n, n)``. When
+        omitted it is computed by Richardson-extrapolated central differences
+        (:func:`scipy.differentiate.jacobian`, about 1e-12 relative accuracy on
+        smooth functions, but tens of evaluations of ``drift`` per call).
+    input_jacobian
+        :math:`\partial F/\partial X`: ``input_jacobian(x) -> (n, m, n)`` with
+        ``[i, j, k] = d F[i, j] / d x[k]``. Same fallback as ``drift_jacobian``.
+    state_names, control_names
+        Labels for tables and plots; default ``x1..xn`` and ``u1..um``.
+    state_dimension
+        Number of states ``n``. Inferred by calling ``drift`` on a zero state
+        when omitted; give it if ``drift`` is undefined at zero.
+    """
+
+    def __init__(
+        self,
+        drift: Callable[[Vector], ArrayLike],
+        input_matrix: Callable[[Vector], ArrayLike],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        drift_jacobian: Callable[[Vector], ArrayLike] | None = None,
+        input_jacobian: Callable[[Vector], ArrayLike] | None = None,
+        state_names: Sequence[str] | None = None,
+        control_names: Sequence[str] | None = None,
+        state_dimension: int | None = None,
+    ) -> None:
+        if not callable(drift) or not callable(input_matrix):
+            raise InvalidInputError(
+                "drift", "drift and input_matrix must be callables of the state x"
+            )
+        self._drift = drift
+        self._input_matrix = input_matrix
+        self._drift_jacobian = drift_jacobian
+        self._input_jacobian = input_jacobian
+        self.lower = as_vector(lower, "lower")
+        self.upper = as_vector(upper, "upper", self.lower.size)
+        check_bounds(self.lower, self.upper)
+        m = self.lower.size
+        self.n_controls = m
+        if state_dimension is None:
+            if state_names is not None:
+                state_dimension = len(state_names)
+            else:
+                state_dimension = self._infer_state_dimension()
+        self.n_states = int(state_dimension)
+        self.state_names = self._names(state_names, "x", self.n_states, "state_names")
+        self.control_names = self._names(control_names, "u", m, "control_names")
+
+    def _infer_state_dimension(self, largest: int = 256) -> int:
+        """Smallest ``n`` for which ``drift`` and ``input_matrix`` accept an ``(n,)`` state."""
+        for n in range(1, largest + 1):
+            try:
+                with np.errstate(all="ignore"):
+                    g = np.asarray(self._drift(np.ones(n)), dtype=float)
+                    f = np.asarray(self._input_matrix(np.ones(n)), dtype=float)
+            except (IndexError, ValueError):
+                continue
+            if g.shape == (n,) and f.shape == (n, self.n_controls):
+                return n
+        raise InvalidInputError(
+            "drift",
+            "could not infer the state dimension: drift(x) must return shape (n,) "
+            "and input_matrix(x) shape (n, m) for x of shape (n,); pass "
+            "state_dimension=n explicitly",
+        )
+
+    @staticmethod
+    def _names(names: Sequence[str] | None, prefix: str, size: int, label: str) -> list[str]:
+        if names is None:
+            return [f"{prefix}{i + 1}" for i in range(size)]
+        names = [str(name) for name in names]
+        if len(names) != size:
+            raise InvalidInputError(label, f"expected {size} names, got {len(names)}")
+        return names
+
+    # -- model functions ---------------------------------------------------
+    def drift(self, x: Vector) -> Vector:
+        """:math:`G(x)`, shape ``(n,)``."""
+        return np.asarray(self._drift(x), dtype=float).reshape(self.n_states)
+
+    def input_matrix(self, x: Vector) -> Matrix:
+        """:math:`F(x)`, shape ``(n, m)``."""
+        return np.asarray(self._input_matrix(x), dtype=float).reshape(
+            self.n_states, self.n_controls
+        )
+
+    def drift_jacobian(self, x: Vector) -> Matrix:
+        r""":math:`\partial G/\partial x`, shape ``(n, n)``."""
+        if self._drift_jacobian is None:
+            return _numerical_jacobian(self.drift, x)
+        return np.asarray(self._drift_jacobian(x), dtype=float).reshape(
+            self.n_states, self.n_states
+        )
+
+    def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
+        r""":math:`\partial F/\partial x`, shape ``(n, m, n)``."""
+        if self._input_jacobian is None:
+            return _numerical_jacobian(self.input_matrix, x)
+        return np.asarray(self._input_jacobian(x), dtype=float).reshape(
+            self.n_states, self.n_controls, self.n_states
+        )
+
+    def dynamics(self, x: Vector, u: Vector) -> Vector:
+        r""":math:`\dot x = G(x) + F(x) u`, shape ``(n,)``."""
+        return self.drift(x) + self.input_matrix(x) @ u
+
+    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
+        r""":math:`\partial \dot x/\partial x = \partial G/\partial x + \sum_j u_j \partial F_j/\partial x`.
+
+        Returns
+        -------
+        ndarray, shape (n, n)
+        """
+        return self.drift_jacobian(x) + np.einsum("ijk,j->ik", self.input_jacobian(x), u)
+
+    # -- controls ----------------------------------------------------------
+    def control(self, signs: ArrayLike) -> Vector:
+        """Control values for bang-bang ``signs`` (+1 upper bound, -1 lower bound).
+
+        Returns
+        -------
+        ndarray, shape (m,)
+        """
+        return np.where(np.asarray(signs) > 0, self.upper, self.lower)
+
+    # -- integration -------------------------------------------------------
+    def propagate(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix | None]:
+        r"""Integrate :math:`\dot x = G(x) + F(x) u` for ``duration`` [s] with ``u`` constant.
+
+        Uses SciPy's DOP853 (explicit Runge-Kutta of order 8 with adaptive
+        steps). With ``transition=True`` it also integrates the variational
+        equation :math:`\dot\Phi = (\partial \dot x/\partial x)\,\Phi`,
+        :math:`\Phi(0) = I`, whose value is the state-transition matrix of the
+        interval (the transition-matrix form of eq. 2.15).
+
+        Returns
+        -------
+        x_end : ndarray, shape (n,)
+        Phi : ndarray, shape (n, n), or None when ``transition`` is False
+        """
+        n = self.n_states
+        if duration <= 0.0:
+            return x.copy(), (np.eye(n) if transition else None)
+        if transition:
+
+            def rhs(_t: float, y: Vector) -> Vector:
+                state = y[:n]
+                phi = y[n:].reshape(n, n)
+                out = np.empty_like(y)
+                out[:n] = self.dynamics(state, u)
+                out[n:] = (self.state_jacobian(state, u) @ phi).ravel()
+                return out
+
+            y0 = np.concatenate([x, np.eye(n).ravel()])
+        else:
+
+            def rhs(_t: float, y: Vector) -> Vector:
+                return self.dynamics(y, u)
+
+            y0 = np.asarray(x, dtype=float)
+        solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=10**6)
+        solver.set_initial_value(y0, 0.0)
+        y = solver.integrate(duration)
+        if not solver.successful() or not np.all(np.isfinite(y)):
+            raise FloatingPointError(
+                f"integration failed over an interval of {duration:.6g} s from x={x}: "
+                "the dynamics diverge or are singular on this arc"
+            )
+        if transition:
+            return y[:n], y[n:].reshape(n, n)
+        return y, None
+
+
+class LinearSystem(ControlAffineSystem):
+    r"""A linear system :math:`\dot X = A X + B U` with box-bounded ``U``.
+
+    Intervals are propagated exactly with the matrix exponential
+    (:func:`scipy.linalg.expm`), not with an ODE integrator.
+
+    Parameters
+    ----------
+    A : array_like, shape (n, n)
+    B : array_like, shape (n, m)
+    lower, upper : array_like, shape (m,)
+    state_names, control_names
+        Optional labels.
+    """
+
+    def __init__(
+        self,
+        A: ArrayLike,
+        B: ArrayLike,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        state_names: Sequence[str] | None = None,
+        control_names: Sequence[str] | None = None,
+    ) -> None:
+        self.A = as_matrix(A, "A", (None, None))
+        n = self.A.shape[0]
+        if self.A.shape != (n, n):
+            raise InvalidInputError("A", f"must be square, got shape {self.A.shape}")
+        self.B = as_matrix(np.reshape(B, (n, -1)) if np.ndim(B) == 1 else B, "B", (n, None))
+        m = self.B.shape[1]
+        zeros = np.zeros((n, m, n))
+        super().__init__(
+            drift=lambda x: self.A @ x,
+            input_matrix=lambda x: self.B,
+            lower=as_vector(lower, "lower", m),
+            upper=as_vector(upper, "upper", m),
+            drift_jacobian=lambda x: self.A,
+            input_jacobian=lambda x: zeros,
+            state_names=state_names,
+            control_names=control_names,
+            state_dimension=n,
+        )
+
+    def dynamics(self, x: Vector, u: Vector) -> Vector:
+        return self.A @ x + self.B @ u
+
+    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
+        return self.A
+
+    def propagate(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix | None]:
+        """Exact propagation: ``expm([[A, B u], [0, 0]] * duration)``."""
+        n = self.n_states
+        if duration <= 0.0:
+            return x.copy(), (np.eye(n) if transition else None)
+        augmented = np.zeros((n + 1, n + 1))
+        augmented[:n, :n] = self.A
+        augmented[:n, n] = self.B @ u
+        flow = expm(augmented * duration)
+        phi = flow[:n, :n]
+        return phi @ x + flow[:n, n], (phi if transition else None)
