@@ -181,6 +181,19 @@ class ControlAffineSystem:
         """
         return self.drift_jacobian(x) + np.einsum("ijk,j->ik", self.input_jacobian(x), u)
 
+    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
+        """:meth:`dynamics` and :meth:`state_jacobian` together.
+
+        Subclasses whose model yields both from one evaluation (a
+        :class:`lagbang.Robot` gets both from one Pinocchio call) override this.
+
+        Returns
+        -------
+        xdot : ndarray, shape (n,)
+        jacobian : ndarray, shape (n, n)
+        """
+        return self.dynamics(x, u), self.state_jacobian(x, u)
+
     # -- controls ----------------------------------------------------------
     def control(self, signs: ArrayLike) -> Vector:
         """Control values for bang-bang ``signs`` (+1 upper bound, -1 lower bound).
@@ -222,9 +235,10 @@ class ControlAffineSystem:
             def rhs(_t: float, y: Vector) -> Vector:
                 state = y[:n]
                 phi = y[n:].reshape(n, n)
+                xdot, jac = self.dynamics_and_jacobian(state, u)
                 out = np.empty_like(y)
-                out[:n] = self.dynamics(state, u)
-                out[n:] = (self.state_jacobian(state, u) @ phi).ravel()
+                out[:n] = xdot
+                out[n:] = (jac @ phi).ravel()
                 return out
 
             y0 = np.concatenate([x, np.eye(n).ravel()])
