@@ -14,6 +14,7 @@ from .exceptions import (
     LimitViolationError,
     RobotModelError,
 )
+from .robot import Robot
 from .system import ControlAffineSystem, LinearSystem
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -25,5 +26,6 @@ __all__ = [
     "LagbangError",
     "LimitViolationError",
     "LinearSystem",
+    "Robot",
     "RobotModelError",
 ]

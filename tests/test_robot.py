@@ -1,0 +1,301 @@
+"""Tests of lagbang.robot: URDF loading, thesis dynamics, analytic derivatives, errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from lagbang import InvalidInputError, Robot, RobotModelError
+from lagbang.robot import EXAMPLE_ROBOTS
+
+ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
+DOUBLE_PENDULUM_URDF = ROBOTS_DIR / "double_pendulum.urdf"
+R_THETA_URDF = ROBOTS_DIR / "r_theta.urdf"
+
+# Example 5.4 parameters
+L1 = L2 = 0.5
+M1, M2 = 50.0, 30.0
+I1, I2 = 5.0, 3.0
+
+
+def thesis_double_pendulum(q: np.ndarray, v: np.ndarray, g: float) -> tuple:
+    """M and H of eq. (5.6), H on the left-hand side (NOTES.md): M q'' + H = u."""
+    c1, c2, s2, c12 = np.cos(q[0]), np.cos(q[1]), np.sin(q[1]), np.cos(q[0] + q[1])
+    m11 = I1 + I2 + 0.25 * (M1 * L1**2 + M2 * L2**2) + M2 * L1**2 + M2 * L1 * L2 * c2
+    m12 = I2 + 0.25 * M2 * L2**2 + 0.5 * M2 * L1 * L2 * c2
+    m22 = I2 + 0.25 * M2 * L2**2
+    h1 = (
+        -M2 * L1 * L2 * s2 * (0.5 * v[1] ** 2 + v[0] * v[1])
+        + (0.5 * M2 * L2 * c12 + L1 * (0.5 * M1 + M2) * c1) * g
+    )
+    h2 = 0.5 * M2 * L2 * L1 * s2 * v[0] ** 2 + 0.5 * M2 * L2 * c12 * g
+    return np.array([[m11, m12], [m12, m22]]), np.array([h1, h2])
+
+
+def thesis_r_theta(x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Right-hand side of eq. (5.4), state [r, r', theta, theta'], controls [u1, u2]."""
+    x1, x2, _, x4 = x
+    return np.array([x2, x1 * x4**2 + u[0], x4, -2.0 * x2 * x4 / x1 + u[1] / x1**2])
+
+
+@pytest.fixture(scope="module")
+def pendulum() -> Robot:
+    return Robot.from_urdf(DOUBLE_PENDULUM_URDF)
+
+
+@pytest.fixture(scope="module")
+def r_theta() -> Robot:
+    return Robot.from_urdf(R_THETA_URDF)
+
+
+@pytest.fixture(scope="module")
+def example_robots() -> dict[str, Robot]:
+    return {
+        "ur5": Robot.from_example_robot_data("ur5"),
+        "panda": Robot.from_example_robot_data("panda"),
+        "double_pendulum_continuous": Robot.from_example_robot_data(
+            "double_pendulum_continuous", torque_limits=5.0
+        ),
+    }
+
+
+def random_state(robot: Robot, rng: np.random.Generator) -> np.ndarray:
+    lo = np.maximum(robot.position_lower, -np.pi)
+    hi = np.minimum(robot.position_upper, np.pi)
+    q = lo + (hi - lo) * rng.uniform(0.1, 0.9, robot.n_joints)
+    v = rng.uniform(-1.5, 1.5, robot.n_joints)
+    return np.concatenate([q, v])
+
+
+def symmetric(upper: np.ndarray) -> np.ndarray:
+    return np.triu(upper) + np.triu(upper, 1).T
+
+
+# -- the thesis robots ---------------------------------------------------------
+@pytest.mark.parametrize("g", [9.81, 0.0])
+def test_double_pendulum_urdf_matches_eq_5_6(g: float) -> None:
+    robot = Robot.from_urdf(DOUBLE_PENDULUM_URDF, gravity=g)
+    model = robot.model
+    data = model.createData()
+    rng = np.random.default_rng(54)
+    for _ in range(20):
+        q, v = rng.uniform(-np.pi, np.pi, 2), rng.uniform(-5.0, 5.0, 2)
+        mass, bias = thesis_double_pendulum(q, v, g)
+        np.testing.assert_allclose(symmetric(pin.crba(model, data, q)), mass, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(pin.rnea(model, data, q, v, np.zeros(2)), bias, atol=1e-10)
+
+
+def test_double_pendulum_description(pendulum: Robot) -> None:
+    assert pendulum.joint_names == ["joint1", "joint2"]
+    np.testing.assert_array_equal(pendulum.upper, [350.0, 100.0])
+    np.testing.assert_array_equal(pendulum.lower, [-350.0, -100.0])
+    np.testing.assert_array_equal(pendulum.velocity_limit, [20.0, 20.0])
+    np.testing.assert_allclose(pendulum.position_upper, [np.pi, np.pi])
+    np.testing.assert_array_equal(pendulum.model.gravity.linear, [0.0, 0.0, -9.81])
+    assert pendulum.visual_model is not None and pendulum.visual_model.ngeoms > 0
+    assert pendulum.n_states == 4 and pendulum.n_controls == 2
+
+
+def test_r_theta_urdf_matches_eq_5_4(r_theta: Robot) -> None:
+    # Robot state [theta, r, theta', r'], controls [torque u2, force u1].
+    assert r_theta.joint_names == ["theta", "r"]
+    to_robot = [2, 0, 3, 1]  # robot state[i] = thesis state[to_robot[i]]
+    rng = np.random.default_rng(52)
+    for _ in range(20):
+        x = np.array([rng.uniform(0.2, 2.0), rng.normal(), rng.uniform(-3, 3), rng.normal()])
+        u = rng.uniform(-1.0, 1.0, 2)
+        xdot = r_theta.dynamics(x[to_robot], u[::-1])
+        np.testing.assert_allclose(xdot, thesis_r_theta(x, u)[to_robot], rtol=0, atol=1e-10)
+    np.testing.assert_array_equal(r_theta.upper, [1.0, 1.0])
+    np.testing.assert_allclose(r_theta.position_lower[1], 0.2)
+
+
+# -- analytic derivatives against finite differences -------------------------------
+def central_difference(func, x: np.ndarray, step: float = 1e-6) -> np.ndarray:
+    columns = []
+    for k in range(x.size):
+        dx = np.zeros_like(x)
+        dx[k] = step
+        columns.append((func(x + dx) - func(x - dx)) / (2 * step))
+    return np.stack(columns, axis=-1)
+
+
+def check_derivatives(robot: Robot, seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    for _ in range(3):
+        x = random_state(robot, rng)
+        u = rng.uniform(robot.lower, robot.upper)
+        xdot, jac = robot.dynamics_and_jacobian(x, u)
+        np.testing.assert_allclose(xdot, robot.dynamics(x, u), rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(jac, robot.state_jacobian(x, u))
+        jac_fd = central_difference(lambda y, u=u: robot.dynamics(y, u), x)
+        scale = np.abs(jac_fd).max()
+        np.testing.assert_allclose(jac, jac_fd, rtol=1e-6, atol=1e-6 * scale)
+        f_fd = central_difference(lambda w, x=x: robot.dynamics(x, w), u, step=1e-3)
+        f = robot.input_matrix(x)
+        np.testing.assert_allclose(f, f_fd, rtol=1e-6, atol=1e-6 * np.abs(f).max())
+        np.testing.assert_allclose(robot.drift(x), robot.dynamics(x, np.zeros(u.size)))
+
+
+def test_thesis_robot_derivatives(pendulum: Robot, r_theta: Robot) -> None:
+    check_derivatives(pendulum, 1)
+    check_derivatives(r_theta, 2)
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda", "double_pendulum_continuous"])
+def test_example_robot_derivatives(example_robots: dict[str, Robot], name: str) -> None:
+    check_derivatives(example_robots[name], 3)
+
+
+def test_input_jacobian_is_derivative_of_input_matrix(pendulum: Robot) -> None:
+    x = np.array([0.3, -1.1, 0.7, 0.2])
+    fd = central_difference(pendulum.input_matrix, x)
+    np.testing.assert_allclose(pendulum.input_jacobian(x), fd, atol=1e-6 * np.abs(fd).max())
+
+
+def test_continuous_joints_use_angles(example_robots: dict[str, Robot]) -> None:
+    robot = example_robots["double_pendulum_continuous"]
+    assert robot.model.nq == 4 and robot.n_states == 4
+    q = np.array([0.4, -2.5])
+    q_pin = robot.configuration(q)
+    np.testing.assert_allclose(q_pin, [np.cos(0.4), np.sin(0.4), np.cos(-2.5), np.sin(-2.5)])
+    np.testing.assert_allclose(robot.state_from_configuration(q_pin), q, atol=1e-14)
+    assert np.all(np.isinf(robot.position_lower)) and np.all(np.isinf(robot.position_upper))
+
+
+def test_panda_fingers_are_locked(example_robots: dict[str, Robot]) -> None:
+    panda = example_robots["panda"]
+    assert panda.n_joints == 7
+    assert panda.joint_names == [f"panda_joint{i}" for i in range(1, 8)]
+    np.testing.assert_array_equal(panda.upper, [87.0] * 4 + [12.0] * 3)
+    assert panda.visual_model is not None and panda.visual_model.ngeoms > 0
+
+
+def test_example_robot_visual_meshes_resolve(example_robots: dict[str, Robot]) -> None:
+    visual = example_robots["ur5"].visual_model
+    assert visual is not None
+    paths = [Path(obj.meshPath) for obj in visual.geometryObjects]
+    assert paths and all(path.is_file() for path in paths)
+
+
+# -- options -----------------------------------------------------------------
+def test_gravity_options() -> None:
+    def gravity(option) -> np.ndarray:
+        return Robot.from_urdf(R_THETA_URDF, gravity=option).model.gravity.linear
+
+    np.testing.assert_array_equal(gravity(None), [0.0, 0.0, -9.81])
+    np.testing.assert_array_equal(gravity(1.62), [0.0, 0.0, -1.62])
+    np.testing.assert_array_equal(gravity(0), [0.0, 0.0, 0.0])
+    np.testing.assert_array_equal(gravity([1.0, 2.0, 3.0]), [1.0, 2.0, 3.0])
+    with pytest.raises(InvalidInputError, match="3-vector"):
+        gravity(-9.81)
+    with pytest.raises(InvalidInputError, match="expected 3 values"):
+        gravity([0.0, -9.81])
+
+
+def test_model_is_never_mutated() -> None:
+    model = pin.buildModelFromUrdf(str(DOUBLE_PENDULUM_URDF))
+    robot = Robot(model, gravity=0.0, torque_limits=[1.0, 2.0])
+    np.testing.assert_array_equal(model.gravity.linear, [0.0, 0.0, -9.81])
+    np.testing.assert_array_equal(model.effortLimit, [350.0, 100.0])
+    returned = robot.model
+    returned.gravity.linear = np.array([0.0, 0.0, -1.0])
+    np.testing.assert_array_equal(robot.model.gravity.linear, [0.0, 0.0, 0.0])
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(robot.drift(x), 0.0, atol=1e-14)
+
+
+def test_actuated_subset(pendulum: Robot) -> None:
+    robot = Robot.from_urdf(DOUBLE_PENDULUM_URDF, actuated=["joint2"])
+    assert robot.n_controls == 1 and robot.control_names == ["tau_joint2"]
+    np.testing.assert_array_equal(robot.upper, [100.0])
+    x = np.array([0.2, -0.5, 1.0, 0.3])
+    np.testing.assert_allclose(robot.dynamics(x, np.array([40.0])),
+                               pendulum.dynamics(x, np.array([0.0, 40.0])))  # fmt: skip
+    np.testing.assert_allclose(robot.input_matrix(x), pendulum.input_matrix(x)[:, [1]])
+    check_derivatives(robot, 4)
+    with pytest.raises(InvalidInputError, match=r"joint1.*joint2.*elbow"):
+        Robot.from_urdf(DOUBLE_PENDULUM_URDF, actuated=["elbow"])
+
+
+def test_torque_limit_forms() -> None:
+    def bounds(limits):
+        robot = Robot.from_urdf(DOUBLE_PENDULUM_URDF, torque_limits=limits)
+        return robot.lower.tolist(), robot.upper.tolist()
+
+    assert bounds(10.0) == ([-10.0, -10.0], [10.0, 10.0])
+    assert bounds([200, 50]) == ([-200.0, -50.0], [200.0, 50.0])
+    assert bounds(([-1, -2], [3, 4])) == ([-1.0, -2.0], [3.0, 4.0])
+    with pytest.raises(InvalidInputError, match="must be > 0"):
+        bounds([200, 0])
+    with pytest.raises(InvalidInputError, match="must be > 0"):
+        bounds(-5.0)
+    with pytest.raises(InvalidInputError, match="lower must be < upper"):
+        bounds(([1, -2], [1, 4]))
+    with pytest.raises(InvalidInputError, match="expected 2 values"):
+        bounds([1, 2, 3])
+
+
+# -- bad input -----------------------------------------------------------------
+def write(tmp_path: Path, text: str) -> Path:
+    path = tmp_path / "robot.urdf"
+    path.write_text(text)
+    return path
+
+
+BODY = (
+    '<link name="body"><inertial><mass value="1"/>'
+    '<inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>'
+)
+
+
+def joint_urdf(kind: str, limit: str = "") -> str:
+    return (
+        f'<robot name="r"><link name="world"/>{BODY}<joint name="j" type="{kind}">'
+        f'<parent link="world"/><child link="body"/><axis xyz="0 0 1"/>{limit}</joint></robot>'
+    )
+
+
+def test_missing_file(tmp_path: Path) -> None:
+    with pytest.raises(RobotModelError, match=r"does not exist; pass the path"):
+        Robot.from_urdf(tmp_path / "nope.urdf")
+
+
+def test_malformed_xml(tmp_path: Path) -> None:
+    with pytest.raises(RobotModelError, match="not well-formed XML.*fix the XML"):
+        Robot.from_urdf(write(tmp_path, '<robot name="r"><link name="a"></robot'))
+    with pytest.raises(RobotModelError, match="root must be <robot>"):
+        Robot.from_urdf(write(tmp_path, "<sdf/>"))
+
+
+def test_unknown_example_robot_lists_names() -> None:
+    with pytest.raises(RobotModelError, match="unknown example robot 'ur6'") as info:
+        Robot.from_example_robot_data("ur6")
+    for name in EXAMPLE_ROBOTS:
+        assert name in str(info.value)
+
+
+@pytest.mark.parametrize(("kind", "what"), [("floating", "floating base"), ("planar", "planar")])
+def test_unsupported_joints(tmp_path: Path, kind: str, what: str) -> None:
+    with pytest.raises(RobotModelError, match=f"'j' is a {what}.*fixed joint"):
+        Robot.from_urdf(write(tmp_path, joint_urdf(kind)))
+
+
+def test_joint_without_effort_limit(tmp_path: Path) -> None:
+    path = write(tmp_path, joint_urdf("continuous"))
+    with pytest.raises(RobotModelError, match=r"'j' \(effort=inf\).*pass torque_limits="):
+        Robot.from_urdf(path)
+    assert Robot.from_urdf(path, torque_limits=2.0).upper.tolist() == [2.0]
+    with pytest.raises(RobotModelError, match=r"'joint1' \(effort=0.0\).*torque_limits="):
+        Robot.from_example_robot_data("double_pendulum")
+
+
+def test_unresolved_meshes_give_no_visual_model(tmp_path: Path) -> None:
+    mesh = '<visual><geometry><mesh filename="package://nowhere/x.stl"/></geometry></visual>'
+    text = joint_urdf("revolute", '<limit effort="1" lower="-1" upper="1" velocity="1"/>')
+    robot = Robot.from_urdf(write(tmp_path, text.replace("</inertial>", "</inertial>" + mesh)))
+    assert robot.visual_model is None
+    assert robot.n_joints == 1
