@@ -14,7 +14,10 @@ from .exceptions import (
     LimitViolationError,
     RobotModelError,
 )
+from .optimize import SwitchingTimeResult, solve_switching_times
 from .robot import Robot
+from .schedule import Schedule
+from .simulate import Simulation, sample_states, simulate
 from .system import ControlAffineSystem, LinearSystem
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -28,4 +31,10 @@ __all__ = [
     "LinearSystem",
     "Robot",
     "RobotModelError",
+    "Schedule",
+    "Simulation",
+    "SwitchingTimeResult",
+    "sample_states",
+    "simulate",
+    "solve_switching_times",
 ]

@@ -27,17 +27,13 @@ def as_vector(value: Any, name: str, size: int | None = None) -> NDArray[np.floa
     if array.ndim != 1:
         raise InvalidInputError(name, f"expected a 1-D vector, got shape {array.shape}")
     if size is not None and array.shape[0] != size:
-        raise InvalidInputError(
-            name, f"expected {size} values, got {array.shape[0]}"
-        )
+        raise InvalidInputError(name, f"expected {size} values, got {array.shape[0]}")
     if not np.all(np.isfinite(array)):
         raise InvalidInputError(name, f"contains NaN or infinity: {array}")
     return array
 
 
-def as_matrix(
-    value: Any, name: str, shape: tuple[int | None, int | None]
-) -> NDArray[np.float64]:
+def as_matrix(value: Any, name: str, shape: tuple[int | None, int | None]) -> NDArray[np.float64]:
     """Return ``value`` as a finite 2-D float array of the given ``shape``.
 
     ``None`` in ``shape`` accepts any size along that axis.

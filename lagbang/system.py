@@ -173,7 +173,10 @@ class ControlAffineSystem:
         return self.drift(x) + self.input_matrix(x) @ u
 
     def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
-        r""":math:`\partial \dot x/\partial x = \partial G/\partial x + \sum_j u_j \partial F_j/\partial x`.
+        r"""State Jacobian of the dynamics at constant control ``u``.
+
+        .. math:: \partial \dot x/\partial x = \partial G/\partial x
+                  + \sum_j u_j\, \partial F_j/\partial x
 
         Returns
         -------

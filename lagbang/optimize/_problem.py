@@ -1,0 +1,105 @@
+"""The switching-time problem: T vector in, terminal residual and Jacobian out."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..schedule import Schedule
+from ..simulate import simulate
+from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+
+@dataclass
+class SwitchingTimeProblem:
+    r"""Minimise :math:`C(T) = \tfrac12 |X(t_f) - X_d|^2` (eq. 2.11) subject to :math:`N T \le b`.
+
+    ``N`` is the thesis's normalised constraint matrix :math:`B^T` (eq. 3.3)
+    plus one row ``-t_f <= -min_final_time`` that keeps :math:`t_f > 0`.
+
+    Attributes
+    ----------
+    system, x0, target
+        The system, its initial state (n,) and the desired final state (n,).
+    template
+        Schedule whose signs and switch counts are kept; its times are the guess.
+    weights : ndarray, shape (n,)
+        Residual scaling: the residual is ``weights * (X(t_f) - X_d)``.
+    simulations : int
+        Number of simulations run so far (a cost counter).
+    """
+
+    system: ControlAffineSystem
+    x0: Vector
+    target: Vector
+    template: Schedule
+    weights: Vector
+    min_final_time: float = 1e-9
+    rtol: float = DEFAULT_RTOL
+    atol: float = DEFAULT_ATOL
+    simulations: int = field(default=0, init=False)
+
+    def __post_init__(self) -> None:
+        thesis = self.template.constraint_matrix()
+        positive = np.zeros((1, thesis.shape[1]))
+        positive[0, -1] = -1.0
+        self.normals = np.vstack([thesis, positive])
+        self.offsets = np.zeros(self.normals.shape[0])
+        self.offsets[-1] = -self.min_final_time
+
+    def schedule(self, T: Vector) -> Schedule:
+        """The schedule of ``T``, after removing round-off violations of the constraints."""
+        return self.template.with_vector(feasible(self.template, T, self.min_final_time))
+
+    def residual(self, T: Vector) -> Vector:
+        """Weighted terminal error, shape (n,)."""
+        self.simulations += 1
+        sim = simulate(self.system, self.x0, self.schedule(T), False, self.rtol, self.atol)
+        return self.weights * (sim.terminal_state - self.target)
+
+    def residual_and_jacobian(self, T: Vector) -> tuple[Vector, Matrix]:
+        """Weighted terminal error (n,) and its Jacobian with respect to T (n, p)."""
+        self.simulations += 1
+        sim = simulate(self.system, self.x0, self.schedule(T), True, self.rtol, self.atol)
+        assert sim.jacobian is not None
+        return self.weights * (sim.terminal_state - self.target), self.weights[
+            :, None
+        ] * sim.jacobian
+
+    def cost(self, T: Vector) -> float:
+        """:math:`C(T)` of eq. (2.11)."""
+        r = self.residual(T)
+        return 0.5 * float(r @ r)
+
+
+def feasible(template: Schedule, T: Vector, min_final_time: float) -> Vector:
+    """Clip ``T`` onto the admissible set when it is outside by round-off only.
+
+    Each control's switch times are clipped to ``[0, t_f]`` and made
+    non-decreasing; the optimisers never step further out than round-off.
+    """
+    T = np.array(T, dtype=float)
+    T[-1] = max(T[-1], min_final_time)
+    start = 0
+    for count in template.switch_counts:
+        block = np.clip(T[start : start + count], 0.0, T[-1])
+        T[start : start + count] = np.maximum.accumulate(block) if count else block
+        start += count
+    return T
+
+
+@dataclass
+class Outcome:
+    """What a private solver returns to :func:`lagbang.solve_switching_times`."""
+
+    T: Vector
+    residual: Vector
+    status: str
+    message: str
+    iterations: int
+    history: list[Vector]

@@ -1,0 +1,169 @@
+"""Public entry point of the switching-time engine: :func:`solve_switching_times`."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_vector
+from ..exceptions import InvalidInputError
+from ..schedule import Schedule
+from ..simulate import check_schedule
+from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+from ._levenberg import solve_levenberg
+from ._problem import SwitchingTimeProblem
+from ._rosen import solve_rosen
+
+Vector = NDArray[np.float64]
+
+#: Names accepted by ``method``.
+METHODS = ("levenberg-marquardt", "seed", "steepest")
+
+
+@dataclass(frozen=True)
+class SwitchingTimeResult:
+    """Outcome of :func:`solve_switching_times`.
+
+    Attributes
+    ----------
+    schedule : Schedule
+        The final schedule (the best one found, even when ``success`` is False).
+    success : bool
+        True only when the terminal error is below ``tol``.
+    status : str
+        ``"converged"``, ``"stationary"`` (a constrained stationary point that
+        misses the target), ``"stalled"`` or ``"iteration_limit"``.
+    message : str
+        Human-readable reason, with what to change when it failed.
+    cost : float
+        :math:`C = \\tfrac12 |X(t_f) - X_d|^2` (eq. 2.11), weighted.
+    terminal_error : ndarray, shape (n,)
+        :math:`X(t_f) - X_d`, unweighted.
+    iterations : int
+        Outer iterations (one search direction each).
+    history : list of ndarray
+        The T vector (eq. 3.1) at the start and after every iteration.
+    simulations : int
+        Number of system simulations, the main cost.
+    wall_time : float
+        Seconds spent in the solve.
+    method : str
+        The method used.
+    """
+
+    schedule: Schedule
+    success: bool
+    status: str
+    message: str
+    cost: float
+    terminal_error: Vector
+    iterations: int
+    history: list[Vector] = field(repr=False)
+    simulations: int
+    wall_time: float
+    method: str
+
+
+def solve_switching_times(
+    system: ControlAffineSystem,
+    x0: ArrayLike,
+    target: ArrayLike,
+    guess: Schedule,
+    method: str = "levenberg-marquardt",
+    tol: float = 1e-9,
+    gtol: float = 1e-12,
+    maxiter: int | None = None,
+    weights: ArrayLike | None = None,
+    active_tol: float = 1e-10,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> SwitchingTimeResult:
+    r"""Drive the terminal error to zero by adjusting the switch times and :math:`t_f`.
+
+    Minimises :math:`C(T) = \tfrac12 |X(t_f) - X_d|^2` (eq. 2.11) over the
+    switching-time vector T (eq. 3.1) subject to the ordering constraints
+    :math:`0 \le t_{r1} \le \dots \le t_{r,ns_r} \le t_f` of every control
+    (eq. 3.3). The initial signs and the number of switches of ``guess`` are
+    kept; switches may slide to 0, to :math:`t_f` or onto each other.
+
+    Parameters
+    ----------
+    system
+        The system; ``guess`` must have ``system.n_controls`` controls.
+    x0, target : array_like, shape (n,)
+        Initial and desired final state.
+    guess
+        Starting schedule (it must satisfy the constraints; any
+        :class:`Schedule` does).
+    method
+        ``"levenberg-marquardt"`` (default): constrained Levenberg-Marquardt on
+        the full terminal Jacobian, each step an exact LSI subproblem.
+        ``"seed"``: the thesis's algorithm (gradient projection, DFP, golden
+        section). ``"steepest"``: the same with steepest-descent directions.
+    tol
+        Success when :math:`|X(t_f) - X_d|` (weighted) is below ``tol``.
+    gtol
+        Stationarity tolerance: projected-gradient norm (seed, steepest) or
+        relative step length (Levenberg-Marquardt).
+    maxiter
+        Iteration limit; default 100 for Levenberg-Marquardt, 2000 otherwise.
+    weights : array_like, shape (n,), optional
+        Residual weights (e.g. to balance positions and velocities); default 1.
+    active_tol
+        Slack [s] below which a constraint counts as active.
+    rtol, atol
+        Integrator tolerances.
+
+    Returns
+    -------
+    SwitchingTimeResult
+        Non-convergence is reported through ``success``/``status``/``message``,
+        never raised.
+    """
+    if method not in METHODS:
+        raise InvalidInputError("method", f"unknown method {method!r}; choose one of {METHODS}")
+    if not isinstance(guess, Schedule):
+        raise InvalidInputError("guess", "must be a lagbang.Schedule")
+    check_schedule(system, guess)
+    x0v = as_vector(x0, "x0", system.n_states)
+    target_v = as_vector(target, "target", system.n_states)
+    w = (
+        np.ones(system.n_states)
+        if weights is None
+        else as_vector(weights, "weights", system.n_states)
+    )
+    for name, value in (("tol", tol), ("gtol", gtol), ("active_tol", active_tol)):
+        if not (np.isfinite(value) and value > 0.0):
+            raise InvalidInputError(name, f"must be a positive number, got {value!r}")
+    problem = SwitchingTimeProblem(system, x0v, target_v, guess, w, rtol=rtol, atol=atol)
+    start = time.perf_counter()
+    T0 = guess.to_vector()
+    if method == "levenberg-marquardt":
+        outcome = solve_levenberg(problem, T0, tol, gtol, 100 if maxiter is None else maxiter)
+    else:
+        outcome = solve_rosen(
+            problem,
+            T0,
+            method == "seed",
+            tol,
+            gtol,
+            2000 if maxiter is None else maxiter,
+            active_tol,
+        )
+    elapsed = time.perf_counter() - start
+    return SwitchingTimeResult(
+        schedule=problem.schedule(outcome.T),
+        success=outcome.status == "converged",
+        status=outcome.status,
+        message=outcome.message,
+        cost=0.5 * float(outcome.residual @ outcome.residual),
+        terminal_error=outcome.residual / w,
+        iterations=outcome.iterations,
+        history=outcome.history,
+        simulations=problem.simulations,
+        wall_time=elapsed,
+        method=method,
+    )

@@ -1,0 +1,106 @@
+"""Export of a robot motion as one self-contained, offline HTML page."""
+
+from __future__ import annotations
+
+import logging
+import os
+import secrets
+from pathlib import Path
+
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from ..exceptions import InvalidInputError
+from .motion import check_motion
+from .scene import RobotScene
+from .server import MeshcatServer
+
+logger = logging.getLogger(__name__)
+
+
+def write_html(
+    path: str | os.PathLike[str],
+    model: pin.Model,
+    visual_model: pin.GeometryModel,
+    times: ArrayLike,
+    configurations: ArrayLike,
+    *,
+    fps: float = 30.0,
+    loop: bool = True,
+    camera_target: ArrayLike | None = None,
+    camera_position: ArrayLike | None = None,
+) -> Path:
+    """Write an HTML page that plays the motion offline, with nothing to download.
+
+    The page holds meshcat's viewer script, every mesh (STL, DAE, OBJ) and the motion
+    as a meshcat animation that starts on load and can be paused and scrubbed in the
+    viewer's "Animations" panel. A private meshcat server assembles the page
+    (``Visualizer.static_html``) and is stopped before returning. The file is written
+    atomically: readers see the old file or the complete new one.
+
+    Parameters
+    ----------
+    path
+        Destination file; its directory must exist.
+    model
+        Pinocchio model of the robot.
+    visual_model
+        Visual geometry of the robot.
+    times
+        Sample times, shape (N,), strictly increasing, in [s].
+    configurations
+        Configurations in Pinocchio's format, shape (N, nq).
+    fps
+        Key-frame rate of the animation, in [1/s].
+    loop
+        Whether the animation repeats forever, rather than playing once.
+    camera_target, camera_position
+        Camera orbit centre and position, shape (3,), world frame, in [m]; meshcat's
+        default view if omitted. Give both or neither.
+
+    Returns
+    -------
+    :
+        The path written.
+
+    Raises
+    ------
+    InvalidInputError
+        If the motion is invalid, only one camera argument is given, or the directory
+        of ``path`` does not exist.
+    """
+    destination = Path(path)
+    if not destination.parent.is_dir():
+        raise InvalidInputError(
+            "path", f"directory {destination.parent} does not exist; create it first"
+        )
+    if (camera_target is None) != (camera_position is None):
+        raise InvalidInputError(
+            "camera_target", "give both camera_target and camera_position, or neither"
+        )
+    checked_times, checked_q = check_motion(model, times, configurations)
+    with MeshcatServer() as server:
+        scene = RobotScene(server.visualizer(), model, visual_model)
+        if camera_target is not None and camera_position is not None:
+            scene.look_at(camera_target, camera_position)
+        scene.display(checked_q[0])
+        scene.set_animation(checked_times, checked_q, fps=fps, play=True, loop=loop)
+        page = scene.visualizer.static_html()
+    _write_atomically(destination, page.encode("utf-8"))
+    logger.info("wrote %s (%d bytes)", destination, len(page))
+    return destination
+
+
+def _write_atomically(destination: Path, content: bytes) -> None:
+    """Write ``content`` to a new file beside ``destination``, then rename it over."""
+    temporary = destination.with_name(f".{destination.name}.{secrets.token_hex(4)}.tmp")
+    descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
+    try:
+        with os.fdopen(descriptor, "wb") as stream:
+            stream.write(content)
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temporary, destination)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise

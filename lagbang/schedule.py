@@ -1,0 +1,235 @@
+r"""Bang-bang schedules: initial signs, switch times per control and final time.
+
+A :class:`Schedule` is the thesis's pair of vectors T and S (eq. 3.1) in a form
+that cannot be misread: ``initial[j]`` is ``+1`` when control ``j`` starts at
+its upper bound and ``-1`` at its lower bound, and every switch flips it.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import InvalidScheduleError
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class Schedule:
+    r"""A bang-bang control schedule on :math:`[0, t_f]`.
+
+    Parameters
+    ----------
+    initial : array_like of int, shape (m,)
+        ``+1``: control ``j`` starts at its upper bound; ``-1``: at its lower bound.
+    switch_times : sequence of m array_like
+        ``switch_times[j]``: the times [s] at which control ``j`` flips, with
+        ``0 <= t_j1 <= t_j2 <= ... <= t_f`` (the constraints are ``<=``: switches
+        may sit at 0 or at :math:`t_f` and may coincide, eq. 3.2).
+    final_time : float
+        :math:`t_f` [s], ``> 0``.
+
+    Raises
+    ------
+    InvalidScheduleError
+        On non-finite values, signs other than +-1, unordered switch times,
+        switch times outside ``[0, t_f]`` or ``t_f <= 0``.
+    """
+
+    initial: NDArray[np.int64]
+    switch_times: tuple[Vector, ...]
+    final_time: float
+
+    def __init__(
+        self, initial: ArrayLike, switch_times: Sequence[ArrayLike], final_time: float
+    ) -> None:
+        signs = np.atleast_1d(np.asarray(initial))
+        if signs.ndim != 1 or not np.all(np.abs(signs) == 1):
+            raise InvalidScheduleError(
+                "initial",
+                f"each initial sign must be +1 (upper bound) or -1 (lower), got {initial!r}",
+            )
+        if len(switch_times) != signs.size:
+            raise InvalidScheduleError(
+                "switch_times",
+                f"expected one sequence of switch times per control ({signs.size}), "
+                f"got {len(switch_times)}",
+            )
+        tf = float(final_time)
+        if not np.isfinite(tf) or tf <= 0.0:
+            raise InvalidScheduleError(
+                "final_time", f"must be a finite time > 0 s, got {final_time!r}"
+            )
+        times = []
+        for j, values in enumerate(switch_times):
+            t = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
+            if not np.all(np.isfinite(t)):
+                raise InvalidScheduleError(
+                    "switch_times", f"control {j} has NaN or infinite times {t}"
+                )
+            if np.any(np.diff(t) < 0.0):
+                raise InvalidScheduleError(
+                    "switch_times", f"control {j}: switch times must be sorted ascending, got {t}"
+                )
+            if t.size and (t[0] < 0.0 or t[-1] > tf):
+                raise InvalidScheduleError(
+                    "switch_times",
+                    f"control {j}: switch times must lie in [0, final_time={tf}], got {t}",
+                )
+            t.setflags(write=False)
+            times.append(t)
+        signs = signs.astype(np.int64)
+        signs.setflags(write=False)
+        object.__setattr__(self, "initial", signs)
+        object.__setattr__(self, "switch_times", tuple(times))
+        object.__setattr__(self, "final_time", tf)
+
+    # -- sizes -------------------------------------------------------------
+    @property
+    def n_controls(self) -> int:
+        """Number of controls ``m``."""
+        return int(self.initial.size)
+
+    @property
+    def switch_counts(self) -> tuple[int, ...]:
+        """Number of switches of each control, ``(ns_1, ..., ns_m)``."""
+        return tuple(t.size for t in self.switch_times)
+
+    # -- thesis vectors (eq. 3.1) -----------------------------------------
+    def to_vector(self) -> Vector:
+        """The switching-time vector T of eq. (3.1.a): switches grouped by control, then t_f.
+
+        Returns
+        -------
+        ndarray, shape (sum(ns) + 1,)
+        """
+        return np.concatenate([*self.switch_times, [self.final_time]])
+
+    def control_vector(self) -> NDArray[np.int64]:
+        """The control vector S of eq. (3.1.b): 1-based control index per entry of T, 0 for t_f."""
+        return np.concatenate(
+            [np.full(n, j + 1, dtype=np.int64) for j, n in enumerate(self.switch_counts)]
+            + [np.zeros(1, dtype=np.int64)]
+        )
+
+    @classmethod
+    def from_vector(cls, initial: ArrayLike, T: ArrayLike, S: ArrayLike) -> Schedule:
+        """Build a schedule from the thesis's T and S vectors (eq. 3.1).
+
+        ``S[i]`` is the 1-based control that switches at ``T[i]``; the entry with
+        ``S = 0`` is the final time. Entries of one control are taken in the
+        order given (the thesis stores them ascending).
+        """
+        T = np.asarray(T, dtype=float).ravel()
+        S = np.asarray(S).ravel()
+        signs = np.atleast_1d(np.asarray(initial))
+        if T.shape != S.shape or np.count_nonzero(S == 0) != 1:
+            raise InvalidScheduleError(
+                "S", "T and S must have the same length and S exactly one 0 (the final time)"
+            )
+        if np.any((S < 0) | (S > signs.size)):
+            raise InvalidScheduleError("S", f"entries must be in 0..{signs.size}, got {S}")
+        switches = [T[S == j + 1] for j in range(signs.size)]
+        return cls(signs, switches, float(T[S == 0][0]))
+
+    def with_vector(self, T: ArrayLike) -> Schedule:
+        """A schedule with this one's signs and counts and the times of vector ``T``."""
+        T = np.asarray(T, dtype=float)
+        splits = np.cumsum(self.switch_counts)
+        return Schedule(self.initial, np.split(T[:-1], splits[:-1]), float(T[-1]))
+
+    def constraint_matrix(self) -> NDArray[np.float64]:
+        r"""The normalised constraint matrix :math:`B^T` of eq. (3.3), with :math:`B^T T \le 0`.
+
+        For each control ``r`` the rows are ``-t_r1 <= 0``,
+        ``t_ri - t_r,i+1 <= 0`` and ``t_r,ns - t_f <= 0``, each scaled to unit
+        length (hence the thesis's 1 and 0.707 entries). A control with no
+        switch contributes the row ``-t_f <= 0``.
+
+        Returns
+        -------
+        ndarray, shape (n_constraints, sum(ns) + 1)
+        """
+        p = sum(self.switch_counts) + 1
+        rows: list[Vector] = []
+        offset = 0
+        for count in self.switch_counts:
+            chain = [*range(offset, offset + count), p - 1]
+            first = np.zeros(p)
+            first[chain[0]] = -1.0
+            rows.append(first)
+            for a, b in zip(chain[:-1], chain[1:]):
+                row = np.zeros(p)
+                row[a], row[b] = 1.0, -1.0
+                rows.append(row / np.sqrt(2.0))
+            offset += count
+        unique = {tuple(row): row for row in rows}  # several switch-free controls: one -t_f row
+        return np.array(list(unique.values()))
+
+    # -- sampling ----------------------------------------------------------
+    def signs(self, t: ArrayLike) -> NDArray[np.int64]:
+        """Bang-bang signs at times ``t`` [s]; right-continuous at switches.
+
+        Returns
+        -------
+        ndarray of int, shape (len(t), m) (or (m,) for scalar ``t``)
+        """
+        times = np.asarray(t, dtype=float)
+        flat = np.atleast_1d(times)
+        flips = np.stack(
+            [np.searchsorted(s, flat, side="right") for s in self.switch_times], axis=-1
+        )
+        out = self.initial * np.where(flips % 2 == 0, 1, -1)
+        return out[0] if times.ndim == 0 else out
+
+    def controls(self, t: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> Vector:
+        """Control values ``u(t)`` for bounds ``lower``/``upper``, shape like :meth:`signs`."""
+        return np.where(self.signs(t) > 0, np.asarray(upper, float), np.asarray(lower, float))
+
+    # -- serialisation -----------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-ready dict; floats are kept exactly (``repr`` round-trips)."""
+        return {
+            "initial": [int(s) for s in self.initial],
+            "switch_times": [[float(v) for v in t] for t in self.switch_times],
+            "final_time": self.final_time,
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any]) -> Schedule:
+        """Inverse of :meth:`to_dict`."""
+        try:
+            return cls(data["initial"], data["switch_times"], data["final_time"])
+        except KeyError as exc:
+            raise InvalidScheduleError("schedule", f"missing field {exc.args[0]!r}") from exc
+
+    def to_json(self) -> str:
+        """JSON text of :meth:`to_dict`."""
+        return json.dumps(self.to_dict())
+
+    @classmethod
+    def from_json(cls, text: str) -> Schedule:
+        """Inverse of :meth:`to_json`."""
+        return cls.from_dict(json.loads(text))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Schedule):
+            return NotImplemented
+        return (
+            np.array_equal(self.initial, other.initial)
+            and self.final_time == other.final_time
+            and len(self.switch_times) == len(other.switch_times)
+            and all(np.array_equal(a, b) for a, b in zip(self.switch_times, other.switch_times))
+        )
+
+    def __repr__(self) -> str:
+        times = ", ".join(
+            np.array2string(t, precision=6, separator=", ") for t in self.switch_times
+        )
+        return f"Schedule(initial={self.initial.tolist()}, switch_times=[{times}], final_time={self.final_time:.9g})"

@@ -1,0 +1,229 @@
+r"""Simulation of a bang-bang schedule, with sensitivities to the switch times.
+
+The state is integrated interval by interval between consecutive switch
+instants, so no integration step ever straddles a switch. With
+``sensitivities=True`` each interval also yields its state-transition matrix
+:math:`\Phi_k` (variational equation, the transition-matrix form of eq. 2.15),
+and the terminal Jacobian follows from the jump condition of eq. (2.14):
+
+.. math::
+
+    \frac{\partial X(t_f)}{\partial t_i} = \Phi(t_f, t_i)\, F_j(X(t_i))\,(u_j^- - u_j^+),
+    \qquad
+    \frac{\partial X(t_f)}{\partial t_f} = G(X(t_f)) + F(X(t_f))\, U(t_f^+),
+
+where control ``j`` switches at :math:`t_i` from :math:`u_j^-` to
+:math:`u_j^+`. The products :math:`\Phi(t_f, t_k)` are accumulated backwards
+from the per-interval matrices. We chose this form over integrating one
+sensitivity vector per switch (eq. 2.15 as printed) because it costs one
+:math:`n \times n` variational integration per run, whatever the number of
+switches, and the same :math:`\Phi` products give the costate of the Pontryagin
+certificate.
+
+.. note::
+   The thesis prints eq. (2.16) as :math:`\partial X/\partial t_f = -F U`. The
+   derivative of the terminal state with respect to the final time is the
+   state velocity :math:`G + F U` there; ``tests/test_simulate.py`` checks ours
+   against finite differences.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_vector
+from .exceptions import InvalidInputError
+from .schedule import Schedule
+from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Arcs:
+    """The constant-control arcs of a schedule, in time order.
+
+    Attributes
+    ----------
+    nodes : ndarray, shape (K + 1,)
+        Arc boundaries [s]: 0, every switch time in ascending order, t_f.
+        Coincident switches give zero-length arcs.
+    signs : ndarray of int, shape (K, m)
+        Bang-bang signs on each arc.
+    switch_node : ndarray of int, shape (sum(ns),)
+        For entry ``i`` of the T vector (eq. 3.1), the node at which it switches.
+    switch_control : ndarray of int, shape (sum(ns),)
+        For entry ``i`` of T, the (0-based) control that switches.
+    """
+
+    nodes: Vector
+    signs: NDArray[np.int64]
+    switch_node: NDArray[np.int64]
+    switch_control: NDArray[np.int64]
+
+    @classmethod
+    def of(cls, schedule: Schedule) -> Arcs:
+        """Split ``schedule`` into arcs."""
+        times = (
+            np.concatenate(schedule.switch_times) if sum(schedule.switch_counts) else np.zeros(0)
+        )
+        controls = np.concatenate(
+            [np.full(n, j, dtype=np.int64) for j, n in enumerate(schedule.switch_counts)]
+        )
+        order = np.argsort(times, kind="stable")
+        nodes = np.concatenate([[0.0], times[order], [schedule.final_time]])
+        signs = np.empty((nodes.size - 1, schedule.n_controls), dtype=np.int64)
+        current = schedule.initial.copy()
+        signs[0] = current
+        for k, j in enumerate(controls[order]):
+            current[j] = -current[j]
+            signs[k + 1] = current
+        switch_node = np.empty(times.size, dtype=np.int64)
+        switch_node[order] = np.arange(1, times.size + 1)
+        return cls(nodes, signs, switch_node, controls)
+
+
+@dataclass(frozen=True)
+class Simulation:
+    """Result of :func:`simulate`.
+
+    Attributes
+    ----------
+    terminal_state : ndarray, shape (n,)
+        :math:`X(t_f)`.
+    jacobian : ndarray, shape (n, sum(ns) + 1), or None
+        :math:`\\partial X(t_f)/\\partial T`, columns in the order of the T
+        vector (eq. 3.1): switch times of control 1, ..., control m, then t_f.
+    arcs : Arcs
+        The schedule's arcs.
+    node_states : ndarray, shape (K + 1, n)
+        The state at every arc boundary.
+    transitions : ndarray, shape (K, n, n), or None
+        State-transition matrix of each arc.
+    """
+
+    terminal_state: Vector
+    jacobian: Matrix | None
+    arcs: Arcs
+    node_states: Matrix
+    transitions: NDArray[np.float64] | None
+
+
+def simulate(
+    system: ControlAffineSystem,
+    x0: ArrayLike,
+    schedule: Schedule,
+    sensitivities: bool = False,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> Simulation:
+    """Integrate ``system`` from ``x0`` under the bang-bang ``schedule``.
+
+    Parameters
+    ----------
+    system
+        The controlled system.
+    x0 : array_like, shape (n,)
+        Initial state.
+    schedule
+        Bang-bang schedule with ``system.n_controls`` controls.
+    sensitivities
+        Also return the terminal Jacobian with respect to T.
+    rtol, atol
+        Integrator tolerances (DOP853); linear systems are propagated exactly.
+
+    Returns
+    -------
+    Simulation
+    """
+    x = as_vector(x0, "x0", system.n_states)
+    check_schedule(system, schedule)
+    arcs = Arcs.of(schedule)
+    n, k_arcs = system.n_states, arcs.nodes.size - 1
+    node_states = np.empty((k_arcs + 1, n))
+    node_states[0] = x
+    transitions = np.empty((k_arcs, n, n)) if sensitivities else None
+    controls = system.control(arcs.signs)
+    for k in range(k_arcs):
+        x, phi = system.propagate(
+            x, controls[k], arcs.nodes[k + 1] - arcs.nodes[k], sensitivities, rtol, atol
+        )
+        node_states[k + 1] = x
+        if transitions is not None:
+            transitions[k] = phi
+    jacobian = None
+    if transitions is not None:
+        jacobian = _terminal_jacobian(system, arcs, node_states, transitions, controls)
+    return Simulation(x, jacobian, arcs, node_states, transitions)
+
+
+def check_schedule(system: ControlAffineSystem, schedule: Schedule) -> None:
+    """Raise :class:`InvalidInputError` if ``schedule`` has the wrong number of controls."""
+    if schedule.n_controls != system.n_controls:
+        raise InvalidInputError(
+            "schedule",
+            f"has {schedule.n_controls} controls but the system has {system.n_controls}",
+        )
+
+
+def _terminal_jacobian(
+    system: ControlAffineSystem,
+    arcs: Arcs,
+    node_states: Matrix,
+    transitions: NDArray[np.float64],
+    controls: Matrix,
+) -> Matrix:
+    """Assemble dX(t_f)/dT from per-arc transition matrices (eqs. 2.14-2.16)."""
+    k_arcs, n = transitions.shape[0], node_states.shape[1]
+    to_final = np.empty((k_arcs + 1, n, n))  # Phi(t_f, t_k)
+    to_final[k_arcs] = np.eye(n)
+    for k in range(k_arcs - 1, -1, -1):
+        to_final[k] = to_final[k + 1] @ transitions[k]
+    columns = np.empty((n, arcs.switch_node.size + 1))
+    for i, (node, j) in enumerate(zip(arcs.switch_node, arcs.switch_control)):
+        jump = controls[node - 1, j] - controls[node, j]
+        columns[:, i] = to_final[node] @ system.input_matrix(node_states[node])[:, j] * jump
+    final_control = system.control(arcs.signs[-1])
+    columns[:, -1] = system.dynamics(node_states[-1], final_control)
+    return columns
+
+
+def sample_states(
+    system: ControlAffineSystem,
+    x0: ArrayLike,
+    schedule: Schedule,
+    times: ArrayLike,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> Matrix:
+    """States at the given ``times`` [s] in ``[0, t_f]``, shape ``(len(times), n)``.
+
+    Integrates arc by arc, stopping at every sample time and every switch, so
+    samples are as accurate as the terminal state.
+    """
+    x = as_vector(x0, "x0", system.n_states)
+    check_schedule(system, schedule)
+    t = np.asarray(times, dtype=float).ravel()
+    if t.size and (not np.all(np.isfinite(t)) or t.min() < 0.0 or t.max() > schedule.final_time):
+        raise InvalidInputError(
+            "times", f"sample times must be finite and lie in [0, {schedule.final_time}]"
+        )
+    arcs = Arcs.of(schedule)
+    order = np.argsort(t, kind="stable")
+    out = np.empty((t.size, system.n_states))
+    controls = system.control(arcs.signs)
+    now, k, arc_end = 0.0, 0, arcs.nodes[1]
+    for idx in order:
+        target = t[idx]
+        while target > arc_end and k < controls.shape[0] - 1:
+            x, _ = system.propagate(x, controls[k], arc_end - now, False, rtol, atol)
+            now, k = arc_end, k + 1
+            arc_end = arcs.nodes[k + 1]
+        x, _ = system.propagate(x, controls[k], target - now, False, rtol, atol)
+        now = target
+        out[idx] = x
+    return out

@@ -1,0 +1,474 @@
+r"""The thesis's examples (Ch. II, III and V), defined once for tests, examples and benchmarks.
+
+Each :class:`ThesisExample` holds the system with its equations as printed
+(errata from ``shared/seed/NOTES.md`` applied and flagged), the initial and
+target states, the thesis's own initial guess, and the thesis's reported
+result. State orders follow the thesis: ``x = [x1, x2, ...]``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .schedule import Schedule
+from .system import ControlAffineSystem, LinearSystem
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ThesisExample:
+    """One run of a thesis example: problem, thesis guess and thesis result.
+
+    Attributes
+    ----------
+    key : str
+        Short identifier, e.g. ``"5.2"`` or ``"5.1a-3"``.
+    title : str
+        What the thesis calls it.
+    system_factory : callable
+        Builds the system (built lazily: robot rows need Pinocchio).
+    x0, target : ndarray, shape (n,)
+    guess : Schedule
+        The thesis's initial guess.
+    thesis_T : ndarray or None
+        The thesis's converged T vector (eq. 3.1), as printed.
+    thesis_iterations : int or None
+        The thesis's iteration count, where it gives one.
+    method : str
+        The method the thesis used for this run (``"seed"`` or ``"steepest"``).
+    note : str
+        Caveats (errata, disagreements).
+    """
+
+    key: str
+    title: str
+    system_factory: Callable[[], ControlAffineSystem]
+    x0: Vector
+    target: Vector
+    guess: Schedule
+    thesis_T: Vector | None
+    thesis_iterations: int | None
+    method: str = "seed"
+    note: str = ""
+    tags: tuple[str, ...] = field(default=())
+
+    def system(self) -> ControlAffineSystem:
+        """A fresh system instance."""
+        return self.system_factory()
+
+
+# -- systems --------------------------------------------------------------
+def double_integrator() -> LinearSystem:
+    r"""Eq. (2.21): :math:`\ddot x = u`, :math:`|u| \le 1`."""
+    return LinearSystem(
+        [[0.0, 1.0], [0.0, 0.0]],
+        [[0.0], [1.0]],
+        [-1.0],
+        [1.0],
+        state_names=["x1", "x2"],
+        control_names=["u"],
+    )
+
+
+def harmonic_oscillator() -> LinearSystem:
+    r"""Eq. (5.1): :math:`\ddot y + y = u`, :math:`|u| \le 1`."""
+    return LinearSystem(
+        [[0.0, 1.0], [-1.0, 0.0]],
+        [[0.0], [1.0]],
+        [-1.0],
+        [1.0],
+        state_names=["x1", "x2"],
+        control_names=["u"],
+    )
+
+
+def r_theta() -> ControlAffineSystem:
+    r"""Eq. (5.4): r-theta manipulator, ``x = [r, rdot, theta, thetadot]``, :math:`|u_i| \le 1`.
+
+    ``u1`` is the radial force [N], ``u2`` the torque [N·m] on a unit point mass.
+    """
+
+    def drift(x: Vector) -> Vector:
+        return np.array([x[1], x[0] * x[3] ** 2, x[3], -2.0 * x[1] * x[3] / x[0]])
+
+    def drift_jacobian(x: Vector) -> Vector:
+        r, rd, _, td = x
+        return np.array(
+            [
+                [0.0, 1.0, 0.0, 0.0],
+                [td**2, 0.0, 0.0, 2.0 * r * td],
+                [0.0, 0.0, 0.0, 1.0],
+                [2.0 * rd * td / r**2, -2.0 * td / r, 0.0, -2.0 * rd / r],
+            ]
+        )
+
+    def input_matrix(x: Vector) -> Vector:
+        return np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0 / x[0] ** 2]])
+
+    def input_jacobian(x: Vector) -> Vector:
+        d = np.zeros((4, 2, 4))
+        d[3, 1, 0] = -2.0 / x[0] ** 3
+        return d
+
+    return ControlAffineSystem(
+        drift,
+        input_matrix,
+        [-1.0, -1.0],
+        [1.0, 1.0],
+        drift_jacobian,
+        input_jacobian,
+        state_names=["r", "rdot", "theta", "thetadot"],
+        control_names=["u1", "u2"],
+    )
+
+
+SATELLITE_INERTIA = np.array([-0.280000, 0.470588, -0.219512])
+SATELLITE_GAIN = np.array([9.6000e-3, 8.8235e-3, 7.3171e-3])
+
+
+def satellite() -> ControlAffineSystem:
+    r"""Eq. (5.5): satellite attitude (three angles, three rates), :math:`|u_i| \le 1`."""
+    I4, I5, I6 = SATELLITE_INERTIA
+    F = np.zeros((6, 3))
+    F[3:, :] = np.diag(SATELLITE_GAIN)
+    zero_dF = np.zeros((6, 3, 6))
+
+    def drift(x: Vector) -> Vector:
+        s1, c1, s2, c2 = np.sin(x[0]), np.cos(x[0]), np.sin(x[1]), np.cos(x[1])
+        w = s1 * x[4] + c1 * x[5]
+        return np.array(
+            [
+                x[3] + s2 * w / c2,
+                c1 * x[4] - s1 * x[5],
+                w / c2,
+                I4 * x[4] * x[5],
+                I5 * x[3] * x[5],
+                I6 * x[3] * x[4],
+            ]
+        )
+
+    def drift_jacobian(x: Vector) -> Vector:
+        s1, c1, s2, c2 = np.sin(x[0]), np.cos(x[0]), np.sin(x[1]), np.cos(x[1])
+        w = s1 * x[4] + c1 * x[5]
+        dw = c1 * x[4] - s1 * x[5]  # dw/dx1
+        t2, sec2 = s2 / c2, 1.0 / c2
+        J = np.zeros((6, 6))
+        J[0] = [t2 * dw, w * sec2**2, 0.0, 1.0, t2 * s1, t2 * c1]
+        J[1] = [-s1 * x[4] - c1 * x[5], 0.0, 0.0, 0.0, c1, -s1]
+        J[2] = [dw * sec2, w * s2 * sec2**2, 0.0, 0.0, s1 * sec2, c1 * sec2]
+        J[3] = [0.0, 0.0, 0.0, 0.0, I4 * x[5], I4 * x[4]]
+        J[4] = [0.0, 0.0, 0.0, I5 * x[5], 0.0, I5 * x[3]]
+        J[5] = [0.0, 0.0, 0.0, I6 * x[4], I6 * x[3], 0.0]
+        return J
+
+    return ControlAffineSystem(
+        drift,
+        lambda x: F,
+        -np.ones(3),
+        np.ones(3),
+        drift_jacobian,
+        lambda x: zero_dF,
+        state_names=["x1", "x2", "x3", "x4", "x5", "x6"],
+        control_names=["u1", "u2", "u3"],
+    )
+
+
+#: Ex. 5.4 arm parameters: lengths [m], masses [kg], inertias about the centres of mass [kg·m²].
+PENDULUM = {"l1": 0.5, "l2": 0.5, "m1": 50.0, "m2": 30.0, "I1": 5.0, "I2": 3.0}
+
+
+def pendulum_mass_and_bias(q: Vector, v: Vector, gravity: float) -> tuple[Vector, Vector]:
+    """Eq. (5.6)'s M (2x2) and H (2,) at joint angles ``q`` [rad] and rates ``v`` [rad/s]."""
+    l1, l2, m1, m2, I1, I2 = (PENDULUM[k] for k in ("l1", "l2", "m1", "m2", "I1", "I2"))
+    c1, c2, s2, c12 = np.cos(q[0]), np.cos(q[1]), np.sin(q[1]), np.cos(q[0] + q[1])
+    m11 = I1 + I2 + 0.25 * (m1 * l1**2 + m2 * l2**2) + m2 * l1**2 + m2 * l1 * l2 * c2
+    m12 = I2 + 0.25 * m2 * l2**2 + 0.5 * m2 * l1 * l2 * c2
+    m22 = I2 + 0.25 * m2 * l2**2
+    h1 = (
+        -m2 * l1 * l2 * s2 * (0.5 * v[1] ** 2 + v[0] * v[1])
+        + (0.5 * m2 * l2 * c12 + l1 * (0.5 * m1 + m2) * c1) * gravity
+    )
+    h2 = 0.5 * m2 * l2 * l1 * s2 * v[0] ** 2 + 0.5 * m2 * l2 * c12 * gravity
+    return np.array([[m11, m12], [m12, m22]]), np.array([h1, h2])
+
+
+def pendulum_partials(q: Vector, v: Vector, gravity: float) -> tuple[Vector, Vector]:
+    """Partials of eq. (5.6): ``dM/dq2`` (2x2) and ``dH/d[q1, q2, v1, v2]`` (2x4)."""
+    l1, l2, m1, m2 = (PENDULUM[k] for k in ("l1", "l2", "m1", "m2"))
+    s1, c2, s2, s12 = np.sin(q[0]), np.cos(q[1]), np.sin(q[1]), np.sin(q[0] + q[1])
+    a = m2 * l1 * l2
+    dM = np.array([[-a * s2, -0.5 * a * s2], [-0.5 * a * s2, 0.0]])
+    dH = np.array(
+        [
+            [
+                -(0.5 * m2 * l2 * s12 + l1 * (0.5 * m1 + m2) * s1) * gravity,
+                -a * c2 * (0.5 * v[1] ** 2 + v[0] * v[1]) - 0.5 * m2 * l2 * s12 * gravity,
+                -a * s2 * v[1],
+                -a * s2 * (v[1] + v[0]),
+            ],
+            [
+                -0.5 * m2 * l2 * s12 * gravity,
+                0.5 * a * c2 * v[0] ** 2 - 0.5 * m2 * l2 * s12 * gravity,
+                a * s2 * v[0],
+                0.0,
+            ],
+        ]
+    )
+    return dM, dH
+
+
+def double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
+    r"""Eq. (5.6) with H on the left-hand side: :math:`M \ddot q + H = u`.
+
+    ``x = [q1, q1dot, q2, q2dot]``, :math:`|u_1| \le 350`, :math:`|u_2| \le 100` N·m.
+    The thesis prints :math:`M \dot X = H + F U`; H is the bias vector of
+    Lagrange's equations and belongs on the left (``shared/seed/NOTES.md``):
+    only that reading reproduces the thesis's own case (a) result. The
+    Jacobians are Chapter IV's, by hand, with eq. (4.12)
+    :math:`\partial M^{-1} = -M^{-1}\,\partial M\,M^{-1}`; the URDF route
+    replaces all of this with Pinocchio.
+    """
+    position, velocity = [0, 2], [1, 3]
+    order = [0, 2, 1, 3]  # x index of q1, q2, v1, v2
+
+    def drift(x: Vector) -> Vector:
+        M, H = pendulum_mass_and_bias(x[position], x[velocity], gravity)
+        out = np.empty(4)
+        out[position] = x[velocity]
+        out[velocity] = np.linalg.solve(M, -H)
+        return out
+
+    def input_matrix(x: Vector) -> Vector:
+        M, _ = pendulum_mass_and_bias(x[position], x[velocity], gravity)
+        out = np.zeros((4, 2))
+        out[velocity] = np.linalg.inv(M)
+        return out
+
+    def drift_jacobian(x: Vector) -> Vector:
+        q, v = x[position], x[velocity]
+        M, H = pendulum_mass_and_bias(q, v, gravity)
+        dM, dH = pendulum_partials(q, v, gravity)
+        Minv = np.linalg.inv(M)
+        accel = -Minv @ H
+        partial = -Minv @ dH  # d accel / d[q1, q2, v1, v2] at fixed M
+        partial[:, 1] -= Minv @ dM @ accel
+        J = np.zeros((4, 4))
+        J[position, velocity] = 1.0
+        J[np.ix_(velocity, order)] = partial
+        return J
+
+    def input_jacobian(x: Vector) -> Vector:
+        q, v = x[position], x[velocity]
+        M, _ = pendulum_mass_and_bias(q, v, gravity)
+        dM, _ = pendulum_partials(q, v, gravity)
+        Minv = np.linalg.inv(M)
+        d = np.zeros((4, 2, 4))
+        d[np.ix_(velocity, [0, 1], [2])] = (-Minv @ dM @ Minv)[:, :, None]
+        return d
+
+    return ControlAffineSystem(
+        drift,
+        input_matrix,
+        [-350.0, -100.0],
+        [350.0, 100.0],
+        drift_jacobian,
+        input_jacobian,
+        state_names=["q1", "q1dot", "q2", "q2dot"],
+        control_names=["u1", "u2"],
+        state_dimension=4,
+    )
+
+
+# -- the runs -------------------------------------------------------------
+def _sched(initial: list[int], T: list[float], S: list[int]) -> Schedule:
+    return Schedule.from_vector(initial, T, S)
+
+
+_ORIGIN2 = np.zeros(2)
+_PENDULUM_TARGET = np.array([-np.pi / 3, 0.0, 2.0 * np.pi / 3, 0.0])
+_NO_GRAVITY_NOTE = (
+    "thesis reports t_f .368 with T2 = T_f (a switch at t_f is void); values printed to 3 digits"
+)
+
+EXAMPLES: tuple[ThesisExample, ...] = (
+    ThesisExample(
+        "2.1a",
+        "double integrator, steepest descent",
+        double_integrator,
+        np.array([1.0, 1.0]),
+        _ORIGIN2,
+        _sched([-1], [10, 20], [1, 0]),
+        np.array([2.22474, 3.44948]),
+        512,
+        method="steepest",
+    ),
+    ThesisExample(
+        "2.1b",
+        "double integrator, DFP",
+        double_integrator,
+        np.array([1.0, 1.0]),
+        _ORIGIN2,
+        _sched([-1], [10, 20], [1, 0]),
+        np.array([2.22474, 3.44948]),
+        12,
+    ),
+    ThesisExample(
+        "3.1-1",
+        "double integrator, wrong sign, 4 switches",
+        double_integrator,
+        np.array([1.0, 1.0]),
+        _ORIGIN2,
+        _sched([1], [0.3, 0.6, 1.0, 1.5, 2.0], [1, 1, 1, 1, 0]),
+        np.array([0.0, 0.84023, 0.86103, 2.26923, 3.49687]),
+        9,
+        note="chattering: any T with zero cost is a solution of the thesis problem",
+    ),
+    ThesisExample(
+        "3.1-2",
+        "double integrator, severe chatter",
+        double_integrator,
+        np.array([1.0, 1.0]),
+        _ORIGIN2,
+        _sched([1], [1, 2, 3, 4, 5], [1, 1, 1, 1, 0]),
+        np.array([0.25533, 2.52073, 2.99064, 3.61124, 4.77202]),
+        8,
+        note="chattering: any T with zero cost is a solution of the thesis problem",
+    ),
+    ThesisExample(
+        "5.1a-1",
+        "harmonic oscillator (3, 0.5), 5 switches",
+        harmonic_oscillator,
+        np.array([3.0, 0.5]),
+        _ORIGIN2,
+        _sched([1], [0.5, 1, 2, 3, 4, 4], [1, 1, 1, 1, 1, 0]),
+        np.array([0.624423, 0.662762, 2.672467, 2.672467, 3.844459, 5.259266]),
+        None,
+        note="zero-cost set is a manifold: T depends on the path",
+    ),
+    ThesisExample(
+        "5.1a-2",
+        "harmonic oscillator (3, 0.5), 3 switches",
+        harmonic_oscillator,
+        np.array([3.0, 0.5]),
+        _ORIGIN2,
+        _sched([1], [0.5, 1, 4, 4], [1, 1, 1, 0]),
+        np.array([0.725320, 0.725320, 3.883204, 5.265403]),
+        None,
+    ),
+    ThesisExample(
+        "5.1a-3",
+        "harmonic oscillator (3, 0.5), u(0) = -1",
+        harmonic_oscillator,
+        np.array([3.0, 0.5]),
+        _ORIGIN2,
+        _sched([-1], [0.5, 2.5, 4.0], [1, 1, 0]),
+        np.array([0.322683, 3.566979, 4.997713]),
+        6,
+    ),
+    ThesisExample(
+        "5.1b-1",
+        "harmonic oscillator (4, 4)",
+        harmonic_oscillator,
+        np.array([4.0, 4.0]),
+        _ORIGIN2,
+        _sched([-1], [2, 4, 6, 8], [1, 1, 1, 0]),
+        np.array([0.911926, 3.94743, 7.03059, 9.031150]),
+        None,
+    ),
+    ThesisExample(
+        "5.1b-2",
+        "harmonic oscillator (4, 4), second guess",
+        harmonic_oscillator,
+        np.array([4.0, 4.0]),
+        _ORIGIN2,
+        _sched([-1], [0.5, 2, 6, 8], [1, 1, 1, 0]),
+        np.array([1.011, 3.358, 7.330, 9.566]),
+        None,
+    ),
+    ThesisExample(
+        "5.1b-3",
+        "harmonic oscillator (4, 4), perturbed",
+        harmonic_oscillator,
+        np.array([4.0, 4.0]),
+        _ORIGIN2,
+        _sched([-1], [0.95, 4.0, 6.5, 8.5], [1, 1, 1, 0]),
+        np.array([0.81309, 4.01257, 7.0659, 9.02061]),
+        6,
+    ),
+    ThesisExample(
+        "5.2",
+        "r-theta manipulator, eq. (5.4)",
+        r_theta,
+        np.array([1.0, 0.0, 0.0, 0.0]),
+        np.array([1.0, 0.0, np.pi / 2, 0.0]),
+        _sched([1, 1], [0, 0.5, 1, 0, 0.5, 1, 1], [1, 1, 1, 2, 2, 2, 0]),
+        np.array([0, 0.8657122, 1.098707, 0.335025, 0.335025, 0.982207, 1.964415]),
+        19,
+    ),
+    ThesisExample(
+        "5.3a",
+        "satellite from 0.1 rad",
+        satellite,
+        np.array([0.1, 0.1, 0.1, 0, 0, 0]),
+        np.zeros(6),
+        _sched([1, 1, 1], [0, 0.5, 1, 0, 0.5, 1, 0, 0.5, 1, 1], [1, 1, 1, 2, 2, 2, 3, 3, 3, 0]),
+        np.array([0, 3.153295, 6.791658, 0, 3.486751, 7.052664, 0, 3.580353, 7.222408, 7.222408]),
+        None,
+    ),
+    ThesisExample(
+        "5.3b",
+        "satellite from 1 rad",
+        satellite,
+        np.array([1.0, 1.0, 1.0, 0, 0, 0]),
+        np.zeros(6),
+        _sched([-1, -1, -1], [4, 8, 4, 8, 4, 8, 8], [1, 1, 2, 2, 3, 3, 0]),
+        np.array([6.341065, 18.610118, 12.147811, 23.274307, 9.097048, 20.953685, 23.274317]),
+        None,
+    ),
+    ThesisExample(
+        "5.4a-1",
+        "double pendulum, gravity, eq. (5.6)",
+        double_pendulum,
+        np.zeros(4),
+        _PENDULUM_TARGET,
+        _sched([1, 1], [0.1, 0.2, 0.1, 0.2, 0.3], [1, 1, 2, 2, 0]),
+        np.array([0.00043, 0.05456, 0.31850, 0.45317, 0.46030]),
+        161,
+        note="H moved to the left-hand side of eq. (5.6) (NOTES.md)",
+    ),
+    ThesisExample(
+        "5.4a-2",
+        "double pendulum, gravity, u1(0) = -350",
+        double_pendulum,
+        np.zeros(4),
+        _PENDULUM_TARGET,
+        _sched([-1, 1], [0.05, 0.32, 0.45, 0.46], [1, 2, 2, 0]),
+        np.array([0.054107, 0.318956, 0.452966, 0.459974]),
+        None,
+        note="H moved to the left-hand side of eq. (5.6) (NOTES.md)",
+    ),
+    ThesisExample(
+        "5.4b",
+        "double pendulum, no gravity",
+        lambda: double_pendulum(0.0),
+        np.zeros(4),
+        _PENDULUM_TARGET,
+        _sched([-1, 1], [0.1, 0.15, 0.2, 0.3], [1, 2, 2, 0]),
+        np.array([0.126, 0.182, 0.368, 0.368]),
+        18,
+        note=_NO_GRAVITY_NOTE,
+    ),
+)
+
+
+def example(key: str) -> ThesisExample:
+    """The example with this ``key``; raises ``KeyError`` listing the valid keys."""
+    for item in EXAMPLES:
+        if item.key == key:
+            return item
+    raise KeyError(f"unknown example {key!r}; valid keys: {[e.key for e in EXAMPLES]}")
