@@ -440,10 +440,7 @@ class Robot(ControlAffineSystem):
         r""":math:`\dot X = [\dot q;\ \mathrm{aba}(q, \dot q, S u)]`, shape (2 nv,)."""
         n = self._nv
         ddq = pin.aba(self._model, self._data, self._configuration(x[:n]), x[n:], self._torque(u))
-        xdot = np.empty(2 * n)
-        xdot[:n] = x[n:]
-        xdot[n:] = ddq
-        return xdot
+        return np.concatenate((x[n:], ddq))
 
     def drift(self, x: Vector) -> Vector:
         r""":math:`G(X) = [\dot q;\ -M^{-1} h]` (eq. 4.6), shape (2 nv,)."""
@@ -471,13 +468,10 @@ class Robot(ControlAffineSystem):
         ddq_dq, ddq_dv, _ = pin.computeABADerivatives(
             self._model, self._data, self._configuration(x[:n]), x[n:], self._torque(u)
         )
-        xdot = np.empty(2 * n)
-        xdot[:n] = x[n:]
-        xdot[n:] = self._data.ddq
         jacobian = self._jacobian_template.copy()
         jacobian[n:, :n] = ddq_dq
         jacobian[n:, n:] = ddq_dv
-        return xdot, jacobian
+        return np.concatenate((x[n:], self._data.ddq)), jacobian
 
     def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
         r""":math:`\partial \dot X/\partial X`, shape (2 nv, 2 nv), analytic."""
