@@ -230,7 +230,9 @@ class Robot(ControlAffineSystem):
 
     Build it with :meth:`from_urdf` or :meth:`from_example_robot_data`; the
     constructor takes a Pinocchio model directly. The model is copied: neither
-    the caller's model nor the robot's changes afterwards.
+    the caller's model nor the robot's changes afterwards. One
+    :class:`pinocchio.Data` is reused by every evaluation, so a robot must not
+    be shared between threads.
 
     Parameters
     ----------
@@ -344,9 +346,13 @@ class Robot(ControlAffineSystem):
             package_dirs = [path.parent, *list(path.parents)[1:4]]
         model, visual = _load_urdf(path, package_dirs)
         return cls(
-            model, visual, gravity=gravity, actuated=actuated,
-            torque_limits=torque_limits, urdf_path=path,
-        )  # fmt: skip
+            model,
+            visual,
+            gravity=gravity,
+            actuated=actuated,
+            torque_limits=torque_limits,
+            urdf_path=path,
+        )
 
     @classmethod
     def from_example_robot_data(
@@ -372,9 +378,14 @@ class Robot(ControlAffineSystem):
         path = share / "example-robot-data" / "robots" / entry.urdf
         model, visual = _load_urdf(path, [share], entry.locked_joints)
         return cls(
-            model, visual, gravity=gravity, actuated=actuated,
-            torque_limits=torque_limits, name=name, urdf_path=path,
-        )  # fmt: skip
+            model,
+            visual,
+            gravity=gravity,
+            actuated=actuated,
+            torque_limits=torque_limits,
+            name=name,
+            urdf_path=path,
+        )
 
     def _check_joints(self) -> list[str]:
         """Names of the movable joints; raise on joints with other than one DoF."""

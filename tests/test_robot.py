@@ -174,6 +174,13 @@ def test_panda_fingers_are_locked(example_robots: dict[str, Robot]) -> None:
     assert panda.visual_model is not None and panda.visual_model.ngeoms > 0
 
 
+@pytest.mark.parametrize("name", ["ur3", "ur10", "double_pendulum_simple"])
+def test_other_example_robots_load(name: str) -> None:
+    robot = Robot.from_example_robot_data(name, torque_limits=10.0)
+    assert robot.n_joints == (2 if "pendulum" in name else 6)
+    assert robot.visual_model is not None
+
+
 def test_example_robot_visual_meshes_resolve(example_robots: dict[str, Robot]) -> None:
     visual = example_robots["ur5"].visual_model
     assert visual is not None
