@@ -17,10 +17,12 @@ from __future__ import annotations
 
 import argparse
 import ctypes
+import importlib.util
 import json
 import os
 import signal
 import sys
+import types
 import warnings
 from typing import Any
 
@@ -29,6 +31,22 @@ import tornado.netutil
 import tornado.web
 import zmq
 
+
+def _skip_meshcat_init() -> None:
+    """Register ``meshcat`` as a bare package so its ``__init__`` is not run here.
+
+    ``meshcat/__init__.py`` imports the client (IPython, Pillow, umsgpack), about a
+    second of start-up this server process does not need.
+    """
+    spec = importlib.util.find_spec("meshcat")
+    if spec is None or spec.submodule_search_locations is None:
+        return  # let the import below fail with its usual message
+    package = types.ModuleType("meshcat")
+    package.__path__ = list(spec.submodule_search_locations)
+    sys.modules.setdefault("meshcat", package)
+
+
+_skip_meshcat_init()
 with warnings.catch_warnings():
     # meshcat imports zmq.eventloop.ioloop, deprecated since pyzmq 17.
     warnings.simplefilter("ignore", DeprecationWarning)

@@ -27,7 +27,6 @@ def write_html(
     *,
     fps: float = 30.0,
     loop: bool = True,
-    camera_target: ArrayLike | None = None,
     camera_position: ArrayLike | None = None,
 ) -> Path:
     """Write an HTML page that plays the motion offline, with nothing to download.
@@ -54,9 +53,9 @@ def write_html(
         Key-frame rate of the animation, in [1/s].
     loop
         Whether the animation repeats forever, rather than playing once.
-    camera_target, camera_position
-        Camera orbit centre and position, shape (3,), world frame, in [m]; meshcat's
-        default view if omitted. Give both or neither.
+    camera_position
+        Camera position, shape (3,), world frame, in [m]; the camera looks at the world
+        origin. meshcat's default view if omitted.
 
     Returns
     -------
@@ -66,23 +65,18 @@ def write_html(
     Raises
     ------
     InvalidInputError
-        If the motion is invalid, only one camera argument is given, or the directory
-        of ``path`` does not exist.
+        If the motion is invalid or the directory of ``path`` does not exist.
     """
     destination = Path(path)
     if not destination.parent.is_dir():
         raise InvalidInputError(
             "path", f"directory {destination.parent} does not exist; create it first"
         )
-    if (camera_target is None) != (camera_position is None):
-        raise InvalidInputError(
-            "camera_target", "give both camera_target and camera_position, or neither"
-        )
     checked_times, checked_q = check_motion(model, times, configurations)
     with MeshcatServer() as server:
         scene = RobotScene(server.visualizer(), model, visual_model)
-        if camera_target is not None and camera_position is not None:
-            scene.look_at(camera_target, camera_position)
+        if camera_position is not None:
+            scene.set_camera(camera_position)
         scene.display(checked_q[0])
         scene.set_animation(checked_times, checked_q, fps=fps, play=True, loop=loop)
         page = scene.visualizer.static_html()

@@ -16,7 +16,7 @@ class RobotScene:
     """A robot loaded into a meshcat viewer by Pinocchio's ``MeshcatVisualizer``.
 
     Only Pinocchio's mesh loading and ``display`` are used: its camera helpers call
-    methods that meshcat 0.3.2 lacks, so :meth:`look_at` talks to meshcat directly.
+    methods that meshcat 0.3.2 lacks, so :meth:`set_camera` talks to meshcat directly.
 
     Parameters
     ----------
@@ -65,22 +65,21 @@ class RobotScene:
         """
         self._viz.display(np.asarray(configuration, dtype=float))
 
-    def look_at(self, target: ArrayLike, position: ArrayLike) -> None:
-        """Place the camera at ``position`` looking at ``target``; the user can still orbit.
+    def set_camera(self, position: ArrayLike) -> None:
+        """Place the camera at ``position``, looking at the world origin.
+
+        meshcat 0.3.2's orbit controls always aim at the world origin (they call
+        ``lookAt`` with a world-frame target), so only the position can be chosen; the
+        user can still orbit and zoom.
 
         Parameters
         ----------
-        target
-            Point the camera orbits around, shape (3,), world frame, in [m].
         position
             Camera position, shape (3,), world frame, in [m].
         """
-        target_array = np.asarray(target, dtype=float).reshape(3)
-        offset = np.asarray(position, dtype=float).reshape(3) - target_array
-        camera = self.visualizer["/Cameras/default"]
-        camera.set_transform(pin.SE3(np.eye(3), target_array).homogeneous)
+        x, y, z = np.asarray(position, dtype=float).reshape(3)
         # The camera node is rotated to three.js's y-up frame: world (x, y, z) -> (x, z, -y).
-        camera["rotated/<object>"].set_property("position", [offset[0], offset[2], -offset[1]])
+        self.visualizer["/Cameras/default/rotated/<object>"].set_property("position", [x, z, -y])
 
     def set_animation(
         self,
