@@ -257,6 +257,7 @@ class Page:
         """RGB pixels, shape (300, 400, 3), after two animation frames have rendered."""
         from PIL import Image
 
+        self.send("Page.bringToFront")  # background tabs get no animation frames
         self.evaluate("new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)))")
         png = base64.b64decode(self.send("Page.captureScreenshot", {"format": "png"})["data"])
         return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
@@ -323,16 +324,6 @@ def test_resample_keeps_end_points_and_interpolates(ur5):
 
 
 # --------------------------------------------------------------------------- server
-
-
-def test_import_emits_no_deprecation_warning():
-    result = subprocess.run(
-        [sys.executable, "-W", "error::DeprecationWarning", "-c", "import lagbang.playback"],
-        capture_output=True,
-        text=True,
-        timeout=60,
-    )
-    assert result.returncode == 0, result.stderr
 
 
 def test_server_stops_on_exit_and_on_exception():
@@ -436,33 +427,37 @@ PLAYBACK_SCRIPT = textwrap.dedent(
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(
-    ("sig", "expected_code"),
-    [
-        (signal.SIGTERM, -signal.SIGTERM),
-        (signal.SIGINT, -signal.SIGINT),
-        (signal.SIGKILL, -signal.SIGKILL),
-    ],
-)
-def test_signal_to_playback_process_leaves_no_server(sig, expected_code):
-    child = subprocess.Popen(
-        [sys.executable, "-c", PLAYBACK_SCRIPT.format(tests=str(Path(__file__).parent))],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
+def test_signals_to_playback_processes_leave_no_server():
+    """SIGTERM, SIGINT (Ctrl-C) and SIGKILL to a process in play(): its server dies too.
+
+    The processes turn DeprecationWarning into errors: importing lagbang.playback must
+    not leak meshcat's.
+    """
+    script = PLAYBACK_SCRIPT.format(tests=str(Path(__file__).parent))
+    signals = (signal.SIGTERM, signal.SIGINT, signal.SIGKILL)
+    processes = [
+        subprocess.Popen(
+            [sys.executable, "-W", "error::DeprecationWarning", "-c", script],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+        )
+        for _ in signals
+    ]
     try:
-        url = child.stdout.readline()
-        assert url.startswith("http://127.0.0.1:"), "the playback process did not start"
-        server_pids = children(child.pid)
-        assert server_pids
-        child.send_signal(sig)
-        assert child.wait(timeout=15) == expected_code
-        assert not wait_until_gone(server_pids)
+        for sig, process in zip(signals, processes, strict=True):
+            url = process.stdout.readline()
+            assert url.startswith("http://127.0.0.1:"), "playback did not start (warning?)"
+            server_pids = children(process.pid)
+            assert server_pids
+            process.send_signal(sig)
+            assert process.wait(timeout=15) == -sig, f"after {sig.name}"
+            assert not wait_until_gone(server_pids), f"server left after {sig.name}"
     finally:
-        if child.poll() is None:
-            child.kill()
-            child.wait()
+        for process in processes:
+            if process.poll() is None:
+                process.kill()
+                process.wait()
 
 
 # --------------------------------------------------------------------------- HTML export
@@ -482,11 +477,26 @@ def test_write_html_replaces_atomically(tmp_path, ur5, motion):
         write_html(tmp_path / "missing" / "motion.html", *ur5, *motion)
 
 
+@pytest.fixture(scope="module")
+def browser_pages(chromium, ur5, motion, tmp_path_factory) -> Iterator[dict[str, Any]]:
+    """The exported HTML and the live server's page, opened together so that they load
+    in parallel (parsing UR5's DAE meshes takes the browser seconds)."""
+    exported = write_html(tmp_path_factory.mktemp("html") / "ur5.html", *ur5, *motion)
+    with MeshcatServer() as server:
+        scene = RobotScene(server.visualizer(), *ur5)
+        scene.display(motion[1][0])
+        scene.set_animation(*motion, play=False)
+        yield {
+            "html": chromium.open(exported.as_uri()),
+            "live": chromium.open(server.web_url),
+            "live_path": scene.path,
+        }
+
+
 @pytest.mark.browser
 @pytest.mark.slow
-def test_exported_html_draws_and_moves_robot_offline(tmp_path, chromium, ur5, motion):
-    target = write_html(tmp_path / "ur5.html", *ur5, *motion)
-    page = chromium.open(target.as_uri())
+def test_exported_html_draws_and_moves_robot_offline(browser_pages, ur5):
+    page = browser_pages["html"]
     assert_robot_drawn_and_moving(page, "/meshcat/robot", ur5[1].ngeoms)
     assert page.evaluate("viewer.animator.duration") == pytest.approx(2.0)
     foreign = [
@@ -499,10 +509,6 @@ def test_exported_html_draws_and_moves_robot_offline(tmp_path, chromium, ur5, mo
 
 @pytest.mark.browser
 @pytest.mark.slow
-def test_live_server_page_draws_and_moves_robot(chromium, ur5, motion):
-    with MeshcatServer() as server:
-        scene = RobotScene(server.visualizer(), *ur5)
-        scene.display(motion[1][0])
-        scene.set_animation(*motion, play=False)
-        page = chromium.open(server.web_url)
-        assert_robot_drawn_and_moving(page, scene.path, ur5[1].ngeoms)
+def test_live_server_page_draws_and_moves_robot(browser_pages, ur5):
+    page = browser_pages["live"]
+    assert_robot_drawn_and_moving(page, browser_pages["live_path"], ur5[1].ngeoms)
