@@ -232,4 +232,7 @@ class Schedule:
         times = ", ".join(
             np.array2string(t, precision=6, separator=", ") for t in self.switch_times
         )
-        return f"Schedule(initial={self.initial.tolist()}, switch_times=[{times}], final_time={self.final_time:.9g})"
+        return (
+            f"Schedule(initial={self.initial.tolist()}, switch_times=[{times}], "
+            f"final_time={self.final_time:.9g})"
+        )

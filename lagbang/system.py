@@ -35,7 +35,7 @@ def _numerical_jacobian(func: Callable[[Vector], Any], x: Vector) -> Matrix:
     """Jacobian of ``func`` at ``x`` by Richardson-extrapolated central differences.
 
     Uses :func:`scipy.differentiate.jacobian` (order-8 stencils, adaptive step),
-    which is accurate to about 1e-12 relative on smooth functions. ``func`` need
+    which is accurate to about 1e-10 on smooth, well-scaled functions. ``func`` need
     not be vectorised: it is called once per stencil point.
 
     Returns
@@ -68,7 +68,7 @@ class ControlAffineSystem:
     drift_jacobian
         :math:`\partial G/\partial X`: ``drift_jacobian(x) -> (n, n)``. When
         omitted it is computed by Richardson-extrapolated central differences
-        (:func:`scipy.differentiate.jacobian`, about 1e-12 relative accuracy on
+        (:func:`scipy.differentiate.jacobian`, about 1e-10 accuracy on
         smooth functions, but tens of evaluations of ``drift`` per call).
     input_jacobian
         :math:`\partial F/\partial X`: ``input_jacobian(x) -> (n, m, n)`` with

@@ -44,7 +44,9 @@ def solve_rosen(
     active = independent(N, active_constraints(N, b, T, active_tol))
     H = np.eye(T.size)
     previous: tuple[list[int], Vector, Vector] | None = None  # (active, T, Pg) of last step
-    for iteration in range(maxiter + 1):
+    pinned: set[int] = set()  # constraints that blocked a zero-length step: not dropped
+    iteration = 0
+    while iteration <= maxiter:
         if np.linalg.norm(r) <= tol:
             return Outcome(T, r, "converged", "terminal error below tolerance", iteration, history)
         # Constraint-drop test (Kirk; eq. 3.11 and the beta test).
@@ -52,6 +54,7 @@ def solve_rosen(
             P, gram_inv = projection(N, active)
             Pg = P @ g
             R = multipliers(N, active, gram_inv, g)
+            R[[k for k, i in enumerate(active) if i in pinned]] = -np.inf
             if R.size == 0 or R.max() <= 0.0:
                 break
             beta = float(np.abs(gram_inv).sum(axis=1).max())
@@ -86,13 +89,21 @@ def solve_rosen(
         previous = (list(active), T.copy(), Pg)
         inactive = [i for i in range(N.shape[0]) if i not in active]
         delta_max, blocking = step_limit(N, b, T, direction, inactive)
-
-        def phi(delta: float, T: Vector = T, direction: Vector = direction) -> float:
-            return problem.cost(
-                feasible(problem.template, T + delta * direction, problem.min_final_time)
+        if blocking is not None and delta_max <= 1e-14 * (1.0 + np.linalg.norm(T)):
+            # A constraint with zero slack blocks the direction: make it active, retry.
+            active, previous = independent(N, active + [blocking]), None
+            pinned.add(blocking)
+            continue
+        delta, at_limit = _line_search(
+            _cost_along(problem, T, direction), cost, delta_max, T, direction, problem, g
+        )
+        if delta <= 0.0 and not np.allclose(direction, -Pg):
+            # The quasi-Newton direction failed: restart DFP from steepest descent.
+            H, direction = np.eye(T.size), -Pg
+            delta_max, blocking = step_limit(N, b, T, direction, inactive)
+            delta, at_limit = _line_search(
+                _cost_along(problem, T, direction), cost, delta_max, T, direction, problem, g
             )
-
-        delta, at_limit = _line_search(phi, cost, delta_max, T, direction, problem, g)
         if delta <= 0.0:
             return Outcome(T, r, "stalled", "line search found no decrease", iteration, history)
         T = feasible(problem.template, T + delta * direction, problem.min_final_time)
@@ -102,9 +113,24 @@ def solve_rosen(
         active = independent(N, active_constraints(N, b, T, active_tol))
         if at_limit and blocking is not None and blocking not in active:
             active = independent(N, active + [blocking])
+        pinned.clear()
+        iteration += 1
     return Outcome(
         T, r, "iteration_limit", f"no convergence in {maxiter} iterations", maxiter, history
     )
+
+
+def _cost_along(
+    problem: SwitchingTimeProblem, T: Vector, direction: Vector
+) -> Callable[[float], float]:
+    """The cost as a function of the step length along ``direction`` from ``T``."""
+
+    def phi(step: float) -> float:
+        return problem.cost(
+            feasible(problem.template, T + step * direction, problem.min_final_time)
+        )
+
+    return phi
 
 
 def _line_search(

@@ -13,14 +13,14 @@ from ..exceptions import InvalidInputError
 from ..schedule import Schedule
 from ..simulate import check_schedule
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
-from ._levenberg import solve_levenberg
+from ._gauss_newton import solve_gauss_newton
 from ._problem import SwitchingTimeProblem
 from ._rosen import solve_rosen
 
 Vector = NDArray[np.float64]
 
 #: Names accepted by ``method``.
-METHODS = ("levenberg-marquardt", "seed", "steepest")
+METHODS = ("gauss-newton", "seed", "steepest")
 
 
 @dataclass(frozen=True)
@@ -72,7 +72,7 @@ def solve_switching_times(
     x0: ArrayLike,
     target: ArrayLike,
     guess: Schedule,
-    method: str = "levenberg-marquardt",
+    method: str = "gauss-newton",
     tol: float = 1e-9,
     gtol: float = 1e-12,
     maxiter: int | None = None,
@@ -99,17 +99,17 @@ def solve_switching_times(
         Starting schedule (it must satisfy the constraints; any
         :class:`Schedule` does).
     method
-        ``"levenberg-marquardt"`` (default): constrained Levenberg-Marquardt on
-        the full terminal Jacobian, each step an exact LSI subproblem.
+        ``"gauss-newton"`` (default): constrained Gauss-Newton on the full
+        terminal Jacobian, each step an exact LSI subproblem, with backtracking.
         ``"seed"``: the thesis's algorithm (gradient projection, DFP, golden
         section). ``"steepest"``: the same with steepest-descent directions.
     tol
         Success when :math:`|X(t_f) - X_d|` (weighted) is below ``tol``.
     gtol
         Stationarity tolerance: projected-gradient norm (seed, steepest) or
-        relative step length (Levenberg-Marquardt).
+        relative step length (Gauss-Newton).
     maxiter
-        Iteration limit; default 100 for Levenberg-Marquardt, 2000 otherwise.
+        Iteration limit; default 100 for Gauss-Newton, 2000 otherwise.
     weights : array_like, shape (n,), optional
         Residual weights (e.g. to balance positions and velocities); default 1.
     active_tol
@@ -141,8 +141,8 @@ def solve_switching_times(
     problem = SwitchingTimeProblem(system, x0v, target_v, guess, w, rtol=rtol, atol=atol)
     start = time.perf_counter()
     T0 = guess.to_vector()
-    if method == "levenberg-marquardt":
-        outcome = solve_levenberg(problem, T0, tol, gtol, 100 if maxiter is None else maxiter)
+    if method == "gauss-newton":
+        outcome = solve_gauss_newton(problem, T0, tol, gtol, 100 if maxiter is None else maxiter)
     else:
         outcome = solve_rosen(
             problem,

@@ -1,0 +1,123 @@
+r"""Default method: constrained Gauss-Newton on the full terminal Jacobian.
+
+Each iteration solves, exactly, the linearised problem on the same constraint
+set as the thesis (eq. 3.3):
+
+.. math::
+
+    \min_d \tfrac12 |r + J d|^2 + \tfrac12 \mu |d|^2
+    \quad \text{s.t.} \quad N (T + d) \le b ,
+
+a least-squares problem with linear inequality constraints (LSI). It is
+reduced to a least-distance problem and solved by non-negative least squares
+(:func:`scipy.optimize.nnls`), following Lawson & Hanson, *Solving Least
+Squares Problems* (1974), ch. 23. The tiny damping :math:`\mu` makes the step
+the minimum-norm Gauss-Newton step when there are more unknowns than states
+(the usual case: a solution set, not a point). The step is then shortened by
+backtracking until the cost decreases sufficiently (Armijo); only when no
+shortening helps is :math:`\mu` raised, Levenberg-Marquardt style. The active
+set is found by the subproblem in one go, and near a solution convergence is
+quadratic. One iteration costs one simulation with sensitivities plus
+(usually zero) state-only simulations for backtracking.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import nnls
+
+from ._problem import Outcome, SwitchingTimeProblem, feasible
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+#: Relative damping of the Gauss-Newton subproblem (scaled by max column norm of J squared).
+BASE_DAMPING = 1e-10
+#: Armijo sufficient-decrease factor.
+ARMIJO = 1e-4
+#: Step halvings tried before the damping is raised.
+HALVINGS = 12
+
+
+def constrained_least_squares(E: Matrix, f: Vector, G: Matrix, h: Vector) -> Vector | None:
+    """Solve ``min |E d - f|`` subject to ``G d >= h``, ``E`` of full column rank.
+
+    Returns ``None`` when the constraints are infeasible.
+    """
+    Q, R = np.linalg.qr(E)
+    Rinv = np.linalg.solve(R, np.eye(R.shape[0]))
+    q = Q.T @ f
+    G_hat = G @ Rinv
+    h_hat = h - G_hat @ q
+    if h_hat.size == 0 or np.all(h_hat <= 0.0):
+        y = np.zeros(R.shape[0])
+    else:
+        A = np.vstack([G_hat.T, h_hat[None, :]])
+        rhs = np.zeros(A.shape[0])
+        rhs[-1] = 1.0
+        u, _ = nnls(A, rhs, maxiter=50 * A.shape[1])
+        residual = A @ u - rhs
+        if abs(residual[-1]) < 1e-14:
+            return None
+        y = -residual[:-1] / residual[-1]
+    return Rinv @ (y + q)
+
+
+def solve_gauss_newton(
+    problem: SwitchingTimeProblem,
+    T0: Vector,
+    tol: float,
+    gtol: float,
+    maxiter: int,
+) -> Outcome:
+    """Constrained Gauss-Newton with backtracking from ``T0``; see the module docstring."""
+    N, b = problem.normals, problem.offsets
+    T = T0.copy()
+    history = [T.copy()]
+    r, J = problem.residual_and_jacobian(T)
+    p = T.size
+    for iteration in range(maxiter):
+        cost = 0.5 * float(r @ r)
+        if np.linalg.norm(r) <= tol:
+            return Outcome(T, r, "converged", "terminal error below tolerance", iteration, history)
+        mu = BASE_DAMPING * max(float(np.max(np.sum(J * J, axis=0))), 1e-12)
+        step = None
+        while step is None and mu < 1e20:
+            E = np.vstack([J, np.sqrt(mu) * np.eye(p)])
+            d = constrained_least_squares(E, np.concatenate([-r, np.zeros(p)]), -N, N @ T - b)
+            if d is None:
+                return Outcome(
+                    T, r, "stalled", "linearised constraints became infeasible", iteration, history
+                )
+            if np.linalg.norm(d) <= gtol * (np.linalg.norm(T) + gtol):
+                return Outcome(
+                    T,
+                    r,
+                    "stationary",
+                    "constrained stationary point: no admissible change of the switch times "
+                    "reduces the terminal error; change the initial signs or add switches",
+                    iteration,
+                    history,
+                )
+            linear = r + J @ d
+            predicted = cost - 0.5 * float(linear @ linear)
+            alpha = 1.0
+            for _ in range(HALVINGS):
+                trial = feasible(problem.template, T + alpha * d, problem.min_final_time)
+                r_trial = problem.residual(trial)
+                if 0.5 * float(r_trial @ r_trial) <= cost - ARMIJO * alpha * predicted:
+                    step = trial
+                    break
+                alpha *= 0.5
+            mu *= 100.0
+        if step is None:
+            return Outcome(
+                T, r, "stalled", "no step reduces the terminal error", iteration, history
+            )
+        T = step
+        history.append(T.copy())
+        r, J = problem.residual_and_jacobian(T)
+    return Outcome(
+        T, r, "iteration_limit", f"no convergence in {maxiter} iterations", maxiter, history
+    )

@@ -1,0 +1,104 @@
+"""solve_switching_times on the thesis's examples (Ch. II, III, V)."""
+
+import numpy as np
+import pytest
+
+from lagbang import InvalidInputError, Schedule, solve_switching_times, thesis
+from tests.resimulate import resimulate
+
+T_21 = np.array([1 + np.sqrt(1.5), 1 + 2 * np.sqrt(1.5)])  # analytic optimum, Ex. 2.1
+
+
+@pytest.mark.parametrize("method", ["gauss-newton", "seed"])
+def test_ex_2_1_converges_to_the_analytic_switch(method):
+    ex = thesis.example("2.1b")
+    result = solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, method=method)
+    assert result.success, result.message
+    np.testing.assert_allclose(result.schedule.to_vector(), T_21, atol=1e-5)
+    np.testing.assert_allclose(result.history[0], ex.guess.to_vector())
+    # DFP from the thesis's guess: the thesis needed 12 iterations.
+    if method == "seed":
+        assert 4 <= result.iterations <= 36
+
+
+def test_steepest_descent_from_near_the_solution():
+    ex = thesis.example("2.1a")
+    guess = Schedule([-1], [[2.5]], 4.0)
+    result = solve_switching_times(ex.system(), ex.x0, ex.target, guess, method="steepest")
+    assert result.success, result.message
+    np.testing.assert_allclose(result.schedule.to_vector(), T_21, atol=1e-5)
+
+
+@pytest.mark.slow
+def test_ex_5_2_seed_reaches_the_thesis_final_time():
+    ex = thesis.example("5.2")
+    system = ex.system()
+    seed = solve_switching_times(system, ex.x0, ex.target, ex.guess, method="seed")
+    assert seed.success, seed.message
+    assert seed.schedule.final_time == pytest.approx(1.9644, abs=1e-4)
+    assert 6 <= seed.iterations <= 57  # thesis: 19
+    np.testing.assert_allclose(resimulate(system, ex.x0, seed.schedule), ex.target, atol=1e-7)
+    default = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    assert default.success
+    assert 3 * default.iterations <= ex.thesis_iterations  # 19 in the thesis
+    np.testing.assert_allclose(resimulate(system, ex.x0, default.schedule), ex.target, atol=1e-7)
+
+
+@pytest.mark.parametrize("key", ["3.1-1", "3.1-2", "5.1a-3", "5.1b-3", "5.3a", "5.4a-2"])
+def test_default_method_reaches_the_target_from_the_thesis_guess(key):
+    ex = thesis.example(key)
+    system = ex.system()
+    result = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    assert result.success, result.message
+    assert np.linalg.norm(result.terminal_error) <= 1e-9
+    np.testing.assert_allclose(resimulate(system, ex.x0, result.schedule), ex.target, atol=1e-7)
+    for T in result.history:  # every iterate is admissible (eq. 3.3)
+        assert np.all(ex.guess.constraint_matrix() @ T <= 1e-12)
+
+
+def test_ex_5_4a_second_guess_reproduces_the_thesis():
+    ex = thesis.example("5.4a-2")
+    result = solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess)
+    np.testing.assert_allclose(result.schedule.to_vector(), ex.thesis_T, atol=6e-4)
+
+
+def test_ex_5_4b_thesis_structure_cannot_reach_the_goal():
+    """The thesis's printed 5.4b schedule misses the goal by 2.4 rad/s; its structure
+    has a constrained stationary point, which is reported, not passed off as a plan."""
+    ex = thesis.example("5.4b")
+    system = ex.system()
+    printed = ex.guess.with_vector(ex.thesis_T)
+    assert np.linalg.norm(resimulate(system, ex.x0, printed) - ex.target) > 1.0
+    result = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    assert not result.success
+    assert result.status in ("stationary", "stalled")
+    assert "switches" in result.message or "reduces" in result.message
+
+
+def test_too_few_switches_is_a_clear_failure():
+    ex = thesis.example("2.1b")
+    result = solve_switching_times(ex.system(), ex.x0, ex.target, Schedule([-1], [[]], 2.0))
+    assert not result.success
+    assert result.status == "stationary"
+    assert "add switches" in result.message
+
+
+def test_iteration_limit_is_reported():
+    ex = thesis.example("2.1b")
+    result = solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, maxiter=2)
+    assert (result.success, result.status) == (False, "iteration_limit")
+
+
+def test_bad_input():
+    ex = thesis.example("2.1b")
+    system = ex.system()
+    with pytest.raises(InvalidInputError, match="choose one of"):
+        solve_switching_times(system, ex.x0, ex.target, ex.guess, method="newton")
+    with pytest.raises(InvalidInputError, match="lagbang.Schedule"):
+        solve_switching_times(system, ex.x0, ex.target, [1.0, 2.0])
+    with pytest.raises(InvalidInputError, match="target: expected 2 values"):
+        solve_switching_times(system, ex.x0, [0, 0, 0], ex.guess)
+    with pytest.raises(InvalidInputError, match="tol: must be a positive"):
+        solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=-1.0)
+    with pytest.raises(InvalidInputError, match="x0"):
+        solve_switching_times(system, [np.nan, 0], ex.target, ex.guess)

@@ -1,0 +1,120 @@
+"""Simulation: terminal Jacobian vs finite differences, step-size convergence, eq. (2.16)."""
+
+import numpy as np
+import pytest
+
+from lagbang import InvalidInputError, Schedule, sample_states, simulate, thesis
+
+# Interior schedules (no switch at 0 or t_f, none coincident) so that central
+# differences stay admissible.
+CASES = {
+    "double integrator": (thesis.double_integrator, [1.0, 1.0], Schedule([-1], [[2.0]], 3.2)),
+    "harmonic oscillator": (
+        thesis.harmonic_oscillator,
+        [4.0, 4.0],
+        Schedule([-1], [[0.8, 3.9, 7.1]], 9.0),
+    ),
+    "r-theta": (
+        thesis.r_theta,
+        [1.0, 0.0, 0.0, 0.0],
+        Schedule([1, 1], [[0.3, 0.87, 1.1], [0.33, 0.98]], 1.96),
+    ),
+    "satellite": (
+        thesis.satellite,
+        [0.1, 0.1, 0.1, 0, 0, 0],
+        Schedule([1, -1, 1], [[3.1, 6.8], [3.5], [0.2, 3.6, 7.0]], 7.2),
+    ),
+    "double pendulum": (
+        thesis.double_pendulum,
+        [0.0, 0.0, 0.0, 0.0],
+        Schedule([-1, 1], [[0.054], [0.319, 0.453]], 0.46),
+    ),
+}
+
+
+def central_difference(system, x0, schedule, h=1e-6):
+    T = schedule.to_vector()
+    columns = []
+    for k in range(T.size):
+        step = np.zeros(T.size)
+        step[k] = h
+        plus = simulate(system, x0, schedule.with_vector(T + step)).terminal_state
+        minus = simulate(system, x0, schedule.with_vector(T - step)).terminal_state
+        columns.append((plus - minus) / (2 * h))
+    return np.column_stack(columns)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_terminal_jacobian_matches_central_differences(name):
+    factory, x0, schedule = CASES[name]
+    system = factory()
+    jacobian = simulate(system, x0, schedule, sensitivities=True).jacobian
+    fd = central_difference(system, x0, schedule)
+    scale = np.abs(fd).max()
+    np.testing.assert_allclose(jacobian, fd, rtol=1e-6, atol=1e-6 * scale)
+
+
+@pytest.mark.parametrize("name", ["r-theta", "satellite", "double pendulum"])
+def test_terminal_state_is_converged_in_step_size(name):
+    """Tightening the integrator tolerance 100x moves X(t_f) by less than 1e-9."""
+    factory, x0, schedule = CASES[name]
+    system = factory()
+    default = simulate(system, x0, schedule).terminal_state
+    tighter = simulate(system, x0, schedule, rtol=1e-14, atol=1e-15).terminal_state
+    np.testing.assert_allclose(default, tighter, rtol=0, atol=1e-9)
+
+
+def test_final_time_column_is_the_state_velocity_not_eq_2_16():
+    """The thesis prints dX/dt_f = -F U (eq. 2.16); finite differences say G + F U."""
+    factory, x0, schedule = CASES["r-theta"]
+    system = factory()
+    result = simulate(system, x0, schedule, sensitivities=True)
+    xf = result.terminal_state
+    u = system.control(schedule.signs(schedule.final_time))
+    fd = central_difference(system, x0, schedule)[:, -1]
+    np.testing.assert_allclose(result.jacobian[:, -1], system.dynamics(xf, u), atol=1e-12)
+    np.testing.assert_allclose(result.jacobian[:, -1], fd, rtol=1e-6, atol=1e-7)
+    printed = -system.input_matrix(xf) @ u
+    assert np.linalg.norm(printed - fd) > 0.1
+
+
+def test_coincident_switches_cancel():
+    system = thesis.double_integrator()
+    with_pair = Schedule([-1], [[0.7, 0.7, 2.0]], 3.0)
+    without = Schedule([-1], [[2.0]], 3.0)
+    np.testing.assert_allclose(
+        simulate(system, [1, 1], with_pair).terminal_state,
+        simulate(system, [1, 1], without).terminal_state,
+        atol=1e-14,
+    )
+    jac = simulate(system, [1, 1], with_pair, sensitivities=True).jacobian
+    np.testing.assert_allclose(jac[:, 0], -jac[:, 1], atol=1e-14)
+
+
+def test_samples_agree_with_terminal_state_and_switch_nodes():
+    factory, x0, schedule = CASES["r-theta"]
+    system = factory()
+    result = simulate(system, x0, schedule)
+    nodes = result.arcs.nodes
+    states = sample_states(system, x0, schedule, nodes[::-1])[::-1]
+    np.testing.assert_allclose(states, result.node_states, atol=1e-10)
+
+
+def test_double_integrator_closed_form():
+    system = thesis.double_integrator()
+    ts = 1 + np.sqrt(1.5)
+    result = simulate(system, [1, 1], Schedule([-1], [[ts]], 2 * ts - 1))
+    np.testing.assert_allclose(result.terminal_state, [0, 0], atol=1e-14)
+
+
+def test_bad_input():
+    system = thesis.double_integrator()
+    schedule = Schedule([-1], [[1.0]], 2.0)
+    with pytest.raises(InvalidInputError, match="expected 2 values"):
+        simulate(system, [1, 1, 1], schedule)
+    with pytest.raises(InvalidInputError, match="NaN"):
+        simulate(system, [np.nan, 1], schedule)
+    with pytest.raises(InvalidInputError, match="1 controls but the system has 2"):
+        simulate(thesis.r_theta(), [1, 0, 0, 0], schedule)
+    with pytest.raises(InvalidInputError, match="lie in"):
+        sample_states(system, [1, 1], schedule, [0.5, 3.0])

@@ -1,0 +1,103 @@
+"""Systems: validation, Jacobian fallback, exact linear propagation."""
+
+import numpy as np
+import pytest
+
+from lagbang import ControlAffineSystem, InvalidInputError, LinearSystem, thesis
+
+
+def double_integrator_callables():
+    return (lambda x: np.array([x[1], 0.0]), lambda x: np.array([[0.0], [1.0]]))
+
+
+def test_state_dimension_is_inferred():
+    drift, F = double_integrator_callables()
+    system = ControlAffineSystem(drift, F, [-1], [1])
+    assert (system.n_states, system.n_controls) == (2, 1)
+    assert system.state_names == ["x1", "x2"]
+
+
+@pytest.mark.parametrize(
+    ("lower", "upper", "fix"),
+    [
+        ([1.0], [1.0], "lower must be < upper"),
+        ([2.0], [1.0], "lower must be < upper"),
+        ([np.nan], [1.0], "NaN"),
+        ([-1.0, -1.0], [1.0], "expected 2 values"),
+        ([[-1.0]], [[1.0]], "1-D vector"),
+    ],
+)
+def test_bad_bounds(lower, upper, fix):
+    drift, F = double_integrator_callables()
+    with pytest.raises(InvalidInputError, match=fix):
+        ControlAffineSystem(drift, F, lower, upper)
+
+
+def test_linear_system_validates_shapes():
+    with pytest.raises(InvalidInputError, match="square"):
+        LinearSystem(np.zeros((2, 3)), np.zeros((2, 1)), [-1], [1])
+    with pytest.raises(InvalidInputError, match="shape 2x"):
+        LinearSystem(np.zeros((2, 2)), np.zeros((3, 1)), [-1], [1])
+    with pytest.raises(InvalidInputError, match="NaN"):
+        LinearSystem([[0, np.nan], [0, 0]], [[0], [1]], [-1], [1])
+
+
+@pytest.mark.parametrize("factory", [thesis.r_theta, thesis.satellite, thesis.double_pendulum])
+def test_hand_coded_jacobians_match_the_numerical_fallback(factory):
+    """Analytic Jacobians of the thesis systems vs Richardson central differences."""
+    system = factory()
+    fallback = ControlAffineSystem(
+        system.drift,
+        system.input_matrix,
+        system.lower,
+        system.upper,
+        state_dimension=system.n_states,
+    )
+    rng = np.random.default_rng(1)
+    for _ in range(3):
+        x = rng.uniform(-1.0, 1.0, system.n_states)
+        x[0] = abs(x[0]) + 0.5  # r > 0 for the r-theta arm
+        u = rng.uniform(system.lower, system.upper)
+        np.testing.assert_allclose(
+            system.state_jacobian(x, u), fallback.state_jacobian(x, u), rtol=1e-8, atol=1e-9
+        )
+
+
+def test_numerical_fallback_is_accurate_against_analytic_derivative():
+    system = ControlAffineSystem(
+        lambda x: np.array([np.sin(x[0]) * x[1], np.exp(x[0])]),
+        lambda x: np.array([[x[1] ** 2], [1.0]]),
+        [-1],
+        [1],
+    )
+    x, u = np.array([0.3, -0.7]), np.array([0.4])
+    expected = np.array([[np.cos(0.3) * -0.7, np.sin(0.3) + 2 * -0.7 * 0.4], [np.exp(0.3), 0.0]])
+    np.testing.assert_allclose(system.state_jacobian(x, u), expected, rtol=1e-9, atol=1e-10)
+
+
+def test_linear_propagation_is_exact():
+    """expm propagation of the harmonic oscillator vs its closed form (rotation about (u, 0))."""
+    system = thesis.harmonic_oscillator()
+    x0, u, t = np.array([3.0, 0.5]), np.array([1.0]), 2.3
+    x, phi = system.propagate(x0, u, t, transition=True)
+    c, s = np.cos(t), np.sin(t)
+    rotation = np.array([[c, s], [-s, c]])
+    np.testing.assert_allclose(x, rotation @ (x0 - [1.0, 0.0]) + [1.0, 0.0], atol=1e-13)
+    np.testing.assert_allclose(phi, rotation, atol=1e-14)
+
+
+def test_generic_integrator_agrees_with_exact_linear_flow():
+    linear = thesis.harmonic_oscillator()
+    generic = ControlAffineSystem(
+        linear.drift,
+        linear.input_matrix,
+        linear.lower,
+        linear.upper,
+        lambda x: linear.A,
+        lambda x: np.zeros((2, 1, 2)),
+    )
+    x0, u = np.array([3.0, 0.5]), np.array([-1.0])
+    exact, phi_exact = linear.propagate(x0, u, 5.0, transition=True)
+    numeric, phi_numeric = generic.propagate(x0, u, 5.0, transition=True)
+    np.testing.assert_allclose(numeric, exact, atol=1e-11)
+    np.testing.assert_allclose(phi_numeric, phi_exact, atol=1e-11)
