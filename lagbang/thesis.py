@@ -9,7 +9,8 @@ result. State orders follow the thesis: ``x = [x1, x2, ...]``.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 from numpy.typing import NDArray
@@ -55,11 +56,22 @@ class ThesisExample:
     thesis_iterations: int | None
     method: str = "seed"
     note: str = ""
-    tags: tuple[str, ...] = field(default=())
+    controls_from_thesis: tuple[int, ...] | None = None
 
     def system(self) -> ControlAffineSystem:
         """A fresh system instance."""
         return self.system_factory()
+
+    def to_thesis_order(self, schedule: Schedule) -> Schedule:
+        """``schedule`` with its controls in the thesis's order (URDF rows reorder them)."""
+        if self.controls_from_thesis is None:
+            return schedule
+        order = np.argsort(self.controls_from_thesis)
+        return Schedule(
+            schedule.initial[order],
+            [schedule.switch_times[j] for j in order],
+            schedule.final_time,
+        )
 
 
 # -- systems --------------------------------------------------------------
@@ -466,9 +478,61 @@ EXAMPLES: tuple[ThesisExample, ...] = (
 )
 
 
+#: Our URDFs of the thesis's robots (``robots/`` at the root of the source tree).
+ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
+
+
+def _urdf_robot(name: str, gravity: float | None = None) -> ControlAffineSystem:
+    from .robot import Robot  # Pinocchio is only needed for these rows
+
+    return Robot.from_urdf(ROBOTS_DIR / f"{name}.urdf", gravity=gravity)
+
+
+def _urdf_rows() -> tuple[ThesisExample, ...]:
+    """Ex. 5.2 and 5.4 again, through ``robots/*.urdf`` and Pinocchio.
+
+    Robot states are ``[q, v]`` in joint order: r-theta's ``[theta, r, thetadot,
+    rdot]`` is eq. (5.4)'s ``[x3, x1, x4, x2]`` and its controls are ``[u2, u1]``;
+    the pendulum's ``[q1, q2, q1dot, q2dot]`` is eq. (5.6)'s ``[x1, x3, x2, x4]``.
+    """
+    base = {e.key: e for e in EXAMPLES}
+    rows = []
+    for ex, states, controls, factory in (
+        (base["5.2"], [2, 0, 3, 1], (1, 0), lambda: _urdf_robot("r_theta")),
+        (base["5.4a-1"], [0, 2, 1, 3], (0, 1), lambda: _urdf_robot("double_pendulum")),
+        (base["5.4a-2"], [0, 2, 1, 3], (0, 1), lambda: _urdf_robot("double_pendulum")),
+        (base["5.4b"], [0, 2, 1, 3], (0, 1), lambda: _urdf_robot("double_pendulum", 0.0)),
+    ):
+        guess = Schedule(
+            ex.guess.initial[list(controls)],
+            [ex.guess.switch_times[j] for j in controls],
+            ex.guess.final_time,
+        )
+        rows.append(
+            ThesisExample(
+                ex.key + "-urdf",
+                ex.title.split(",")[0] + ", URDF + Pinocchio",
+                factory,
+                ex.x0[states],
+                ex.target[states],
+                guess,
+                ex.thesis_T,
+                ex.thesis_iterations,
+                ex.method,
+                ex.note,
+                controls,
+            )
+        )
+    return tuple(rows)
+
+
+URDF_EXAMPLES: tuple[ThesisExample, ...] = _urdf_rows()
+
+
 def example(key: str) -> ThesisExample:
     """The example with this ``key``; raises ``KeyError`` listing the valid keys."""
-    for item in EXAMPLES:
+    for item in EXAMPLES + URDF_EXAMPLES:
         if item.key == key:
             return item
-    raise KeyError(f"unknown example {key!r}; valid keys: {[e.key for e in EXAMPLES]}")
+    valid = [e.key for e in EXAMPLES + URDF_EXAMPLES]
+    raise KeyError(f"unknown example {key!r}; valid keys: {valid}")
