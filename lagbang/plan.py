@@ -1,0 +1,456 @@
+r"""Point-to-point motion plans: a time-optimal bang-bang schedule checked against joint limits.
+
+:func:`plan` turns a robot and two joint configurations (optionally with
+velocities) into the states :math:`X_0 = [q_0; \dot q_0]` and
+:math:`X_d = [q_d; \dot q_d]` of eq. (4.2), solves the minimum-time problem
+with :func:`lagbang.minimum_time`, and wraps the result in a :class:`Plan`
+that answers questions in joint terms: switch times and initial torques per
+joint, the state and torque at any time, and every joint position and velocity
+limit of the URDF checked along the whole trajectory.
+
+Limit violations are not exceptions: :attr:`Plan.status` becomes
+``"limit_violation"`` and a :class:`UserWarning` names the joint, the time, the
+value and the bound. ``strict_limits=True`` raises
+:class:`~lagbang.exceptions.LimitViolationError` instead.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import warnings
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._validation import as_vector
+from .exceptions import InvalidInputError, LimitViolationError
+from .robot import _PRISMATIC, Robot
+from .schedule import Schedule
+from .simulate import sample_states
+
+logger = logging.getLogger(__name__)
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+#: Samples along the trajectory at which :func:`check_limits` evaluates the limits
+#: (every switch instant is sampled too).
+DEFAULT_LIMIT_SAMPLES = 2001
+#: Amount [rad, m or rad/s, m/s] by which a limit may be exceeded before it counts.
+DEFAULT_LIMIT_TOL = 1e-9
+
+#: Limit kinds of :class:`LimitViolation`.
+LIMIT_KINDS = ("position_lower", "position_upper", "velocity")
+
+
+def joint_units(robot: Robot) -> list[str]:
+    """Unit of each joint coordinate, in joint order: ``"m"`` (prismatic) or ``"rad"``."""
+    kinds = [joint.shortname() for joint in robot.model.joints[1:]]
+    return ["m" if kind in _PRISMATIC else "rad" for kind in kinds]
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """One stretch of trajectory on which a joint exceeds a URDF limit.
+
+    Attributes
+    ----------
+    joint : str
+        Joint name.
+    kind : str
+        ``"position_lower"``, ``"position_upper"`` or ``"velocity"`` (``|v|`` above
+        the velocity limit).
+    time : float
+        Time [s] of the worst sample of the stretch.
+    value : float
+        Position [rad or m] or velocity [rad/s or m/s] there.
+    bound : float
+        The limit exceeded (for ``"velocity"``: the speed limit, ``> 0``).
+    start, end : float
+        First and last violating sample times [s] of the stretch.
+    """
+
+    joint: str
+    kind: str
+    time: float
+    value: float
+    bound: float
+    start: float
+    end: float
+
+    def describe(self, unit: str = "") -> str:
+        """One line naming the joint, the time, the value and the bound, in ``unit``."""
+        if self.kind == "velocity":
+            rate = f" {unit}/s" if unit else ""
+            shown = f"speed {abs(self.value):.6g}{rate} > limit {self.bound:.6g}{rate}"
+        else:
+            side = "<" if self.kind == "position_lower" else ">"
+            length = f" {unit}" if unit else ""
+            shown = f"position {self.value:.6g}{length} {side} limit {self.bound:.6g}{length}"
+        return (
+            f"joint {self.joint!r} {shown} at t = {self.time:.6g} s "
+            f"(from {self.start:.6g} to {self.end:.6g} s)"
+        )
+
+
+def check_limits(
+    robot: Robot, times: Vector, states: Matrix, tol: float = DEFAULT_LIMIT_TOL
+) -> list[LimitViolation]:
+    """Every stretch of samples on which a joint position or velocity leaves its limits.
+
+    Parameters
+    ----------
+    robot
+        Gives :attr:`~Robot.position_lower`, :attr:`~Robot.position_upper` and
+        :attr:`~Robot.velocity_limit` (±inf where the URDF has none).
+    times : ndarray, shape (N,)
+        Sample times [s], ascending.
+    states : ndarray, shape (N, 2 nv)
+        States ``[q, v]`` at ``times``.
+    tol
+        A sample violates a limit when it exceeds it by more than ``tol``.
+
+    Returns
+    -------
+    list of LimitViolation
+        Sorted by start time, then joint order.
+    """
+    n = robot.n_joints
+    q, v = states[:, :n], states[:, n:]
+    checks = (
+        ("position_lower", robot.position_lower - q, q, robot.position_lower),
+        ("position_upper", q - robot.position_upper, q, robot.position_upper),
+        ("velocity", np.abs(v) - robot.velocity_limit, v, robot.velocity_limit),
+    )
+    found: list[tuple[float, int, LimitViolation]] = []
+    for kind, excess, values, bounds in checks:
+        for i in range(n):
+            for run in _runs(excess[:, i] > tol):
+                worst = run[int(np.argmax(excess[run, i]))]
+                record = LimitViolation(
+                    joint=robot.joint_names[i],
+                    kind=kind,
+                    time=float(times[worst]),
+                    value=float(values[worst, i]),
+                    bound=float(bounds[i]),
+                    start=float(times[run[0]]),
+                    end=float(times[run[-1]]),
+                )
+                found.append((record.start, i, record))
+    found.sort(key=lambda item: (item[0], item[1]))
+    return [record for _, _, record in found]
+
+
+def _runs(mask: NDArray[np.bool_]) -> list[NDArray[np.intp]]:
+    """Index arrays of the maximal runs of True in ``mask``."""
+    index = np.flatnonzero(mask)
+    if index.size == 0:
+        return []
+    return np.split(index, np.flatnonzero(np.diff(index) > 1) + 1)
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A time-optimal point-to-point motion of a robot, with its checks.
+
+    Build it with :func:`plan`; :meth:`from_json` reads one back.
+
+    Attributes
+    ----------
+    robot : Robot
+    start, goal : ndarray, shape (2 nv,)
+        Initial and desired final states ``[q, v]`` [rad or m, rad/s or m/s].
+    schedule : Schedule
+        The bang-bang schedule, controls in :attr:`Robot.actuated_joint_names` order.
+    certificate : object
+        The Pontryagin certificate of the solution (``ok``, ``worst_violation``,
+        ``message``, ...): a :class:`lagbang.certificate.Certificate` when planned, a
+        :class:`CertificateSummary` when read from JSON.
+    terminal_error : ndarray, shape (2 nv,)
+        :math:`X(t_f) - X_d`.
+    solver_status, solver_message : str
+        What :func:`lagbang.minimum_time` reported.
+    solver_success : bool
+        Whether the solver reached the goal.
+    iterations : int
+        Solver iterations.
+    wall_time : float
+        Solve time [s].
+    limit_violations : list of LimitViolation
+        Every stretch on which a joint leaves its URDF position or velocity limits.
+    """
+
+    robot: Robot
+    start: Vector
+    goal: Vector
+    schedule: Schedule
+    certificate: Any
+    terminal_error: Vector
+    solver_status: str
+    solver_message: str
+    solver_success: bool
+    iterations: int
+    wall_time: float
+    limit_violations: list[LimitViolation]
+
+    # -- summary -------------------------------------------------------------
+    @property
+    def final_time(self) -> float:
+        """Duration of the motion :math:`t_f` [s]."""
+        return self.schedule.final_time
+
+    @property
+    def success(self) -> bool:
+        """True when the goal is reached and no joint limit is violated."""
+        return self.solver_success and not self.limit_violations
+
+    @property
+    def status(self) -> str:
+        """``"limit_violation"`` if a limit is violated, else the solver's status."""
+        return "limit_violation" if self.limit_violations else self.solver_status
+
+    @property
+    def message(self) -> str:
+        """The solver's message, followed by each limit violation and what to change."""
+        if not self.limit_violations:
+            return self.solver_message
+        return f"{self.solver_message}; {limit_message(self)}"
+
+    @property
+    def switch_times(self) -> dict[str, Vector]:
+        """Switch times [s] of each actuated joint, sorted ascending."""
+        names = self.robot.actuated_joint_names
+        return {name: t.copy() for name, t in zip(names, self.schedule.switch_times)}
+
+    @property
+    def initial_torque(self) -> dict[str, float]:
+        """Torque [N·m, or N for prismatic joints] of each actuated joint at t = 0."""
+        values = self.schedule.controls(0.0, self.robot.lower, self.robot.upper)
+        return {name: float(u) for name, u in zip(self.robot.actuated_joint_names, values)}
+
+    # -- trajectory ----------------------------------------------------------
+    def torque(self, t: ArrayLike) -> Vector:
+        """Joint torques at times ``t`` [s] in ``[0, t_f]``, right-continuous at switches.
+
+        Returns
+        -------
+        ndarray, shape (len(t), nv) (or (nv,) for scalar ``t``)
+            [N·m or N], in joint order; zero on unactuated joints.
+        """
+        times = np.asarray(t, dtype=float)
+        controls = np.atleast_2d(self.schedule.controls(times, self.robot.lower, self.robot.upper))
+        names = self.robot.joint_names
+        columns = [names.index(name) for name in self.robot.actuated_joint_names]
+        out = np.zeros((controls.shape[0], self.robot.n_joints))
+        out[:, columns] = controls
+        return out[0] if times.ndim == 0 else out
+
+    def state(self, t: ArrayLike) -> Vector:
+        """States ``[q, v]`` at times ``t`` [s] in ``[0, t_f]``.
+
+        Returns
+        -------
+        ndarray, shape (len(t), 2 nv) (or (2 nv,) for scalar ``t``)
+        """
+        times = np.asarray(t, dtype=float)
+        states = sample_states(self.robot, self.start, self.schedule, np.atleast_1d(times))
+        return states[0] if times.ndim == 0 else states
+
+    def sample(self, dt: float) -> tuple[Vector, Matrix, Matrix, Matrix]:
+        """The trajectory every ``dt`` [s] from 0, plus :math:`t_f` itself.
+
+        Returns
+        -------
+        times : ndarray, shape (N,)
+            ``0, dt, 2 dt, ...`` below :math:`t_f`, then :math:`t_f` [s].
+        q, v : ndarray, shape (N, nv)
+            Positions [rad or m] and velocities [rad/s or m/s].
+        torques : ndarray, shape (N, nv)
+            As :meth:`torque`.
+        """
+        times = sample_times(self.final_time, dt)
+        states = self.state(times)
+        n = self.robot.n_joints
+        return times, states[:, :n], states[:, n:], self.torque(times)
+
+    # -- files ---------------------------------------------------------------
+    def to_json(self, path: str | os.PathLike[str]) -> None:
+        """Write the plan as JSON (format :data:`lagbang.export.FORMAT`), atomically."""
+        from .export import write_json
+
+        write_json(self, path)
+
+    @classmethod
+    def from_json(cls, path: str | os.PathLike[str], robot: Robot | None = None) -> Plan:
+        """Read a plan written by :meth:`to_json`.
+
+        The robot is rebuilt from the URDF (or example-robot-data name), gravity,
+        actuated joints and torque limits stored in the file, unless ``robot`` is given.
+        """
+        from .export import read_json
+
+        return read_json(path, robot)
+
+    def to_csv(self, path: str | os.PathLike[str], dt: float) -> None:
+        """Write ``t, q_*, v_*, tau_*`` every ``dt`` [s] (:meth:`sample`) as CSV, atomically."""
+        from .export import write_csv
+
+        write_csv(self, path, dt)
+
+    def to_joint_trajectory(self, dt: float, frame_id: str = "") -> dict[str, Any]:
+        """A ``trajectory_msgs/JointTrajectory`` as a dict, one point every ``dt`` [s]."""
+        from .export import joint_trajectory
+
+        return joint_trajectory(self, dt, frame_id)
+
+
+@dataclass(frozen=True)
+class CertificateSummary:
+    """The verdict of a Pontryagin certificate, as kept in a plan file.
+
+    Attributes
+    ----------
+    ok : bool
+        Whether the necessary conditions hold within tolerance.
+    worst_violation : float
+        Largest violation of the conditions.
+    message : str
+        The certificate's explanation.
+    """
+
+    ok: bool
+    worst_violation: float
+    message: str
+
+
+def sample_times(final_time: float, dt: float) -> Vector:
+    """``0, dt, 2 dt, ...`` below ``final_time`` [s], then ``final_time``; shape (N,)."""
+    if not (np.isfinite(dt) and dt > 0.0):
+        raise InvalidInputError("dt", f"must be a positive time step in [s], got {dt!r}")
+    count = int(np.ceil(final_time / dt))
+    times = dt * np.arange(count)
+    times = times[times < final_time]
+    return np.append(times, final_time)
+
+
+def limit_message(plan: Plan) -> str:
+    """Every limit violation of ``plan`` on one line, with what to change."""
+    units = dict(zip(plan.robot.joint_names, joint_units(plan.robot)))
+    listing = "; ".join(item.describe(units[item.joint]) for item in plan.limit_violations)
+    return (
+        f"the trajectory violates {len(plan.limit_violations)} joint limit(s): {listing}. "
+        "Move the start/goal away from the limits, lower the torque limits "
+        "(torque_limits=...), or raise the URDF limits"
+    )
+
+
+def _joint_state(
+    robot: Robot, position: ArrayLike, velocity: ArrayLike | None, name: str
+) -> Vector:
+    """``[q, v]`` for one end of the motion, each checked against the URDF limits."""
+    n = robot.n_joints
+    q = as_vector(position, name, n)
+    v = np.zeros(n) if velocity is None else as_vector(velocity, f"{name}_velocity", n)
+    units = joint_units(robot)
+    for i, joint in enumerate(robot.joint_names):
+        lo, hi = robot.position_lower[i], robot.position_upper[i]
+        if not lo <= q[i] <= hi:
+            raise InvalidInputError(
+                name,
+                f"joint {joint!r} = {q[i]:.6g} {units[i]} is outside its URDF position "
+                f"limits [{lo:.6g}, {hi:.6g}] {units[i]}; choose a {name} inside them",
+            )
+        if abs(v[i]) > robot.velocity_limit[i]:
+            raise InvalidInputError(
+                f"{name}_velocity",
+                f"joint {joint!r} speed {abs(v[i]):.6g} {units[i]}/s exceeds its URDF "
+                f"velocity limit {robot.velocity_limit[i]:.6g} {units[i]}/s; choose a slower "
+                f"{name}_velocity",
+            )
+    return np.concatenate((q, v))
+
+
+def plan(
+    robot: Robot,
+    start: ArrayLike,
+    goal: ArrayLike,
+    start_velocity: ArrayLike | None = None,
+    goal_velocity: ArrayLike | None = None,
+    *,
+    strict_limits: bool = False,
+    limit_samples: int = DEFAULT_LIMIT_SAMPLES,
+    limit_tol: float = DEFAULT_LIMIT_TOL,
+    **solver_options: Any,
+) -> Plan:
+    """Plan the time-optimal bang-bang motion of ``robot`` from ``start`` to ``goal``.
+
+    Parameters
+    ----------
+    robot
+        The robot; its torque bounds are the bang-bang levels.
+    start, goal : array_like, shape (nv,)
+        Joint positions [rad or m] in :attr:`Robot.joint_names` order, inside the
+        URDF position limits.
+    start_velocity, goal_velocity : array_like, shape (nv,), optional
+        Joint velocities [rad/s or m/s]; default rest.
+    strict_limits
+        Raise :class:`~lagbang.exceptions.LimitViolationError` instead of warning
+        when the trajectory leaves a joint position or velocity limit.
+    limit_samples
+        Number of evenly spaced samples (plus every switch instant) at which the
+        limits are checked.
+    limit_tol
+        Excess over a limit [rad, m, rad/s or m/s] tolerated as round-off.
+    **solver_options
+        Passed to :func:`lagbang.minimum_time` (``guess``, tolerances, ...).
+
+    Returns
+    -------
+    Plan
+        Check :attr:`Plan.success`: a failed solve or a violated limit is a result.
+
+    Raises
+    ------
+    InvalidInputError
+        Wrong shapes, NaN, or a start/goal outside the joint limits (the message
+        names the joint).
+    LimitViolationError
+        With ``strict_limits=True``, if the trajectory violates a limit.
+    """
+    if int(limit_samples) < 2:
+        raise InvalidInputError("limit_samples", f"must be at least 2, got {limit_samples!r}")
+    x0 = _joint_state(robot, start, start_velocity, "start")
+    target = _joint_state(robot, goal, goal_velocity, "goal")
+    from .minimum_time import minimum_time  # imports the optimiser only when planning
+
+    result = minimum_time(robot, x0, target, **solver_options)
+    schedule: Schedule = result.schedule
+    times = np.union1d(
+        np.linspace(0.0, schedule.final_time, int(limit_samples)),
+        np.concatenate([[0.0], *schedule.switch_times]),
+    )
+    violations = check_limits(robot, times, sample_states(robot, x0, schedule, times), limit_tol)
+    made = Plan(
+        robot=robot,
+        start=x0,
+        goal=target,
+        schedule=schedule,
+        certificate=result.certificate,
+        terminal_error=np.asarray(result.terminal_error, dtype=float),
+        solver_status=str(result.status),
+        solver_message=str(result.message),
+        solver_success=bool(result.success),
+        iterations=int(result.iterations),
+        wall_time=float(result.wall_time),
+        limit_violations=violations,
+    )
+    logger.info("planned %s: t_f = %.6g s, status %s", robot.name, made.final_time, made.status)
+    if violations:
+        text = limit_message(made)
+        if strict_limits:
+            raise LimitViolationError(text)
+        warnings.warn(text, UserWarning, stacklevel=2)
+    return made
