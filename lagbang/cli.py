@@ -1,0 +1,356 @@
+"""The ``lagbang`` command: plan a time-optimal motion, play a plan, list the thesis examples.
+
+::
+
+    lagbang plan ROBOT --start Q... --goal Q... [--start-velocity V...] [--goal-velocity V...]
+                 [--gravity G] [--torque-limit L...] [--json F] [--csv F] [--dt DT]
+                 [--html F] [--plot F.png] [--strict-limits]
+    lagbang play PLAN.json [--speed S] [--once]
+    lagbang examples
+
+``ROBOT`` is a URDF file or an example-robot-data name (:data:`lagbang.robot.EXAMPLE_ROBOTS`).
+Joint values are given one per joint in the robot's joint order, in radians or
+metres, or in degrees with a ``deg`` suffix: ``--goal -60deg 120deg``.
+
+Exit status: 0 on success; 1 when the plan fails (solver did not reach the
+goal, a joint limit is violated) or on an error; 2 on bad command-line usage.
+Errors are one line on stderr, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import re
+import sys
+import threading
+import time
+import warnings
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import NoReturn, TextIO
+
+import numpy as np
+import pinocchio as pin
+
+from .exceptions import LagbangError, RobotModelError
+from .plan import Plan, joint_units, limit_message
+from .plan import plan as make_plan
+from .robot import EXAMPLE_ROBOTS, Robot
+
+#: A joint value: a number, optionally with a ``deg`` or ``rad`` suffix.
+_VALUE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)?\s*$")
+#: Tokens that argparse would take for options but that are meant as (negative) values.
+_NEGATIVE = re.compile(r"^-\.?\d")
+#: Frames of the progress indicator.
+_SPINNER = "|/-\\"
+
+
+class _UsageError(Exception):
+    """Bad command-line usage, reported in one line with exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+
+def joint_value(text: str) -> float:
+    """Parse ``"1.5"``, ``"-60deg"``, ``"0.2rad"`` into radians or metres.
+
+    Raises
+    ------
+    argparse.ArgumentTypeError
+        If ``text`` is not a number with an optional ``deg``/``rad`` suffix.
+    """
+    match = _VALUE.match(text)
+    if match is None:
+        raise argparse.ArgumentTypeError(
+            f"{text.strip()!r} is not a joint value; write a number in rad or m "
+            "(e.g. 1.57 or -0.2) or degrees with a deg suffix (e.g. -60deg)"
+        )
+    value = float(match.group(1))
+    return float(np.deg2rad(value)) if match.group(2) == "deg" else value
+
+
+def _protect_values(argv: Sequence[str]) -> list[str]:
+    """Keep negative joint values such as ``-60deg`` from being read as options.
+
+    argparse treats any token starting with ``-`` that is not a plain number as
+    an option; a leading space makes it a value, and :func:`joint_value` strips it.
+    """
+    return [f" {arg}" if _NEGATIVE.match(arg) else arg for arg in argv]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of the ``lagbang`` command."""
+    parser = _Parser(
+        prog="lagbang",
+        description="Time-optimal bang-bang joint torques for URDF manipulators.",
+        allow_abbrev=False,
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    planner = commands.add_parser(
+        "plan",
+        help="plan a time-optimal motion between two joint configurations",
+        description="Plan a time-optimal bang-bang motion from --start to --goal (at rest "
+        "unless velocities are given). Joint values: one per joint in the robot's joint "
+        "order, in rad or m, or in degrees with a deg suffix (-60deg).",
+        allow_abbrev=False,
+    )
+    planner.add_argument(
+        "robot",
+        metavar="ROBOT",
+        help=f"URDF file, or an example-robot-data name: {', '.join(sorted(EXAMPLE_ROBOTS))}",
+    )
+    values = {"nargs": "+", "type": joint_value, "metavar": "Q"}
+    planner.add_argument("--start", required=True, help="start positions", **values)
+    planner.add_argument("--goal", required=True, help="goal positions", **values)
+    rates = {"nargs": "+", "type": joint_value, "metavar": "V", "default": None}
+    planner.add_argument("--start-velocity", help="start velocities [rad/s, m/s]", **rates)
+    planner.add_argument("--goal-velocity", help="goal velocities [rad/s, m/s]", **rates)
+    planner.add_argument(
+        "--gravity", type=float, metavar="G", help="gravity magnitude along -z [m/s²]"
+    )
+    planner.add_argument(
+        "--torque-limit",
+        nargs="+",
+        type=float,
+        metavar="L",
+        help="symmetric torque limits [N·m or N]: one for all actuated joints or one each "
+        "(default: the URDF effort limits)",
+    )
+    planner.add_argument("--json", type=Path, metavar="FILE", help="write the plan as JSON")
+    planner.add_argument("--csv", type=Path, metavar="FILE", help="write sampled t, q, v, tau")
+    planner.add_argument(
+        "--dt", type=float, default=0.001, metavar="DT", help="CSV sample step [s] (0.001)"
+    )
+    planner.add_argument(
+        "--html", type=Path, metavar="FILE", help="write an offline meshcat animation"
+    )
+    planner.add_argument(
+        "--plot", type=Path, metavar="FILE", help="write a figure (states, torques, ...)"
+    )
+    planner.add_argument(
+        "--strict-limits",
+        action="store_true",
+        help="fail, writing nothing, if a joint position or velocity limit is violated",
+    )
+    player = commands.add_parser(
+        "play",
+        help="play a plan file in a live meshcat viewer",
+        description="Play a plan written by `lagbang plan --json` in a meshcat viewer in "
+        "your browser, looping until Ctrl-C.",
+        allow_abbrev=False,
+    )
+    player.add_argument("plan", type=Path, metavar="PLAN.json")
+    player.add_argument("--speed", type=float, default=1.0, help="playback rate (1 = real time)")
+    player.add_argument("--once", action="store_true", help="play once instead of looping")
+    commands.add_parser(
+        "examples",
+        help="print the thesis's examples table",
+        description="Print the examples of the thesis: systems, guesses and reported results.",
+        allow_abbrev=False,
+    )
+    return parser
+
+
+def load_robot(
+    spec: str, gravity: float | None = None, torque_limits: Sequence[float] | None = None
+) -> Robot:
+    """The robot named by ``spec``: a URDF path, or an example-robot-data name.
+
+    Raises
+    ------
+    RobotModelError
+        If ``spec`` is neither an existing file nor a known name, or cannot be loaded.
+    """
+    limits = None if torque_limits is None else np.array(torque_limits, dtype=float)
+    if limits is not None and limits.size == 1:
+        limits = limits[0]
+    if spec in EXAMPLE_ROBOTS and not Path(spec).exists():
+        return Robot.from_example_robot_data(spec, gravity=gravity, torque_limits=limits)
+    if not Path(spec).exists():
+        raise RobotModelError(
+            f"robot {spec!r} is neither a URDF file nor an example-robot-data name; give the "
+            f"path of a .urdf file or one of {', '.join(sorted(EXAMPLE_ROBOTS))}"
+        )
+    return Robot.from_urdf(spec, gravity=gravity, torque_limits=limits)
+
+
+@contextlib.contextmanager
+def _progress(label: str, stream: TextIO) -> Iterator[None]:
+    """Show a spinner with the elapsed time on ``stream`` if it is a terminal."""
+    if not stream.isatty():
+        yield
+        return
+    done = threading.Event()
+    start = time.monotonic()
+
+    def spin() -> None:
+        frame = 0
+        while not done.wait(0.1):
+            elapsed = time.monotonic() - start
+            stream.write(f"\r{label} {_SPINNER[frame % len(_SPINNER)]} {elapsed:.1f} s")
+            stream.flush()
+            frame += 1
+        stream.write("\r\033[K")
+        stream.flush()
+
+    thread = threading.Thread(target=spin, daemon=True)
+    thread.start()
+    try:
+        yield
+    finally:
+        done.set()
+        thread.join()
+
+
+def _format_times(times: np.ndarray) -> str:
+    return ", ".join(f"{t:.6g}" for t in times) if times.size else "(none)"
+
+
+def summary(plan: Plan) -> str:
+    """The readable report printed by ``lagbang plan``."""
+    robot = plan.robot
+    units = dict(zip(robot.joint_names, joint_units(robot)))
+    width = max(len(name) for name in robot.joint_names)
+    lines = [
+        f"robot: {robot.name} ({robot.urdf_path})",
+        f"final time: {plan.final_time:.9g} s",
+        f"solver: {plan.solver_status} after {plan.iterations} iterations, "
+        f"{plan.wall_time:.2f} s; terminal error {np.linalg.norm(plan.terminal_error):.3g}",
+        "torques (bang-bang):",
+    ]
+    for name, torque in plan.initial_torque.items():
+        unit = "N" if units[name] == "m" else "N·m"
+        lines.append(
+            f"  {name:<{width}}  starts at {torque:+.6g} {unit}, switches at "
+            f"{_format_times(plan.switch_times[name])} s"
+        )
+    certificate = plan.certificate
+    verdict = "ok" if certificate.ok else "NOT satisfied"
+    lines.append(
+        f"certificate: {verdict} (worst violation {certificate.worst_violation:.3g}): "
+        f"{certificate.message}"
+    )
+    if plan.limit_violations:
+        lines.append(f"limits: VIOLATED: {limit_message(plan)}")
+    else:
+        lines.append("limits: every joint position and velocity stays within its URDF limits")
+    lines.append(f"status: {plan.status}")
+    return "\n".join(lines)
+
+
+def _run_plan(args: argparse.Namespace) -> int:
+    robot = load_robot(args.robot, args.gravity, args.torque_limit)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # limit violations: in the summary
+        with _progress("solving", sys.stderr):
+            result = make_plan(
+                robot,
+                args.start,
+                args.goal,
+                args.start_velocity,
+                args.goal_velocity,
+                strict_limits=args.strict_limits,
+            )
+    print(summary(result))
+    if args.json is not None:
+        result.to_json(args.json)
+        print(f"wrote {args.json}")
+    if args.csv is not None:
+        result.to_csv(args.csv, args.dt)
+        print(f"wrote {args.csv}")
+    if args.plot is not None:
+        from .plots import plot_plan, save_figure
+
+        save_figure(plot_plan(result), args.plot)
+        print(f"wrote {args.plot}")
+    if args.html is not None:
+        _write_html(result, args.html)
+        print(f"wrote {args.html}")
+    if not result.success:
+        reason = f"the plan failed ({result.status}): {result.message}"
+        print(f"lagbang plan: {reason}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _motion(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
+    """Sample times [s] and Pinocchio configurations (N, nq) for playback."""
+    times, q, _, _ = plan.sample(min(1.0 / 60.0, plan.final_time / 100.0))
+    return times, np.array([plan.robot.configuration(row) for row in q])
+
+
+def _visual_model(plan: Plan) -> pin.GeometryModel:
+    """The robot's visual geometry, or an error saying why there is none."""
+    if plan.robot.visual_model is None:
+        raise RobotModelError(
+            f"robot {plan.robot.name!r} has no visual model (its meshes were not found); "
+            "fix the mesh paths in the URDF"
+        )
+    return plan.robot.visual_model
+
+
+def _write_html(plan: Plan, path: Path) -> None:
+    from .playback import write_html
+
+    times, configurations = _motion(plan)
+    write_html(path, plan.robot.model, _visual_model(plan), times, configurations)
+
+
+def _run_play(args: argparse.Namespace) -> int:
+    loaded = Plan.from_json(args.plan)
+    times, configurations = _motion(loaded)
+    from .playback import play  # meshcat: only once there is something to play
+
+    def announce(url: str) -> None:
+        print(f"meshcat viewer: {url}  (Ctrl-C to stop)", flush=True)
+
+    try:
+        play(
+            loaded.robot.model,
+            _visual_model(loaded),
+            times,
+            configurations,
+            loop=not args.once,
+            speed=args.speed,
+            on_ready=announce,
+        )
+    except KeyboardInterrupt:
+        print("stopped")
+    return 0
+
+
+def _run_examples(args: argparse.Namespace) -> int:
+    from .thesis import EXAMPLES
+
+    rows = [("key", "example", "method", "thesis t_f [s]", "thesis iterations")]
+    for item in EXAMPLES:
+        tf = "" if item.thesis_T is None else f"{item.thesis_T[-1]:.6g}"
+        iterations = "" if item.thesis_iterations is None else str(item.thesis_iterations)
+        rows.append((item.key, item.title, item.method, tf, iterations))
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    for row in rows:
+        print("  ".join(cell.ljust(width) for cell, width in zip(row, widths)).rstrip())
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the ``lagbang`` command with ``argv`` (default ``sys.argv[1:]``); return the status."""
+    arguments = list(sys.argv[1:] if argv is None else argv)
+    try:
+        args = build_parser().parse_args(_protect_values(arguments))
+    except _UsageError as exc:
+        print(exc, file=sys.stderr)
+        return 2
+    runner = {"plan": _run_plan, "play": _run_play, "examples": _run_examples}[args.command]
+    try:
+        return runner(args)
+    except (LagbangError, OSError) as exc:
+        print(f"lagbang {args.command}: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print(f"lagbang {args.command}: interrupted", file=sys.stderr)
+        return 130
