@@ -1,0 +1,182 @@
+"""Plans: input validation, joint-level accessors, sampling, and joint-limit checks."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from lagbang import InvalidInputError, LimitViolationError, Robot
+from lagbang.plan import LimitViolation, check_limits, plan, sample_times
+from tests.plans import (
+    PENDULUM_GOAL,
+    PENDULUM_GUESS,
+    PENDULUM_START,
+    R_THETA_GOAL,
+    R_THETA_START,
+    R_THETA_URDF,
+    needs_minimum_time,
+    pendulum_robot,
+    solved_plan,
+    use_engine_solver,
+)
+
+
+@pytest.fixture(scope="module")
+def pendulum_plan():
+    return solved_plan()
+
+
+# -- validation -----------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("start", "goal", "match"),
+    [
+        ([0.0], PENDULUM_GOAL, "start: expected 2 values"),
+        ([0.0, np.nan], PENDULUM_GOAL, "start: contains NaN"),
+        (PENDULUM_START, [[1.0, 2.0]], "goal: expected a 1-D vector"),
+        (PENDULUM_START, [0.0, 4.0], r"goal: joint 'joint2' = 4 rad is outside its URDF"),
+        ([-3.5, 0.0], PENDULUM_GOAL, r"start: joint 'joint1' = -3.5 rad is outside"),
+    ],
+)
+def test_plan_rejects_bad_start_and_goal(start, goal, match):
+    with pytest.raises(InvalidInputError, match=match):
+        plan(pendulum_robot(), start, goal)
+
+
+def test_plan_rejects_goal_outside_prismatic_limit_in_metres():
+    robot = Robot.from_urdf(R_THETA_URDF)
+    with pytest.raises(InvalidInputError, match=r"joint 'r' = 2.5 m .* \[0.2, 2\] m"):
+        plan(robot, R_THETA_START, [0.0, 2.5])
+
+
+def test_plan_rejects_velocity_above_the_limit():
+    with pytest.raises(InvalidInputError, match=r"goal_velocity: joint 'joint1' speed 25"):
+        plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, goal_velocity=[-25.0, 0.0])
+
+
+def test_plan_rejects_too_few_limit_samples():
+    with pytest.raises(InvalidInputError, match="limit_samples"):
+        plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, limit_samples=1)
+
+
+# -- accessors ------------------------------------------------------------------
+def test_switch_times_and_initial_torque_are_per_joint(pendulum_plan):
+    assert list(pendulum_plan.switch_times) == ["joint1", "joint2"]
+    np.testing.assert_allclose(pendulum_plan.switch_times["joint1"], [0.0541], atol=1e-3)
+    np.testing.assert_allclose(pendulum_plan.switch_times["joint2"], [0.319, 0.453], atol=2e-3)
+    assert pendulum_plan.initial_torque == {"joint1": -350.0, "joint2": 100.0}
+    assert pendulum_plan.final_time == pendulum_plan.schedule.final_time
+    assert pendulum_plan.success and pendulum_plan.status == pendulum_plan.solver_status
+
+
+def test_torque_is_vectorised_and_right_continuous(pendulum_plan):
+    t1 = pendulum_plan.switch_times["joint1"][0]
+    t2 = pendulum_plan.switch_times["joint2"]
+    tau = pendulum_plan.torque([0.0, t1, t2[0], t2[1], pendulum_plan.final_time])
+    assert tau.shape == (5, 2)
+    np.testing.assert_array_equal(tau[:, 0], [-350.0, 350.0, 350.0, 350.0, 350.0])
+    np.testing.assert_array_equal(tau[:, 1], [100.0, 100.0, -100.0, 100.0, 100.0])
+    np.testing.assert_array_equal(pendulum_plan.torque(0.0), [-350.0, 100.0])
+
+
+def test_state_reaches_the_goal_and_is_vectorised(pendulum_plan):
+    states = pendulum_plan.state([0.0, pendulum_plan.final_time])
+    assert states.shape == (2, 4)
+    np.testing.assert_allclose(states[0], pendulum_plan.start, atol=0)
+    np.testing.assert_allclose(states[1], pendulum_plan.goal, atol=1e-8)
+    np.testing.assert_allclose(pendulum_plan.state(pendulum_plan.final_time), states[1], atol=0)
+
+
+def test_sample_steps_by_dt_and_ends_at_the_final_time(pendulum_plan):
+    times, q, v, tau = pendulum_plan.sample(0.1)
+    np.testing.assert_allclose(times[:-1], 0.1 * np.arange(5), atol=1e-15)
+    assert times[-1] == pendulum_plan.final_time
+    assert q.shape == v.shape == tau.shape == (6, 2)
+    np.testing.assert_allclose(np.hstack((q, v)), pendulum_plan.state(times), atol=0)
+
+
+def test_sample_times_rejects_a_bad_step():
+    with pytest.raises(InvalidInputError, match="dt: must be a positive"):
+        sample_times(1.0, 0.0)
+
+
+def test_unactuated_joint_gets_zero_torque():
+    robot = Robot.from_urdf(R_THETA_URDF, actuated=["r"])
+    made = solved_plan(pendulum_robot())  # any plan: only the torque mapping is checked
+    object.__setattr__(made, "robot", robot)
+    object.__setattr__(made, "schedule", type(made.schedule)([1], [[0.5]], 1.0))
+    np.testing.assert_array_equal(made.torque([0.0, 0.7]), [[0.0, 1.0], [0.0, -1.0]])
+
+
+# -- limit checks ---------------------------------------------------------------
+def test_check_limits_reports_each_stretch_at_its_worst_sample():
+    robot = pendulum_robot()
+    times = np.linspace(0.0, 1.0, 11)
+    states = np.zeros((11, 4))
+    states[2:4, 3] = [21.0, 22.0]  # joint2 too fast twice, separately
+    states[7, 3] = -30.0
+    states[5, 0] = 3.5  # joint1 above pi
+    found = check_limits(robot, times, states)
+    assert [(v.joint, v.kind) for v in found] == [
+        ("joint2", "velocity"),
+        ("joint1", "position_upper"),
+        ("joint2", "velocity"),
+    ]
+    assert found[0] == LimitViolation(
+        "joint2", "velocity", times[3], 22.0, 20.0, times[2], times[3]
+    )
+    assert found[2].value == -30.0 and found[2].time == times[7]
+    assert found[1].bound == np.pi
+
+
+def test_velocity_violation_warns_with_joint_time_and_value(monkeypatch, tmp_path):
+    use_engine_solver(monkeypatch)
+    robot = pendulum_robot(tmp_path, velocity_limit=3.0)
+    with pytest.warns(UserWarning, match=r"joint 'joint2' speed [0-9.]+ rad/s > limit 3 rad/s"):
+        made = plan(robot, PENDULUM_START, PENDULUM_GOAL, guess=PENDULUM_GUESS)
+    assert made.solver_success and not made.success
+    assert made.status == "limit_violation"
+    assert {(v.joint, v.kind) for v in made.limit_violations} == {
+        ("joint1", "velocity"),
+        ("joint2", "velocity"),
+    }
+    worst = max(made.limit_violations, key=lambda v: abs(v.value))
+    assert worst.joint == "joint2" and worst.bound == 3.0 and abs(worst.value) > 5.0
+    assert 0.0 < worst.start <= worst.time <= worst.end < made.final_time
+    np.testing.assert_allclose(abs(made.state(worst.time)[3]), abs(worst.value), rtol=1e-12)
+    assert "raise the URDF limits" in made.message
+
+
+def test_strict_limits_raise(monkeypatch, tmp_path):
+    use_engine_solver(monkeypatch)
+    robot = pendulum_robot(tmp_path, velocity_limit=3.0)
+    with pytest.raises(LimitViolationError, match=r"joint 'joint2' speed .* at t = "):
+        plan(robot, PENDULUM_START, PENDULUM_GOAL, strict_limits=True, guess=PENDULUM_GUESS)
+
+
+def test_plan_within_limits_does_not_warn(monkeypatch):
+    use_engine_solver(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, guess=PENDULUM_GUESS)
+    assert made.success and made.limit_violations == []
+
+
+# -- end to end -----------------------------------------------------------------
+@needs_minimum_time
+def test_plan_r_theta_with_minimum_time():
+    robot = Robot.from_urdf(R_THETA_URDF)
+    made = plan(robot, R_THETA_START, R_THETA_GOAL)
+    assert made.success, made.message
+    np.testing.assert_allclose(made.final_time, 1.9644, atol=1e-3)  # Ex. 5.2
+    np.testing.assert_allclose(made.state(made.final_time), made.goal, atol=1e-6)
+    assert made.certificate.ok, made.certificate.message
+
+
+@needs_minimum_time
+def test_plan_double_pendulum_with_minimum_time():
+    made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL)
+    assert made.success, made.message
+    assert made.final_time < 0.4601  # Ex. 5.4 (a): 0.45997 s
+    np.testing.assert_allclose(made.state(made.final_time), made.goal, atol=1e-6)
