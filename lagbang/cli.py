@@ -345,6 +345,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _UsageError as exc:
         print(exc, file=sys.stderr)
         return 2
+    except SystemExit as exc:  # --help
+        return int(exc.code or 0)
     runner = {"plan": _run_plan, "play": _run_play, "examples": _run_examples}[args.command]
     try:
         return runner(args)

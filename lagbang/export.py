@@ -26,6 +26,7 @@ destination, then renamed over it, so a failure never leaves a partial file.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import logging
 import os
@@ -153,7 +154,7 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
             "iterations": plan.iterations,
             "wall_time": plan.wall_time,
         },
-        "limit_violations": [vars(item).copy() for item in plan.limit_violations],
+        "limit_violations": [dataclasses.asdict(item) for item in plan.limit_violations],
         "status": plan.status,
         "success": plan.success,
         "message": plan.message,

@@ -226,3 +226,35 @@ def test_play_prints_the_url_and_exits_cleanly_on_ctrl_c(tmp_path):
     assert process.returncode == 0, err
     assert "Traceback" not in err
     assert "stopped" in out
+
+
+class _Terminal:
+    """A stream that claims to be a terminal and records what is written."""
+
+    def __init__(self, tty: bool) -> None:
+        self.tty, self.text = tty, ""
+
+    def isatty(self) -> bool:
+        return self.tty
+
+    def write(self, text: str) -> None:
+        self.text += text
+
+    def flush(self) -> None:
+        pass
+
+
+@pytest.mark.parametrize("tty", [True, False])
+def test_progress_is_shown_only_on_a_terminal(tty):
+    from lagbang.cli import _progress
+
+    stream = _Terminal(tty)
+    with _progress("solving", stream):
+        time.sleep(0.35)
+    assert ("\rsolving" in stream.text) is tty
+    assert stream.text.endswith("\r\033[K") is tty
+
+
+def test_help_returns_zero(capsys):
+    assert main(["plan", "--help"]) == 0
+    assert "--goal Q [Q ...]" in capsys.readouterr().out
