@@ -1,0 +1,174 @@
+"""Tests of lagbang.certificate: the minimum-principle check of a bang-bang schedule."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lagbang import InvalidInputError, Robot, Schedule, simulate, solve_switching_times, thesis
+from lagbang.certificate import Certificate, certify
+from tests.reference_oscillator import flow, optimal_schedule
+
+ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
+THESIS_TO_ROBOT = [0, 2, 1, 3]  # thesis [q1, q1d, q2, q2d] -> robot [q1, q2, q1d, q2d]
+
+# Ex. 2.1: from (1, 1) to the origin, u = -1 then +1.
+T_SWITCH = 1.0 + np.sqrt(1.5)
+T_FINAL = 1.0 + 2.0 * np.sqrt(1.5)
+
+# Ex. 5.1 optima from tests/reference_oscillator.py (switching-curve feedback, eqs. 5.2-5.3).
+OSCILLATOR_OPTIMA = {
+    "a": ([3.0, 0.5], [0.37391427, 3.51550693], 4.99241538),
+    "b": ([4.0, 4.0], [0.82252028, 3.96411293, 7.10570558], 9.01633882),
+}
+
+
+def _double_integrator_optimum() -> Certificate:
+    return certify(
+        thesis.double_integrator(),
+        [1.0, 1.0],
+        Schedule([-1], [[T_SWITCH]], T_FINAL),
+        target=[0, 0],
+    )
+
+
+def test_double_integrator_optimum_is_certified() -> None:
+    cert = _double_integrator_optimum()
+    assert cert.ok, cert.message
+    assert cert.failed_checks == ()
+    assert cert.hamiltonian_deviation < 1e-12
+    assert cert.multiplier_residual < 1e-12
+    (check,) = cert.control_checks
+    assert check.switch_sign_changes.tolist() == [True]
+    np.testing.assert_allclose(check.switch_residuals, 0.0, atol=1e-12)
+    np.testing.assert_allclose(check.zero_crossings, [T_SWITCH], atol=1e-12)
+    assert check.missing_switches.size == 0 and check.singular_intervals == ()
+    before, after = cert.times < T_SWITCH - 1e-9, cert.times > T_SWITCH + 1e-9
+    sigma = cert.switching_functions[:, 0]
+    assert np.all(sigma[before] > 0) and np.all(sigma[after] < 0)  # lower, then upper bound
+
+
+def test_double_integrator_costate_is_analytic() -> None:
+    # lambda1' = 0, lambda2' = -lambda1; sigma = lambda2 is 0 at t_s; H(t_f) = 1 + lambda2(t_f).
+    cert = _double_integrator_optimum()
+    c1 = 1.0 / (T_FINAL - T_SWITCH)
+    expected = np.column_stack([np.full(cert.times.size, c1), c1 * (T_SWITCH - cert.times)])
+    np.testing.assert_allclose(cert.costates, expected, atol=1e-12)
+    np.testing.assert_allclose(cert.multipliers, [c1, -1.0], atol=1e-12)
+
+
+def test_chattering_schedule_is_flagged_where_sigma_has_the_wrong_sign() -> None:
+    ex = thesis.example("3.1-2")
+    system = ex.system()
+    solved = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    assert solved.success, solved.message
+    cert = certify(system, ex.x0, solved.schedule, target=ex.target)
+    assert not cert.ok
+    assert {"multipliers", "sign"} <= set(cert.failed_checks)
+    assert cert.multiplier_residual > 1e-2
+    assert cert.message.startswith("NOT certified")
+    (check,) = cert.control_checks
+    assert check.violation_intervals and cert.worst_violation > 1e-2
+    # Independent costate for the returned nu: lambda1 = nu1, lambda2 = nu2 + nu1 (t_f - t).
+    nu1, nu2 = cert.multipliers
+    tf = cert.schedule.final_time
+    for start, end in check.violation_intervals:
+        assert f"[{start:.6g}, {end:.6g}] s" in cert.message
+        inside = np.linspace(start, end, 7)[1:-1]
+        sigma = nu2 + nu1 * (tf - inside)
+        on_upper = cert.schedule.signs(inside) > 0
+        assert np.all(np.where(on_upper, sigma, -sigma) > 0), (start, end)
+
+
+def test_void_switches_are_removed_before_checking() -> None:
+    schedule = Schedule([1], [[0.0, 1.0, 1.0, T_SWITCH, T_FINAL]], T_FINAL)
+    cert = certify(thesis.double_integrator(), [1.0, 1.0], schedule, target=[0, 0])
+    assert cert.ok, cert.message
+    assert cert.schedule == Schedule([-1], [[T_SWITCH]], T_FINAL)
+    assert "4 void switches removed" in cert.message
+
+
+@pytest.mark.parametrize("case", sorted(OSCILLATOR_OPTIMA))
+def test_oscillator_analytic_optimum_is_certified(case: str) -> None:
+    x0, switches, tf = OSCILLATOR_OPTIMA[case]
+    optimum = optimal_schedule(x0)
+    assert optimum.initial.tolist() == [-1]
+    np.testing.assert_allclose(optimum.switch_times[0], switches, atol=1e-8)
+    np.testing.assert_allclose(optimum.final_time, tf, atol=1e-8)
+    np.testing.assert_allclose(np.diff(optimum.switch_times[0]), np.pi, atol=1e-12)
+    system = thesis.harmonic_oscillator()
+    np.testing.assert_allclose(simulate(system, x0, optimum).terminal_state, 0.0, atol=1e-12)
+    cert = certify(system, x0, optimum, target=[0, 0])
+    assert cert.ok, cert.message
+    assert cert.hamiltonian_deviation < 1e-10
+
+
+def test_oscillator_case_a_first_switch_is_the_circle_intersection() -> None:
+    # Circle about (-1, 0) through (3, 0.5) meets the unit semicircle about (3, 0) at x1 = 2.90625.
+    optimum = optimal_schedule([3.0, 0.5])
+    x = flow([3.0, 0.5], -1.0, optimum.switch_times[0][0])
+    np.testing.assert_allclose(x, [2.90625, -np.sqrt(16.25 - 3.90625**2)], atol=1e-12)
+
+
+@pytest.mark.parametrize("key", ["5.1a-3", "5.1b-1", "5.1b-2", "5.1b-3"])
+def test_oscillator_solver_schedules_are_certified_only_at_the_optimum(key: str) -> None:
+    ex = thesis.example(key)
+    system = ex.system()
+    solved = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    assert solved.success, solved.message
+    cert = certify(system, ex.x0, solved.schedule, target=ex.target)
+    optimum = optimal_schedule(ex.x0)
+    suboptimal = solved.schedule.final_time - optimum.final_time > 1e-6
+    assert cert.ok is not suboptimal, cert.message
+    if suboptimal:  # the zeros of sigma point at the optimal switch times
+        (check,) = cert.control_checks
+        for t in optimum.switch_times[0]:
+            assert np.min(np.abs(check.zero_crossings - t)) < 0.05
+
+
+def test_robot_double_pendulum_certificate_is_consistent() -> None:
+    ex = thesis.example("5.4a-2")
+    robot = Robot.from_urdf(ROBOTS_DIR / "double_pendulum.urdf")
+    x0, target = ex.x0[THESIS_TO_ROBOT], ex.target[THESIS_TO_ROBOT]
+    solved = solve_switching_times(robot, x0, target, ex.guess)
+    assert solved.success, solved.message
+    cert = certify(robot, x0, solved.schedule, target=target)
+    assert cert.switching_functions.shape == (cert.times.size, 2)
+    assert cert.costates.shape == (cert.times.size, 4)
+    assert cert.ok == (cert.failed_checks == ())
+    if cert.multiplier_residual < 1e-6:
+        assert cert.hamiltonian_deviation < 1e-5
+    # The same schedule on the hand-written eq. (5.6) model gives the same multipliers.
+    hand = certify(ex.system(), ex.x0, solved.schedule, target=ex.target, samples=20)
+    np.testing.assert_allclose(hand.multipliers[THESIS_TO_ROBOT], cert.multipliers, rtol=1e-6)
+    assert hand.ok == cert.ok
+
+
+def test_costate_matches_finite_differences_of_the_terminal_state() -> None:
+    # lambda(t) = d(nu^T x(t_f))/dx(t): perturb x at a sample time and re-simulate the rest.
+    ex = thesis.example("5.2")
+    system = ex.system()
+    cert = certify(system, ex.x0, ex.guess, samples=50)
+    schedule = cert.schedule
+    k = int(np.argmin(np.abs(cert.times - 0.4 * schedule.final_time)))
+    t = cert.times[k]
+    rest = Schedule(
+        schedule.signs(t), [s[s > t] - t for s in schedule.switch_times], schedule.final_time - t
+    )
+    h = 1e-5
+    gradient = np.empty(system.n_states)
+    for i in range(system.n_states):
+        step = np.zeros(system.n_states)
+        step[i] = h
+        plus = simulate(system, cert.states[k] + step, rest).terminal_state
+        minus = simulate(system, cert.states[k] - step, rest).terminal_state
+        gradient[i] = cert.multipliers @ (plus - minus) / (2 * h)
+    scale = np.max(np.abs(cert.costates[k]))
+    np.testing.assert_allclose(cert.costates[k], gradient, atol=1e-6 * scale)
+
+
+def test_invalid_tolerance_is_rejected() -> None:
+    with pytest.raises(InvalidInputError, match="sign_tol"):
+        certify(thesis.double_integrator(), [1, 1], Schedule([-1], [[1.0]], 2.0), sign_tol=0.0)
