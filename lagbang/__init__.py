@@ -7,6 +7,7 @@ supplying robot dynamics and their analytic derivatives.
 
 import logging
 
+from .certificate import Certificate, ControlCertificate, certify
 from .exceptions import (
     InvalidInputError,
     InvalidScheduleError,
@@ -14,6 +15,7 @@ from .exceptions import (
     LimitViolationError,
     RobotModelError,
 )
+from .minimum_time import MinimumTimeResult, minimum_time
 from .optimize import SwitchingTimeResult, solve_switching_times
 from .robot import Robot
 from .schedule import Schedule
@@ -23,17 +25,22 @@ from .system import ControlAffineSystem, LinearSystem
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [
+    "Certificate",
     "ControlAffineSystem",
+    "ControlCertificate",
     "InvalidInputError",
     "InvalidScheduleError",
     "LagbangError",
     "LimitViolationError",
     "LinearSystem",
+    "MinimumTimeResult",
     "Robot",
     "RobotModelError",
     "Schedule",
     "Simulation",
     "SwitchingTimeResult",
+    "certify",
+    "minimum_time",
     "sample_states",
     "simulate",
     "solve_switching_times",

@@ -60,6 +60,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._certificate_message import verdict
+from ._threads import single_threaded_blas
 from ._validation import as_vector
 from .costate import sample_trajectory
 from .exceptions import InvalidInputError
@@ -139,6 +140,7 @@ class Certificate:
     hamiltonian: Vector = field(repr=False)
 
 
+@single_threaded_blas
 def certify(
     system: ControlAffineSystem,
     x0: ArrayLike,
@@ -227,7 +229,7 @@ def certify(
             "singular_duration", f"must be a duration >= 0 s, got {singular_duration!r}"
         )
     x0v = as_vector(x0, "x0", system.n_states)
-    reduced, removed = _without_void_switches(schedule, void_tol)
+    reduced, removed = schedule.without_void_switches(void_tol)
     duration = 0.01 * reduced.final_time if singular_duration is None else singular_duration
     sim = simulate(system, x0v, reduced, sensitivities=True, rtol=rtol, atol=atol)
     assert sim.jacobian is not None  # sensitivities=True always returns it
@@ -297,29 +299,6 @@ def certify(
         switching_functions=sigma,
         hamiltonian=hamiltonian,
     )
-
-
-def _without_void_switches(schedule: Schedule, tol: float) -> tuple[Schedule, int]:
-    """Drop switches at 0 (flipping the initial sign), at t_f, and cancelling pairs."""
-    initial = schedule.initial.copy()
-    tf = schedule.final_time
-    kept: list[list[float]] = []
-    removed = 0
-    for j, times in enumerate(schedule.switch_times):
-        out: list[float] = []
-        for t in times:
-            if t <= tol:
-                initial[j] = -initial[j]
-                removed += 1
-            elif t >= tf - tol:
-                removed += 1
-            elif out and t - out[-1] <= tol:
-                out.pop()
-                removed += 2
-            else:
-                out.append(float(t))
-        kept.append(out)
-    return Schedule(initial, kept, tf), removed
 
 
 def _terminal_multipliers(jacobian: Matrix) -> tuple[Vector, Vector, int]:

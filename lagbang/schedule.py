@@ -172,6 +172,33 @@ class Schedule:
         unique = {tuple(row): row for row in rows}  # several switch-free controls: one -t_f row
         return np.array(list(unique.values()))
 
+    def without_void_switches(self, tol: float) -> tuple[Schedule, int]:
+        """This schedule without switches that change nothing, and how many were removed.
+
+        A switch within ``tol`` [s] of 0 is removed by flipping the initial sign
+        (what Ex. 3.1 shows a switch at 0 means); one within ``tol`` of
+        :math:`t_f` is removed; two switches of one control closer than ``tol``
+        cancel and are both removed.
+        """
+        initial = self.initial.copy()
+        kept: list[list[float]] = []
+        removed = 0
+        for j, times in enumerate(self.switch_times):
+            out: list[float] = []
+            for t in times:
+                if t <= tol:
+                    initial[j] = -initial[j]
+                    removed += 1
+                elif t >= self.final_time - tol:
+                    removed += 1
+                elif out and t - out[-1] <= tol:
+                    out.pop()
+                    removed += 2
+                else:
+                    out.append(float(t))
+            kept.append(out)
+        return Schedule(initial, kept, self.final_time), removed
+
     # -- sampling ----------------------------------------------------------
     def signs(self, t: ArrayLike) -> NDArray[np.int64]:
         """Bang-bang signs at times ``t`` [s]; right-continuous at switches.

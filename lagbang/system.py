@@ -10,6 +10,8 @@ uses four methods of a system: :meth:`ControlAffineSystem.dynamics`,
 
 from __future__ import annotations
 
+import functools
+import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -253,7 +255,9 @@ class ControlAffineSystem:
             y0 = np.asarray(x, dtype=float)
         solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=10**6)
         solver.set_initial_value(y0, 0.0)
-        y = solver.integrate(duration)
+        with warnings.catch_warnings():  # failure is raised below, with the state
+            warnings.simplefilter("ignore", UserWarning)
+            y = solver.integrate(duration)
         if not solver.successful() or not np.all(np.isfinite(y)):
             raise FloatingPointError(
                 f"integration failed over an interval of {duration:.6g} s from x={x}: "
@@ -322,13 +326,23 @@ class LinearSystem(ControlAffineSystem):
         rtol: float = DEFAULT_RTOL,
         atol: float = DEFAULT_ATOL,
     ) -> tuple[Vector, Matrix | None]:
-        """Exact propagation: ``expm([[A, B u], [0, 0]] * duration)``."""
+        r"""Exact propagation: :math:`x(t) = \Phi x_0 + \Gamma u` from
+        ``expm([[A, B], [0, 0]] * duration) = [[Phi, Gamma], [0, I]]``.
+
+        The matrix exponential is cached per duration (dense sampling uses
+        many equal sub-intervals).
+        """
         n = self.n_states
         if duration <= 0.0:
             return x.copy(), (np.eye(n) if transition else None)
-        augmented = np.zeros((n + 1, n + 1))
+        phi, gamma = self._flow(float(duration))
+        return phi @ x + gamma @ u, (phi.copy() if transition else None)
+
+    @functools.lru_cache(maxsize=512)  # noqa: B019 - bounded, per instance key
+    def _flow(self, duration: float) -> tuple[Matrix, Matrix]:
+        n, m = self.B.shape
+        augmented = np.zeros((n + m, n + m))
         augmented[:n, :n] = self.A
-        augmented[:n, n] = self.B @ u
+        augmented[:n, n:] = self.B
         flow = expm(augmented * duration)
-        phi = flow[:n, :n]
-        return phi @ x + flow[:n, n], (phi if transition else None)
+        return flow[:n, :n], flow[:n, n:]

@@ -36,6 +36,8 @@ Matrix = NDArray[np.float64]
 BASE_DAMPING = 1e-10
 #: Armijo sufficient-decrease factor.
 ARMIJO = 1e-4
+#: Longest change of any switch time in one step, relative to t_f.
+MAX_STEP = 1.0
 #: Step halvings tried before the damping is raised.
 HALVINGS = 12
 
@@ -100,6 +102,9 @@ def solve_gauss_newton(
                     iteration,
                     history,
                 )
+            longest = float(np.max(np.abs(d)))
+            if longest > MAX_STEP * T[-1]:  # a near-singular J: stay where it is valid
+                d = d * (MAX_STEP * T[-1] / longest)
             linear = r + J @ d
             predicted = cost - 0.5 * float(linear @ linear)
             alpha = 1.0

@@ -59,7 +59,10 @@ class SwitchingTimeProblem:
     def residual(self, T: Vector) -> Vector:
         """Weighted terminal error, shape (n,)."""
         self.simulations += 1
-        sim = simulate(self.system, self.x0, self.schedule(T), False, self.rtol, self.atol)
+        try:
+            sim = simulate(self.system, self.x0, self.schedule(T), False, self.rtol, self.atol)
+        except FloatingPointError:  # a trial step into diverging dynamics: reject it
+            return np.full(self.target.size, np.inf)
         return self.weights * (sim.terminal_state - self.target)
 
     def residual_and_jacobian(self, T: Vector) -> tuple[Vector, Matrix]:

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._threads import single_threaded_blas
 from .._validation import as_vector
 from ..exceptions import InvalidInputError
 from ..schedule import Schedule
@@ -67,6 +68,7 @@ class SwitchingTimeResult:
     method: str
 
 
+@single_threaded_blas
 def solve_switching_times(
     system: ControlAffineSystem,
     x0: ArrayLike,

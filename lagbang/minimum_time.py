@@ -1,0 +1,459 @@
+r"""True minimum time: structure search, fixed-structure time minimisation, certificate.
+
+The thesis drives the terminal error to zero for a *given* switching
+structure; :func:`minimum_time` also minimises :math:`t_f` and finds the
+structure (initial signs and number of switches per control) itself:
+
+1. **Start.** From the user's guess, or from a generated one: each control
+   starts at the bound that the sensitivity of the terminal error to a control
+   pulse at :math:`t = 0` favours, with :math:`\lceil (n-1)/m \rceil` evenly
+   spaced switches (an extremal generically has :math:`n - 1` switches in
+   all), over a horizon taken from a short geometric sweep.
+2. **Reach the target** with :func:`lagbang.solve_switching_times` (default
+   constrained Gauss-Newton).
+3. **Minimise** :math:`t_f` subject to :math:`X(t_f) = X_d` and the ordering
+   constraints of eq. (3.3), by SciPy's SLSQP on the switching-time vector,
+   with the exact terminal Jacobian as the constraint Jacobian; then polish
+   the terminal error with Gauss-Newton.
+4. **Simplify**: switches that meet cancel, a switch at 0 flips the initial
+   sign (Ex. 3.1), a switch at :math:`t_f` is dropped; if anything was
+   removed, go back to 3 with the smaller structure.
+5. **Certify** with :func:`lagbang.certify` (Pontryagin). Where a switching
+   function demands the other bound (or crosses zero with no switch), a pair
+   of coincident switches is inserted there -- it leaves the trajectory
+   unchanged, so step 3 starts feasible and can open the pair -- and the
+   loop repeats, until the schedule is certified or ``max_rounds`` is spent.
+
+Growing the structure from the switching functions, rather than a direct
+transcription on a time grid, keeps every intermediate schedule exactly
+bang-bang and feasible, and uses the certificate we need anyway. The result is
+a Pontryagin extremal, a local minimum of :math:`t_f`: not a proof that no
+faster schedule with another structure exists.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+import math
+import time
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import OptimizeResult, minimize
+
+from ._threads import single_threaded_blas
+from ._validation import as_vector
+from .certificate import Certificate, certify
+from .exceptions import InvalidInputError
+from .optimize import solve_switching_times
+from .optimize._problem import SwitchingTimeProblem, feasible
+from .schedule import Schedule
+from .simulate import check_schedule, simulate
+from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+
+logger = logging.getLogger(__name__)
+
+Vector = NDArray[np.float64]
+
+#: Horizons [s] tried, in order, when no guess is given (shortest first: the
+#: thesis notes chatter is rarer when the guess of t_f is below the optimum).
+HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+#: A switching structure after a round: initial signs, switch counts, t_f [s].
+Structure = tuple[tuple[int, ...], tuple[int, ...], float]
+
+#: Gauss-Newton iterations allowed to reach the target from a generated start.
+START_ITERATIONS = 40
+
+
+@dataclass(frozen=True)
+class MinimumTimeResult:
+    """Outcome of :func:`minimum_time`.
+
+    Attributes
+    ----------
+    schedule : Schedule
+        The minimal-structure schedule found.
+    final_time : float
+        :math:`t_f` [s].
+    certificate : Certificate or None
+        Pontryagin check of ``schedule`` (None only if no schedule reached the target).
+    success : bool
+        True only when the target is reached and the certificate is ``ok``.
+    status : str
+        ``"certified"``, ``"not_certified"`` (reaches the target, fails the
+        certificate) or ``"unreachable"`` (no structure tried reaches the target).
+    message : str
+        Reason, with what to change on failure.
+    terminal_error : ndarray, shape (n,)
+        :math:`X(t_f) - X_d`.
+    iterations : int
+        Optimiser iterations over all rounds.
+    rounds : int
+        Structure rounds (solve, simplify, certify).
+    wall_time : float
+        Seconds.
+    structures : list of tuple
+        ``(initial signs, switch counts, t_f)`` after every round.
+    """
+
+    schedule: Schedule
+    final_time: float
+    certificate: Certificate | None
+    success: bool
+    status: str
+    message: str
+    terminal_error: Vector
+    iterations: int
+    rounds: int
+    wall_time: float
+    structures: list[Structure] = field(repr=False)
+
+    @property
+    def structure(self) -> str:
+        """The switching structure, e.g. ``"u1: -+ | u2: +-+"``."""
+        return describe_structure(self.schedule)
+
+
+def describe_structure(schedule: Schedule, names: list[str] | None = None) -> str:
+    """Signs of every arc of every control, e.g. ``"u1: -+ | u2: +-+"``."""
+    parts = []
+    for j, (sign, times) in enumerate(zip(schedule.initial, schedule.switch_times)):
+        signs = "".join("+" if sign * (-1) ** k > 0 else "-" for k in range(times.size + 1))
+        parts.append(f"{names[j] if names else f'u{j + 1}'}: {signs}")
+    return " | ".join(parts)
+
+
+@single_threaded_blas
+def minimum_time(
+    system: ControlAffineSystem,
+    x0: ArrayLike,
+    target: ArrayLike,
+    guess: Schedule | None = None,
+    *,
+    tol: float = 1e-9,
+    merge_tol: float = 1e-6,
+    max_rounds: int = 12,
+    max_switches: int | None = None,
+    max_starts: int = 6,
+    maxiter: int = 200,
+    certificate_options: dict[str, float] | None = None,
+    progress: Callable[[str], None] | None = None,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> MinimumTimeResult:
+    r"""Minimum-time bang-bang schedule from ``x0`` to ``target``, certified.
+
+    Parameters
+    ----------
+    system
+        Any control-affine system (a :class:`lagbang.Robot` included).
+    x0, target : array_like, shape (n,)
+        Initial and final state.
+    guess
+        Optional starting schedule: a starting point, not a cage -- signs and
+        switch counts change as the search requires.
+    tol
+        Terminal-error norm to reach (state units).
+    merge_tol
+        Switches closer than this [s] (to each other, to 0 or to :math:`t_f`)
+        are void and removed.
+    max_rounds
+        Limit on solve-simplify-certify rounds.
+    max_switches
+        Limit on switches per control (default ``2 n``).
+    max_starts
+        Starting schedules that reach the target to try when none gives a
+        certified result (the guess first, then generated ones).
+    maxiter
+        SLSQP iteration limit per round.
+    certificate_options
+        Keyword arguments for :func:`lagbang.certify` (tolerances).
+    progress
+        Called with a one-line status after each round (e.g. to print).
+    rtol, atol
+        Integrator tolerances.
+
+    Returns
+    -------
+    MinimumTimeResult
+        Failure (unreachable target, no certificate) is a result, not an exception.
+    """
+    start = time.perf_counter()
+    x0v = as_vector(x0, "x0", system.n_states)
+    target_v = as_vector(target, "target", system.n_states)
+    if guess is not None:
+        if not isinstance(guess, Schedule):
+            raise InvalidInputError("guess", "must be a lagbang.Schedule or None")
+        check_schedule(system, guess)
+    for name, value in (("tol", tol), ("merge_tol", merge_tol)):
+        if not (np.isfinite(value) and value > 0.0):
+            raise InvalidInputError(name, f"must be a positive number, got {value!r}")
+    limit = 2 * system.n_states if max_switches is None else int(max_switches)
+    options = dict(certificate_options or {})
+    solve_options = {"tol": tol, "rtol": rtol, "atol": atol}
+    notify = progress or (lambda _line: None)
+
+    generated = _generated_guesses(system, x0v, target_v, limit)
+    starts = itertools.chain([guess] if guess is not None else [], generated)
+    iterations, feasible_starts = 0, 0
+    best: tuple[Schedule, Certificate, list[Structure]] | None = None
+    for candidate in starts:
+        reached = solve_switching_times(
+            system, x0v, target_v, candidate, maxiter=START_ITERATIONS, **solve_options
+        )
+        iterations += reached.iterations
+        if not reached.success:
+            continue
+        feasible_starts += 1
+        schedule, certificate, structures, its = _rounds(
+            system,
+            x0v,
+            target_v,
+            reached.schedule,
+            max_rounds,
+            limit,
+            maxiter,
+            merge_tol,
+            solve_options,
+            options,
+            notify,
+        )
+        iterations += its
+        if best is None or _better(schedule, certificate, best[0], best[1]):
+            best = (schedule, certificate, structures)
+        if certificate.ok or feasible_starts >= max_starts:
+            break
+    if best is None:
+        return _result(
+            start,
+            system,
+            x0v,
+            target_v,
+            None,
+            None,
+            "unreachable",
+            "no switching structure tried reaches the target: check that the target is "
+            "reachable with these control bounds, or pass a guess with more switches",
+            iterations,
+            [],
+        )
+    schedule, certificate, structures = best
+    return _result(
+        start,
+        system,
+        x0v,
+        target_v,
+        schedule,
+        certificate,
+        "certified" if certificate.ok else "not_certified",
+        certificate.message,
+        iterations,
+        structures,
+    )
+
+
+def _better(a: Schedule, cert_a: Certificate, b: Schedule, cert_b: Certificate) -> bool:
+    """Certified beats uncertified; then the shorter final time wins."""
+    if cert_a.ok != cert_b.ok:
+        return cert_a.ok
+    return a.final_time < b.final_time
+
+
+def _rounds(
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    schedule: Schedule,
+    max_rounds: int,
+    limit: int,
+    maxiter: int,
+    merge_tol: float,
+    solve_options: dict[str, float],
+    certificate_options: dict[str, float],
+    notify: Callable[[str], None],
+) -> tuple[Schedule, Certificate, list[Structure], int]:
+    """Steps 3-5 from a schedule that reaches the target."""
+    structures: list[Structure] = []
+    iterations = 0
+    for round_index in range(1, max_rounds + 1):
+        schedule, its = _shortest(system, x0, target, schedule, maxiter, merge_tol, solve_options)
+        iterations += its
+        certificate = certify(system, x0, schedule, target=target, **certificate_options)
+        structure = (
+            tuple(int(s) for s in schedule.initial),
+            schedule.switch_counts,
+            schedule.final_time,
+        )
+        if structures and structure[:2] == structures[-1][:2]:
+            if abs(structure[2] - structures[-1][2]) <= merge_tol:
+                break  # the inserted pair closed again: growing here leads nowhere
+        structures.append(structure)
+        notify(
+            f"round {round_index}: t_f = {schedule.final_time:.9g} s, "
+            f"{describe_structure(schedule)}, certificate {'ok' if certificate.ok else 'fails'}"
+        )
+        if certificate.ok:
+            break
+        grown = _grow(schedule, certificate, limit)
+        if grown is None:
+            break
+        schedule = grown
+    return schedule, certificate, structures, iterations
+
+
+def _result(
+    start: float,
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    schedule: Schedule | None,
+    certificate: Certificate | None,
+    status: str,
+    message: str,
+    iterations: int,
+    structures: list[Structure],
+) -> MinimumTimeResult:
+    if schedule is None:
+        schedule = Schedule(
+            np.ones(system.n_controls, dtype=int), [[] for _ in range(system.n_controls)], 1.0
+        )
+    error = simulate(system, x0, schedule).terminal_state - target
+    if status == "certified":
+        message = f"certified minimum time t_f = {schedule.final_time:.9g} s"
+    elif status == "not_certified":
+        message = (
+            f"reaches the target in t_f = {schedule.final_time:.9g} s but is not "
+            f"certified time-optimal: {message}"
+        )
+    return MinimumTimeResult(
+        schedule=schedule,
+        final_time=schedule.final_time,
+        certificate=certificate,
+        success=status == "certified",
+        status=status,
+        message=message,
+        terminal_error=error,
+        iterations=iterations,
+        rounds=len(structures),
+        wall_time=time.perf_counter() - start,
+        structures=structures,
+    )
+
+
+def _generated_guesses(
+    system: ControlAffineSystem, x0: Vector, target: Vector, limit: int
+) -> Iterator[Schedule]:
+    """Schedules to start from (step 1): every horizon of :data:`HORIZONS` with
+    ceil((n-1)/m) switches per control, then one switch more, ..."""
+    first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
+    middle = 0.5 * (system.lower + system.upper)
+    pulses = {}
+    for horizon in HORIZONS:
+        try:
+            x_end, phi = system.propagate(x0, middle, horizon, transition=True)
+        except FloatingPointError:
+            continue
+        assert phi is not None
+        # dC/du_j of a pulse at t = 0: positive -> the lower bound reduces the error.
+        pulses[horizon] = (x_end - target) @ phi @ system.input_matrix(x0)
+    for per_control in range(first, max(first, limit) + 1):
+        for horizon, pulse in pulses.items():
+            favoured = np.where(pulse > 0.0, -1, 1)
+            times = horizon * np.arange(1, per_control + 1) / (per_control + 1)
+            # The favoured signs first, then each with one control flipped: the
+            # pulse test only looks at t = 0 and drift (gravity) can mislead it.
+            for flip in range(-1, system.n_controls):
+                signs = favoured.copy()
+                if flip >= 0:
+                    signs[flip] = -signs[flip]
+                yield Schedule(signs, [times] * system.n_controls, horizon)
+
+
+def _shortest(
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    schedule: Schedule,
+    maxiter: int,
+    merge_tol: float,
+    solve_options: dict[str, float],
+) -> tuple[Schedule, int]:
+    """Steps 3-4: minimise t_f on this structure, simplify, repeat while it shrinks."""
+    iterations = 0
+    while True:
+        problem = SwitchingTimeProblem(
+            system,
+            x0,
+            target,
+            schedule,
+            np.ones(x0.size),
+            rtol=solve_options["rtol"],
+            atol=solve_options["atol"],
+        )
+        solution = _slsqp(problem, schedule.to_vector(), maxiter)
+        iterations += int(solution.nit)
+        T = feasible(schedule, solution.x, problem.min_final_time)
+        candidate = schedule.with_vector(T)
+        polished = solve_switching_times(system, x0, target, candidate, **solve_options)
+        iterations += polished.iterations
+        if polished.success:
+            candidate = polished.schedule
+        else:
+            logger.debug("SLSQP point does not polish (%s); keeping the start", polished.message)
+            candidate = schedule
+        simplified, removed = candidate.without_void_switches(merge_tol)
+        schedule = simplified
+        if removed == 0:
+            return schedule, iterations
+        repaired = solve_switching_times(system, x0, target, schedule, **solve_options)
+        iterations += repaired.iterations
+        schedule = repaired.schedule
+
+
+def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> OptimizeResult:
+    """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP."""
+    cache: dict[bytes, tuple[Vector, NDArray[np.float64]]] = {}
+
+    def evaluate(T: Vector) -> tuple[Vector, NDArray[np.float64]]:
+        key = T.tobytes()
+        if key not in cache:
+            cache.clear()
+            cache[key] = problem.residual_and_jacobian(T)
+        return cache[key]
+
+    unit = np.zeros(T0.size)
+    unit[-1] = 1.0
+    N, b = problem.normals, problem.offsets
+    return minimize(
+        lambda T: T[-1],
+        T0,
+        jac=lambda T: unit,
+        method="SLSQP",
+        constraints=[
+            {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
+            {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
+        ],
+        options={"maxiter": maxiter, "ftol": 1e-12},
+    )
+
+
+def _grow(schedule: Schedule, certificate: Certificate, limit: int) -> Schedule | None:
+    """Step 5: insert a coincident switch pair where the certificate says a control
+    should flip; ``None`` when nothing can be added."""
+    switches = [list(t) for t in schedule.switch_times]
+    grown = False
+    for j, check in enumerate(certificate.control_checks):
+        at = list(check.missing_switches)
+        if check.sign_violation > 0.0 and not at:
+            at = [check.worst_time]
+        for t in at[:1]:
+            if len(switches[j]) + 2 > limit or not 0.0 < t < schedule.final_time:
+                continue
+            switches[j] = sorted(switches[j] + [float(t), float(t)])
+            grown = True
+    if not grown:
+        return None
+    return Schedule(schedule.initial, switches, schedule.final_time)

@@ -1,0 +1,103 @@
+"""minimum_time: true minimum time, structure found automatically, Pontryagin-certified."""
+
+import numpy as np
+import pytest
+
+from lagbang import LinearSystem, Schedule, thesis
+from lagbang.minimum_time import describe_structure, minimum_time
+from tests.reference_oscillator import optimal_schedule
+from tests.resimulate import resimulate
+
+TF_21 = 1 + 2 * np.sqrt(1.5)
+
+
+def check_reaches(result, example, atol=1e-7):
+    system = example.system()
+    final = resimulate(system, example.x0, result.schedule)
+    np.testing.assert_allclose(final, example.target, atol=atol)
+
+
+@pytest.mark.parametrize("start", [None, "3.1-1", "3.1-2"])
+def test_ex_2_1_minimum_time_from_no_guess_and_from_chattering_guesses(start):
+    ex = thesis.example("2.1b")
+    guess = None if start is None else thesis.example(start).guess
+    result = minimum_time(ex.system(), ex.x0, ex.target, guess)
+    assert result.success, result.message
+    assert result.final_time == pytest.approx(TF_21, abs=1e-8)
+    assert result.structure == "u1: -+"
+    assert result.certificate.ok
+    check_reaches(result, ex)
+
+
+@pytest.mark.parametrize(("case", "keys"), [("a", ["5.1a-1", "5.1a-2", "5.1a-3"]),
+                                            ("b", ["5.1b-1", "5.1b-2", "5.1b-3"])])
+def test_ex_5_1_matches_the_analytic_switching_curve(case, keys):
+    """Every thesis guess leads to the optimum of the semicircle feedback (eqs. 5.2-5.3)."""
+    reference = optimal_schedule(thesis.example(keys[0]).x0)
+    for key in keys:
+        ex = thesis.example(key)
+        result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+        assert result.success, (key, result.message)
+        assert result.final_time == pytest.approx(reference.final_time, abs=1e-6)
+        np.testing.assert_allclose(
+            result.schedule.switch_times[0], reference.switch_times[0], atol=1e-6
+        )
+        assert result.schedule.initial[0] == reference.initial[0]
+        # The thesis's own zero-cost schedules are slower than the optimum.
+        assert result.final_time <= ex.thesis_T[-1] + 1e-9
+
+
+def test_ex_5_1b_from_no_guess_finds_three_switches():
+    ex = thesis.example("5.1b-1")
+    result = minimum_time(ex.system(), ex.x0, ex.target)
+    assert result.success, result.message
+    assert result.final_time == pytest.approx(optimal_schedule(ex.x0).final_time, abs=1e-6)
+    assert result.schedule.switch_counts == (3,)
+
+
+@pytest.mark.parametrize(
+    "key", ["5.2", "5.2-urdf", "5.4a-1-urdf", "5.4a-2-urdf", "5.4b-urdf", "5.3a"]
+)
+def test_thesis_robots_certified_no_slower_than_the_thesis(key):
+    ex = thesis.example(key)
+    result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+    assert result.success, result.message
+    assert result.certificate.ok
+    if key.startswith("5.4b"):
+        # The thesis's 5.4b schedule (t_f .368) does not reach the goal: see test_optimize.
+        assert result.final_time == pytest.approx(0.385237, abs=1e-5)
+    else:
+        assert result.final_time <= ex.thesis_T[-1] + 1e-5
+    check_reaches(result, ex)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("key", ["5.3b", "5.4a-2", "5.4b"])
+def test_thesis_equations_certified(key):
+    ex = thesis.example(key)
+    result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+    assert result.success, result.message
+    urdf_or_eq = ex.thesis_T[-1] if key != "5.4b" else 0.385238
+    assert result.final_time <= urdf_or_eq + 1e-5
+    check_reaches(result, ex, atol=1e-6)
+
+
+def test_unreachable_target_is_a_clear_status():
+    """x2 is not controllable: no schedule reaches x2 = 1."""
+    system = LinearSystem(np.zeros((2, 2)), [[1.0], [0.0]], [-1.0], [1.0])
+    result = minimum_time(system, [0.0, 0.0], [1.0, 1.0], max_switches=2)
+    assert not result.success
+    assert result.status == "unreachable"
+    assert "reachable" in result.message
+    assert result.certificate is None
+
+
+def test_progress_reports_each_round():
+    ex = thesis.example("2.1b")
+    lines = []
+    minimum_time(ex.system(), ex.x0, ex.target, ex.guess, progress=lines.append)
+    assert lines and lines[0].startswith("round 1: t_f = 3.44948974")
+
+
+def test_describe_structure():
+    assert describe_structure(Schedule([1, -1], [[0.1], [0.2, 0.3]], 1.0)) == "u1: +- | u2: -+-"
