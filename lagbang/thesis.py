@@ -58,6 +58,11 @@ class ThesisExample:
     note: str = ""
     controls_from_thesis: tuple[int, ...] | None = None
 
+    @property
+    def notes(self) -> str:
+        """Why our numbers differ from the thesis's, where they do."""
+        return " ".join(filter(None, [self.note, NOTES.get(self.key.removesuffix("-urdf"), "")]))
+
     def system(self) -> ControlAffineSystem:
         """A fresh system instance."""
         return self.system_factory()
@@ -296,6 +301,41 @@ def double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
     )
 
 
+#: Why our results differ from the thesis's, per example (checked by the tests).
+NOTES = {
+    "2.1a": "Steepest descent with exact golden-section line search zig-zags down a "
+    "narrow valley from (10, 20) and ends at the degenerate point T = 0 (cost 1), "
+    "where the gradient is orthogonal to the only admissible direction; the thesis "
+    "reports 512 iterations to the optimum, so its line search differed. From nearer "
+    "guesses it converges (tests/test_optimize.py).",
+    "3.1-1": "Chattering: with 4 switches the zero-error set is 3-dimensional and the T "
+    "reached depends on the path; minimum_time removes the extra switches.",
+    "3.1-2": "Chattering, as 3.1-1.",
+    "5.1a-1": "The zero-error set is a manifold: T depends on the path. True optimum "
+    "(semicircle feedback, eqs. 5.2-5.3, tests/reference_oscillator.py): switches "
+    "0.373914, 3.515507, t_f 4.992415. The thesis's 'analytic' T = [.3739 3.5155] "
+    "lists the two switch times and omits t_f.",
+    "5.1a-2": "As 5.1a-1.",
+    "5.1a-3": "As 5.1a-1; the thesis's 4.997713 is not optimal.",
+    "5.1b-1": "True optimum: switches 0.822520, 3.964113, 7.105706, t_f 9.016339; the "
+    "thesis's analytic t_f 8.93 is wrong (its switch times agree).",
+    "5.1b-2": "As 5.1b-1.",
+    "5.1b-3": "As 5.1b-1.",
+    "5.2": "The default method stops at another zero-error point (the set is "
+    "3-dimensional); minimum_time gives the thesis's 1.9644.",
+    "5.3a": "Certified minimum 7.15999 s is below the thesis's 7.2224 s.",
+    "5.3b": "Certified minimum 22.4114 s is below the thesis's 23.2743 s; the seed "
+    "method drifts to a degenerate corner (all switches at t_f) and hits the "
+    "iteration limit.",
+    "5.4a-1": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
+    "5.4a-2": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
+    "5.4b": "The thesis's printed T (3 digits) misses the goal by 2.4 rad/s; from the "
+    "thesis guess both methods stop at a constrained stationary point (error 0.055): "
+    "that structure cannot reach the goal. Certified optimum 0.385237 s with "
+    "u1: -+- | u2: +-.",
+}
+
+
 # -- the runs -------------------------------------------------------------
 def _sched(initial: list[int], T: list[float], S: list[int]) -> Schedule:
     return Schedule.from_vector(initial, T, S)
@@ -303,9 +343,6 @@ def _sched(initial: list[int], T: list[float], S: list[int]) -> Schedule:
 
 _ORIGIN2 = np.zeros(2)
 _PENDULUM_TARGET = np.array([-np.pi / 3, 0.0, 2.0 * np.pi / 3, 0.0])
-_NO_GRAVITY_NOTE = (
-    "thesis reports t_f .368 with T2 = T_f (a switch at t_f is void); values printed to 3 digits"
-)
 
 EXAMPLES: tuple[ThesisExample, ...] = (
     ThesisExample(
@@ -338,7 +375,6 @@ EXAMPLES: tuple[ThesisExample, ...] = (
         _sched([1], [0.3, 0.6, 1.0, 1.5, 2.0], [1, 1, 1, 1, 0]),
         np.array([0.0, 0.84023, 0.86103, 2.26923, 3.49687]),
         9,
-        note="chattering: any T with zero cost is a solution of the thesis problem",
     ),
     ThesisExample(
         "3.1-2",
@@ -349,7 +385,6 @@ EXAMPLES: tuple[ThesisExample, ...] = (
         _sched([1], [1, 2, 3, 4, 5], [1, 1, 1, 1, 0]),
         np.array([0.25533, 2.52073, 2.99064, 3.61124, 4.77202]),
         8,
-        note="chattering: any T with zero cost is a solution of the thesis problem",
     ),
     ThesisExample(
         "5.1a-1",
@@ -360,7 +395,6 @@ EXAMPLES: tuple[ThesisExample, ...] = (
         _sched([1], [0.5, 1, 2, 3, 4, 4], [1, 1, 1, 1, 1, 0]),
         np.array([0.624423, 0.662762, 2.672467, 2.672467, 3.844459, 5.259266]),
         None,
-        note="zero-cost set is a manifold: T depends on the path",
     ),
     ThesisExample(
         "5.1a-2",
@@ -451,7 +485,6 @@ EXAMPLES: tuple[ThesisExample, ...] = (
         _sched([1, 1], [0.1, 0.2, 0.1, 0.2, 0.3], [1, 1, 2, 2, 0]),
         np.array([0.00043, 0.05456, 0.31850, 0.45317, 0.46030]),
         161,
-        note="H moved to the left-hand side of eq. (5.6) (NOTES.md)",
     ),
     ThesisExample(
         "5.4a-2",
@@ -462,7 +495,6 @@ EXAMPLES: tuple[ThesisExample, ...] = (
         _sched([-1, 1], [0.05, 0.32, 0.45, 0.46], [1, 2, 2, 0]),
         np.array([0.054107, 0.318956, 0.452966, 0.459974]),
         None,
-        note="H moved to the left-hand side of eq. (5.6) (NOTES.md)",
     ),
     ThesisExample(
         "5.4b",
@@ -473,7 +505,6 @@ EXAMPLES: tuple[ThesisExample, ...] = (
         _sched([-1, 1], [0.1, 0.15, 0.2, 0.3], [1, 2, 2, 0]),
         np.array([0.126, 0.182, 0.368, 0.368]),
         18,
-        note=_NO_GRAVITY_NOTE,
     ),
 )
 
