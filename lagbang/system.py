@@ -28,9 +28,9 @@ Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
 #: Default relative tolerance of the ODE integrator (DOP853).
-DEFAULT_RTOL = 1e-12
+DEFAULT_RTOL = 1e-10
 #: Default absolute tolerance of the ODE integrator (DOP853).
-DEFAULT_ATOL = 1e-13
+DEFAULT_ATOL = 1e-12
 
 
 def _numerical_jacobian(func: Callable[[Vector], Any], x: Vector) -> Matrix:
@@ -184,7 +184,7 @@ class ControlAffineSystem:
         -------
         ndarray, shape (n, n)
         """
-        return self.drift_jacobian(x) + np.einsum("ijk,j->ik", self.input_jacobian(x), u)
+        return self.drift_jacobian(x) + u @ self.input_jacobian(x)
 
     def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
         """:meth:`dynamics` and :meth:`state_jacobian` together.
