@@ -14,7 +14,7 @@ so they read back bit for bit)::
     controls        per actuated joint: joint, lower, upper, initial (+1/-1),
                     switch_times [s]
     terminal_error  X(t_f) - X_d, (2 nv,)
-    certificate     ok, worst_violation, message
+    certificate     ok, worst_violation, message (null: no schedule reached the goal)
     solver          status, message, success, iterations, wall_time [s]
     limit_violations  per stretch: joint, kind, time, value, bound, start, end
     status, success, message   the plan's verdict (informative; recomputed on read)
@@ -142,7 +142,9 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
             for j, name in enumerate(robot.actuated_joint_names)
         ],
         "terminal_error": _floats(plan.terminal_error),
-        "certificate": {
+        "certificate": None
+        if certificate is None
+        else {
             "ok": bool(certificate.ok),
             "worst_violation": float(certificate.worst_violation),
             "message": str(certificate.message),
@@ -227,13 +229,14 @@ def _plan_from_fields(data: dict[str, Any], robot: Robot | None) -> Plan:
         [c["switch_times"] for c in controls],
         data["final_time"],
     )
+    summary = data["certificate"]
     solver = data["solver"]
     return Plan(
         robot=robot,
         start=np.array(data["start"]["q"] + data["start"]["v"], dtype=float),
         goal=np.array(data["goal"]["q"] + data["goal"]["v"], dtype=float),
         schedule=schedule,
-        certificate=CertificateSummary(**data["certificate"]),
+        certificate=None if summary is None else CertificateSummary(**summary),
         terminal_error=np.array(data["terminal_error"], dtype=float),
         solver_status=solver["status"],
         solver_message=solver["message"],

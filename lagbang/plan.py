@@ -165,10 +165,11 @@ class Plan:
         Initial and desired final states ``[q, v]`` [rad or m, rad/s or m/s].
     schedule : Schedule
         The bang-bang schedule, controls in :attr:`Robot.actuated_joint_names` order.
-    certificate : object
+    certificate : Certificate, CertificateSummary or None
         The Pontryagin certificate of the solution (``ok``, ``worst_violation``,
         ``message``, ...): a :class:`lagbang.certificate.Certificate` when planned, a
-        :class:`CertificateSummary` when read from JSON.
+        :class:`CertificateSummary` when read from JSON; None if no schedule
+        reached the goal.
     terminal_error : ndarray, shape (2 nv,)
         :math:`X(t_f) - X_d`.
     solver_status, solver_message : str

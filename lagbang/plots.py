@@ -270,8 +270,10 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
         )
     axes[-1].set_xlabel("time [s]")
     _mark_switches(axes, schedule.switch_times)
-    verdict = "certified" if certificate.ok else "not certified"
-    figure.suptitle(f"{robot.name}: $t_f$ = {plan.final_time:.6g} s, {plan.status}, {verdict}")
+    verdict = "none" if certificate is None else ("ok" if certificate.ok else "failed")
+    figure.suptitle(
+        f"{robot.name}: $t_f$ = {plan.final_time:.6g} s ({plan.status}; certificate {verdict})"
+    )
     return figure
 
 
