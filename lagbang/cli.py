@@ -6,7 +6,7 @@
                  [--gravity G] [--torque-limit L...] [--json F] [--csv F] [--dt DT]
                  [--html F] [--plot F.png] [--strict-limits]
     lagbang play PLAN.json [--speed S] [--once]
-    lagbang examples
+    lagbang examples [KEY...] [--no-seed]
 
 ``ROBOT`` is a URDF file or an example-robot-data name (:data:`lagbang.robot.EXAMPLE_ROBOTS`).
 Joint values are given one per joint in the robot's joint order, in radians or
@@ -26,14 +26,14 @@ import sys
 import threading
 import time
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import NoReturn, TextIO
 
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import LagbangError, RobotModelError
+from .exceptions import InvalidInputError, LagbangError, RobotModelError
 from .plan import Plan, joint_units, limit_message
 from .plan import plan as make_plan
 from .robot import EXAMPLE_ROBOTS, Robot
@@ -146,11 +146,16 @@ def build_parser() -> argparse.ArgumentParser:
     player.add_argument("plan", type=Path, metavar="PLAN.json")
     player.add_argument("--speed", type=float, default=1.0, help="playback rate (1 = real time)")
     player.add_argument("--once", action="store_true", help="play once instead of looping")
-    commands.add_parser(
+    examples = commands.add_parser(
         "examples",
-        help="print the thesis's examples table",
-        description="Print the examples of the thesis: systems, guesses and reported results.",
+        help="solve the thesis's examples and print the comparison table",
+        description="Solve the examples of the thesis from its guesses and print its results "
+        "next to ours (Markdown).",
         allow_abbrev=False,
+    )
+    examples.add_argument("keys", nargs="*", metavar="KEY", help="only these (e.g. 5.2 5.4a-1)")
+    examples.add_argument(
+        "--no-seed", action="store_true", help="skip the runs with the thesis's own method"
     )
     return parser
 
@@ -179,10 +184,15 @@ def load_robot(
 
 
 @contextlib.contextmanager
-def _progress(label: str, stream: TextIO) -> Iterator[None]:
-    """Show a spinner with the elapsed time on ``stream`` if it is a terminal."""
+def _progress(label: str, stream: TextIO) -> Iterator[Callable[[str], None]]:
+    """Show a spinner, the elapsed time and the latest status line on a terminal ``stream``.
+
+    Yields the function that sets the status line (the solver's ``progress``
+    callback); on anything but a terminal nothing is shown.
+    """
+    latest = [""]
     if not stream.isatty():
-        yield
+        yield latest.append
         return
     done = threading.Event()
     start = time.monotonic()
@@ -191,7 +201,8 @@ def _progress(label: str, stream: TextIO) -> Iterator[None]:
         frame = 0
         while not done.wait(0.1):
             elapsed = time.monotonic() - start
-            stream.write(f"\r{label} {_SPINNER[frame % len(_SPINNER)]} {elapsed:.1f} s")
+            spinner = _SPINNER[frame % len(_SPINNER)]
+            stream.write(f"\r\033[K{label} {spinner} {elapsed:.1f} s  {latest[-1]}")
             stream.flush()
             frame += 1
         stream.write("\r\033[K")
@@ -200,7 +211,7 @@ def _progress(label: str, stream: TextIO) -> Iterator[None]:
     thread = threading.Thread(target=spin, daemon=True)
     thread.start()
     try:
-        yield
+        yield latest.append
     finally:
         done.set()
         thread.join()
@@ -229,11 +240,14 @@ def summary(plan: Plan) -> str:
             f"{_format_times(plan.switch_times[name])} s"
         )
     certificate = plan.certificate
-    verdict = "ok" if certificate.ok else "NOT satisfied"
-    lines.append(
-        f"certificate: {verdict} (worst violation {certificate.worst_violation:.3g}): "
-        f"{certificate.message}"
-    )
+    if certificate is None:
+        lines.append("certificate: none (no schedule reached the goal)")
+    else:
+        verdict = "ok" if certificate.ok else "NOT satisfied"
+        lines.append(
+            f"certificate: {verdict} (worst violation {certificate.worst_violation:.3g}): "
+            f"{certificate.message}"
+        )
     if plan.limit_violations:
         lines.append(f"limits: VIOLATED: {limit_message(plan)}")
     else:
@@ -246,7 +260,7 @@ def _run_plan(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot, args.gravity, args.torque_limit)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # limit violations: in the summary
-        with _progress("solving", sys.stderr):
+        with _progress("solving", sys.stderr) as report:
             result = make_plan(
                 robot,
                 args.start,
@@ -254,6 +268,7 @@ def _run_plan(args: argparse.Namespace) -> int:
                 args.start_velocity,
                 args.goal_velocity,
                 strict_limits=args.strict_limits,
+                progress=report,
             )
     print(summary(result))
     if args.json is not None:
@@ -324,16 +339,16 @@ def _run_play(args: argparse.Namespace) -> int:
 
 
 def _run_examples(args: argparse.Namespace) -> int:
-    from .thesis import EXAMPLES
+    from .report import format_table, run_examples
+    from .thesis import EXAMPLES, URDF_EXAMPLES
 
-    rows = [("key", "example", "method", "thesis t_f [s]", "thesis iterations")]
-    for item in EXAMPLES:
-        tf = "" if item.thesis_T is None else f"{item.thesis_T[-1]:.6g}"
-        iterations = "" if item.thesis_iterations is None else str(item.thesis_iterations)
-        rows.append((item.key, item.title, item.method, tf, iterations))
-    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
-    for row in rows:
-        print("  ".join(cell.ljust(width) for cell, width in zip(row, widths)).rstrip())
+    known = [item.key for item in EXAMPLES + URDF_EXAMPLES]
+    unknown = [key for key in args.keys if key not in known]
+    if unknown:
+        raise InvalidInputError("examples", f"unknown key(s) {unknown}; choose from {known}")
+    with _progress("solving the thesis examples", sys.stderr):
+        rows = run_examples(args.keys or None, seed=not args.no_seed)
+    print(format_table(rows))
     return 0
 
 
