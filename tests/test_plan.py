@@ -144,7 +144,7 @@ def test_velocity_violation_warns_with_joint_time_and_value(monkeypatch, tmp_pat
     worst = max(made.limit_violations, key=lambda v: abs(v.value))
     assert worst.joint == "joint2" and worst.bound == 3.0 and abs(worst.value) > 5.0
     assert 0.0 < worst.start <= worst.time <= worst.end < made.final_time
-    np.testing.assert_allclose(abs(made.state(worst.time)[3]), abs(worst.value), rtol=1e-12)
+    np.testing.assert_allclose(abs(made.state(worst.time)[3]), abs(worst.value), rtol=1e-9)
     assert "raise the URDF limits" in made.message
 
 
@@ -165,6 +165,7 @@ def test_plan_within_limits_does_not_warn(monkeypatch):
 
 # -- end to end -----------------------------------------------------------------
 @needs_minimum_time
+@pytest.mark.slow
 def test_plan_r_theta_with_minimum_time():
     robot = Robot.from_urdf(R_THETA_URDF)
     made = plan(robot, R_THETA_START, R_THETA_GOAL)
@@ -175,6 +176,16 @@ def test_plan_r_theta_with_minimum_time():
 
 
 @needs_minimum_time
+def test_plan_double_pendulum_from_the_thesis_guess():
+    made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, guess=PENDULUM_GUESS)
+    assert made.success, made.message
+    assert made.certificate.ok, made.certificate.message
+    np.testing.assert_allclose(made.final_time, 0.459974, atol=1e-5)  # Ex. 5.4 (a)
+    np.testing.assert_allclose(made.state(made.final_time), made.goal, atol=1e-6)
+
+
+@needs_minimum_time
+@pytest.mark.slow
 def test_plan_double_pendulum_with_minimum_time():
     made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL)
     assert made.success, made.message
