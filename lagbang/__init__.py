@@ -17,6 +17,7 @@ from .exceptions import (
 )
 from .minimum_time import MinimumTimeResult, minimum_time
 from .optimize import SwitchingTimeResult, solve_switching_times
+from .planning import LimitViolation, Plan, plan
 from .robot import Robot
 from .schedule import Schedule
 from .simulate import Simulation, sample_states, simulate
@@ -31,9 +32,11 @@ __all__ = [
     "InvalidInputError",
     "InvalidScheduleError",
     "LagbangError",
+    "LimitViolation",
     "LimitViolationError",
     "LinearSystem",
     "MinimumTimeResult",
+    "Plan",
     "Robot",
     "RobotModelError",
     "Schedule",
@@ -41,6 +44,7 @@ __all__ = [
     "SwitchingTimeResult",
     "certify",
     "minimum_time",
+    "plan",
     "sample_states",
     "simulate",
     "solve_switching_times",

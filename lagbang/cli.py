@@ -34,8 +34,8 @@ import numpy as np
 import pinocchio as pin
 
 from .exceptions import InvalidInputError, LagbangError, RobotModelError
-from .plan import Plan, joint_units, limit_message
-from .plan import plan as make_plan
+from .planning import Plan, joint_units, limit_message
+from .planning import plan as make_plan
 from .robot import EXAMPLE_ROBOTS, Robot
 
 #: A joint value: a number, optionally with a ``deg`` or ``rad`` suffix.
@@ -130,6 +130,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     planner.add_argument(
         "--plot", type=Path, metavar="FILE", help="write a figure (states, torques, ...)"
+    )
+    planner.add_argument(
+        "--max-time",
+        type=float,
+        metavar="S",
+        help="wall-time budget of the solve [s]; the best plan so far is reported",
     )
     planner.add_argument(
         "--strict-limits",
@@ -269,6 +275,7 @@ def _run_plan(args: argparse.Namespace) -> int:
                 args.goal_velocity,
                 strict_limits=args.strict_limits,
                 progress=report,
+                max_time=args.max_time,
             )
     print(summary(result))
     if args.json is not None:

@@ -38,7 +38,7 @@ from typing import IO, Any
 import numpy as np
 
 from .exceptions import InvalidInputError
-from .plan import CertificateSummary, LimitViolation, Plan, joint_units
+from .planning import CertificateSummary, LimitViolation, Plan, joint_units
 from .robot import EXAMPLE_ROBOTS, Robot
 from .schedule import Schedule
 

@@ -64,7 +64,7 @@ HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 #: A switching structure after a round: initial signs, switch counts, t_f [s].
 Structure = tuple[tuple[int, ...], tuple[int, ...], float]
 
-#: Gauss-Newton iterations allowed to reach the target from a generated start.
+#: Gauss-Newton iterations allowed to reach the target from a start (guess or generated).
 START_ITERATIONS = 40
 
 
@@ -138,6 +138,7 @@ def minimum_time(
     max_rounds: int = 12,
     max_switches: int | None = None,
     max_starts: int = 6,
+    max_time: float | None = None,
     maxiter: int = 200,
     certificate_options: dict[str, float] | None = None,
     progress: Callable[[str], None] | None = None,
@@ -167,6 +168,10 @@ def minimum_time(
     max_starts
         Starting schedules that reach the target to try when none gives a
         certified result (the guess first, then generated ones).
+    max_time
+        Wall-time budget [s], checked between stages (a stage in progress is
+        finished): when it is spent the best schedule so far is returned, with
+        a message that says so. Default: no budget.
     maxiter
         SLSQP iteration limit per round.
     certificate_options
@@ -200,7 +205,12 @@ def minimum_time(
     starts = itertools.chain([guess] if guess is not None else [], generated)
     iterations, feasible_starts = 0, 0
     best: tuple[Schedule, Certificate, list[Structure]] | None = None
+    deadline = math.inf if max_time is None else start + float(max_time)
+    out_of_time = False
     for candidate in starts:
+        if time.perf_counter() > deadline:
+            out_of_time = True
+            break
         reached = solve_switching_times(
             system, x0v, target_v, candidate, maxiter=START_ITERATIONS, **solve_options
         )
@@ -220,12 +230,21 @@ def minimum_time(
             solve_options,
             options,
             notify,
+            deadline,
         )
         iterations += its
         if best is None or _better(schedule, certificate, best[0], best[1]):
             best = (schedule, certificate, structures)
         if certificate.ok or feasible_starts >= max_starts:
             break
+        out_of_time = time.perf_counter() > deadline
+        if out_of_time:
+            break
+    budget = (
+        f"; stopped at the time budget max_time={max_time} s: raise it or pass a guess"
+        if out_of_time
+        else ""
+    )
     if best is None:
         return _result(
             start,
@@ -236,7 +255,7 @@ def minimum_time(
             None,
             "unreachable",
             "no switching structure tried reaches the target: check that the target is "
-            "reachable with these control bounds, or pass a guess with more switches",
+            "reachable with these control bounds, or pass a guess with more switches" + budget,
             iterations,
             [],
         )
@@ -274,11 +293,14 @@ def _rounds(
     solve_options: dict[str, float],
     certificate_options: dict[str, float],
     notify: Callable[[str], None],
+    deadline: float,
 ) -> tuple[Schedule, Certificate, list[Structure], int]:
-    """Steps 3-5 from a schedule that reaches the target."""
+    """Steps 3-5 from a schedule that reaches the target (until ``deadline``)."""
     structures: list[Structure] = []
     iterations = 0
     for round_index in range(1, max_rounds + 1):
+        if round_index > 1 and time.perf_counter() > deadline:
+            break
         schedule, its = _shortest(system, x0, target, schedule, maxiter, merge_tol, solve_options)
         iterations += its
         certificate = certify(system, x0, schedule, target=target, **certificate_options)

@@ -6,7 +6,7 @@
   marked (Figs. 2.4, 5.2, 5.4, 5.7, 5.9, 5.10, 5.12, 5.13, 5.16, 5.18);
 * :func:`plot_switching_functions`: a certificate's switching functions with
   the controls they select;
-* :func:`plot_plan`: all three panels of a :class:`~lagbang.plan.Plan` in one
+* :func:`plot_plan`: all three panels of a :class:`~lagbang.Plan` in one
   figure, which :func:`save_figure` writes atomically.
 
 Figures are built with :class:`matplotlib.figure.Figure` directly (no pyplot,
@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .plan import Plan
+    from .planning import Plan
 
 
 def _figure(rows: int, width: float = 7.0, height: float = 2.4) -> tuple[Figure, list[Axes]]:
@@ -237,7 +237,7 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    from .plan import joint_units
+    from .planning import joint_units
 
     robot = plan.robot
     schedule = plan.schedule

@@ -1,9 +1,9 @@
 """Plan factories shared by the plan, export, CLI and plot tests.
 
-``solved_plan`` builds a :class:`lagbang.plan.Plan` from the switching-time
+``solved_plan`` builds a :class:`lagbang.Plan` from the switching-time
 engine alone (a thesis guess, no minimum-time search), so export and plot tests
 do not depend on :func:`lagbang.minimum_time`. ``use_engine_solver`` makes
-:func:`lagbang.plan.plan` use the same engine, for tests of the limit checks.
+:func:`lagbang.plan` use the same engine, for tests of the limit checks.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from lagbang import Robot, Schedule, solve_switching_times
-from lagbang.plan import CertificateSummary, Plan, check_limits
+from lagbang.planning import CertificateSummary, Plan, check_limits
 from lagbang.simulate import sample_states
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
@@ -99,10 +99,10 @@ def solved_plan(robot: Robot | None = None) -> Plan:
 
 
 def use_engine_solver(monkeypatch: pytest.MonkeyPatch, default: Schedule | None = None) -> None:
-    """Make ``lagbang.plan.plan`` solve with the engine from ``guess=`` (or ``default``)."""
+    """Make ``lagbang.plan`` solve with the engine from ``default`` (or the guess it passes)."""
 
     def minimum_time(system, x0, target, guess=None, **options):  # noqa: ANN001, ANN202
-        return solve(system, x0, target, default if guess is None else guess)
+        return solve(system, x0, target, guess if default is None else default)
 
     module = types.ModuleType("lagbang.minimum_time")
     module.minimum_time = minimum_time  # type: ignore[attr-defined]

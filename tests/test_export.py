@@ -13,7 +13,7 @@ from scipy.integrate import solve_ivp
 from lagbang import InvalidInputError, Robot
 from lagbang import export as export_module
 from lagbang.export import FORMAT, csv_header, plan_from_dict
-from lagbang.plan import Plan
+from lagbang.planning import Plan
 from tests.plans import R_THETA_URDF, pendulum_robot, solved_plan
 
 

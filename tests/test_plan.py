@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from lagbang import InvalidInputError, LimitViolationError, Robot
-from lagbang.plan import LimitViolation, check_limits, plan, sample_times
+from lagbang.planning import LimitViolation, check_limits, plan, sample_times
 from tests.plans import (
     PENDULUM_GOAL,
     PENDULUM_GUESS,

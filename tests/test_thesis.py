@@ -3,8 +3,7 @@
 import numpy as np
 import pytest
 
-from lagbang import solve_switching_times
-from lagbang import thesis
+from lagbang import solve_switching_times, thesis
 from tests.resimulate import resimulate
 
 

@@ -337,10 +337,18 @@ def sample_times(final_time: float, dt: float) -> Vector:
     return np.append(times, final_time)
 
 
+#: Violations spelled out in a message; the rest are counted.
+MAX_LISTED = 3
+
+
 def limit_message(plan: Plan) -> str:
     """Every limit violation of ``plan`` on one line, with what to change."""
     units = dict(zip(plan.robot.joint_names, joint_units(plan.robot)))
-    listing = "; ".join(item.describe(units[item.joint]) for item in plan.limit_violations)
+    shown = plan.limit_violations[:MAX_LISTED]
+    listing = "; ".join(item.describe(units[item.joint]) for item in shown)
+    hidden = len(plan.limit_violations) - len(shown)
+    if hidden:
+        listing += f"; and {hidden} more (Plan.limit_violations lists them all)"
     return (
         f"the trajectory violates {len(plan.limit_violations)} joint limit(s): {listing}. "
         "Move the start/goal away from the limits, lower the torque limits "
@@ -372,6 +380,31 @@ def _joint_state(
                 f"{name}_velocity",
             )
     return np.concatenate((q, v))
+
+
+def joint_space_guess(robot: Robot, x0: Vector, target: Vector) -> Schedule:
+    r"""A starting schedule from each joint seen as a double integrator.
+
+    Joint ``j`` alone, with acceleration :math:`a_j = \min(|lower_j|, upper_j)/M_{jj}(q_0)`,
+    moves :math:`\Delta q_j` rest to rest in :math:`2\sqrt{|\Delta q_j|/a_j}`;
+    the guess takes 1.2 times the slowest joint, starts every actuated joint
+    towards its goal and gives it two switches (at half and at 99 % of
+    :math:`t_f`) for :func:`lagbang.minimum_time` to move, merge or drop.
+    It is a starting point: ``minimum_time`` falls back to its own starts
+    when this one does not reach the goal.
+    """
+    import pinocchio as pin
+
+    n = robot.n_joints
+    model = robot.model
+    mass = pin.crba(model, model.createData(), robot.configuration(x0[:n]))
+    joints = [robot.joint_names.index(name) for name in robot.actuated_joint_names]
+    step = (target[:n] - x0[:n])[joints]
+    reach = np.minimum(-robot.lower, robot.upper) / np.diag(mass)[joints]
+    final_time = max(1.2 * float(np.max(2.0 * np.sqrt(np.abs(step) / reach))), 1e-2)
+    signs = np.where(step >= 0.0, 1, -1)
+    switches = [[0.5 * final_time, 0.99 * final_time]] * len(joints)
+    return Schedule(signs, switches, final_time)
 
 
 def plan(
@@ -427,13 +460,17 @@ def plan(
     target = _joint_state(robot, goal, goal_velocity, "goal")
     from .minimum_time import minimum_time  # imports the optimiser only when planning
 
-    result = minimum_time(robot, x0, target, **solver_options)
+    options = {"guess": joint_space_guess(robot, x0, target), **solver_options}
+    result = minimum_time(robot, x0, target, **options)
     schedule: Schedule = result.schedule
     times = np.union1d(
         np.linspace(0.0, schedule.final_time, int(limit_samples)),
         np.concatenate([[0.0], *schedule.switch_times]),
     )
-    violations = check_limits(robot, times, sample_states(robot, x0, schedule, times), limit_tol)
+    violations: list[LimitViolation] = []
+    if result.certificate is not None:  # otherwise there is no trajectory to check
+        states = sample_states(robot, x0, schedule, times)
+        violations = check_limits(robot, times, states, limit_tol)
     made = Plan(
         robot=robot,
         start=x0,
