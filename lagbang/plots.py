@@ -279,7 +279,7 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
 
 def save_figure(figure: Figure, path: str | os.PathLike[str], dpi: int = 120) -> None:
     """Write ``figure`` to ``path`` (format from the suffix, e.g. ``.png``), atomically."""
-    from .export import atomic_write
+    from ._files import atomic_write
 
     suffix = os.fspath(path).rsplit(".", 1)[-1].lower() if "." in os.fspath(path) else ""
     if not suffix:

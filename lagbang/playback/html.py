@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import logging
 import os
-import secrets
 from pathlib import Path
 
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from .._files import atomic_write
 from ..exceptions import InvalidInputError
 from .motion import check_motion
 from .scene import RobotScene
@@ -80,21 +80,7 @@ def write_html(
         scene.display(checked_q[0])
         scene.set_animation(checked_times, checked_q, fps=fps, play=True, loop=loop)
         page = scene.visualizer.static_html()
-    _write_atomically(destination, page.encode("utf-8"))
+    with atomic_write(destination, binary=True) as stream:
+        stream.write(page.encode("utf-8"))
     logger.info("wrote %s (%d bytes)", destination, len(page))
     return destination
-
-
-def _write_atomically(destination: Path, content: bytes) -> None:
-    """Write ``content`` to a new file beside ``destination``, then rename it over."""
-    temporary = destination.with_name(f".{destination.name}.{secrets.token_hex(4)}.tmp")
-    descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
-    try:
-        with os.fdopen(descriptor, "wb") as stream:
-            stream.write(content)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, destination)
-    except BaseException:
-        temporary.unlink(missing_ok=True)
-        raise
