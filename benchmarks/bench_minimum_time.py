@@ -1,0 +1,527 @@
+"""Time to a certified minimum-time schedule, against a direct transcription (issue 4).
+
+Measures, in one run:
+
+1. :func:`lagbang.minimum_time` on every thesis example
+   (``thesis.EXAMPLES + thesis.URDF_EXAMPLES``) from the thesis's guess, and
+   from no guess once per distinct problem: median wall time
+   (:func:`time.perf_counter`) and CPU time (:func:`time.process_time`) of up
+   to :data:`REPEATS` runs, fewer for slow ones (:data:`ROW_BUDGET`); a run
+   that exceeds :data:`TIMEOUT` is stopped and reported as skipped.
+2. Side by side, the same problems as a direct free-final-time transcription
+   (``_casadi_models.py``: CasADi + IPOPT, multiple shooting, N = 200
+   piecewise-constant controls, one RK4 step per interval). From the guess,
+   IPOPT starts from the thesis guess's trajectory (states simulated under the
+   guess schedule, its bang-bang controls, its t_f) -- the information lagbang
+   gets; with no guess, from the straight line between the boundary states,
+   zero controls and the guess's t_f. Times are IPOPT solve times only (the
+   NLP is built once per model, not counted). IPOPT's controls are replayed
+   through lagbang's accurate integrator to report the terminal error they
+   really reach.
+3. A 6-joint UR5 rest-to-rest motion, with gravity, from a double-integrator
+   guess and from no guess.
+4. Scaling: one ``simulate(..., sensitivities=True)`` on 2-, 6- and 7-joint
+   robots (per right-hand-side cost), and on the double pendulum with 1..8
+   switches per control (arcs), plus ``minimum_time`` from those guesses.
+
+Run ``python benchmarks/bench_minimum_time.py`` (needs ``pip install -e ".[bench]"``);
+results go to ``benchmarks/results/minimum_time.json`` and a Markdown table is printed.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import multiprocessing
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+if importlib.util.find_spec("casadi") is None:
+    sys.exit(
+        "bench_minimum_time.py compares lagbang with CasADi + IPOPT, which is not installed: "
+        'install it by `pip install -e ".[bench]"`'
+    )
+
+import casadi
+import numpy as np
+import pinocchio as pin
+from _casadi_models import DirectTranscription, model_for
+
+from lagbang import Robot, Schedule, minimum_time, sample_states, simulate, thesis
+from lagbang.thesis import ThesisExample
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results" / "minimum_time.json"
+ROBOTS_DIR = HERE.parent / "robots"
+
+#: Most runs per measurement, and the wall time [s] after which no more are started.
+REPEATS, ROW_BUDGET = 5, 5.0
+#: A single lagbang run longer than this [s] is stopped and reported as skipped.
+TIMEOUT = 45.0
+#: Limit [s] on the UR5 run from a guess (half of it from no guess, and for Panda).
+UR5_TIMEOUT = 60.0
+#: Shooting intervals of the direct transcription.
+INTERVALS = 200
+#: Slack [s] in "lagbang's t_f <= CasADi's t_f".
+TF_SLACK = 1e-6
+#: Targets of issue 4.
+TARGET_MEDIAN, TARGET_SPEEDUP, TARGET_UR5 = 0.1, 10.0, 1.0
+
+
+# -- timing -----------------------------------------------------------------
+def summary(result: Any) -> dict[str, Any]:
+    """The JSON-ready part of a :class:`lagbang.MinimumTimeResult`."""
+    return {
+        "status": result.status,
+        "certified": bool(result.success),
+        "final_time": float(result.final_time),
+        "structure": result.structure,
+        "iterations": int(result.iterations),
+        "rounds": int(result.rounds),
+        "terminal_error": float(np.linalg.norm(result.terminal_error)),
+        "message": result.message,
+    }
+
+
+def _child(run: Callable[..., Any], queue: Any) -> None:
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = summary(run(progress=lambda line: queue.put(("progress", line))))
+    queue.put(("done", (out, time.perf_counter() - wall, time.process_time() - cpu)))
+
+
+def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, Any]:
+    """Median wall and CPU time [s] of ``run(progress=...)`` (a ``minimum_time`` call).
+
+    The first run happens in a forked process that is stopped after
+    ``timeout`` [s] (its last progress line is kept); if it finishes, more
+    runs follow in this process while fewer than :data:`REPEATS` have run and
+    the next one is expected to end within :data:`ROW_BUDGET`.
+    """
+    context = multiprocessing.get_context("fork")
+    queue = context.Queue()
+    process = context.Process(target=_child, args=(run, queue))
+    process.start()
+    process.join(timeout)
+    alive = process.is_alive()
+    if alive:
+        process.terminate()
+        process.join()
+    progress, done = [], None
+    while not queue.empty():
+        kind, payload = queue.get()
+        if kind == "progress":
+            progress.append(payload)
+        else:
+            done = payload
+    if done is None:
+        why = f"stopped after {timeout:.0f} s" if alive else f"exit code {process.exitcode}"
+        return {"skipped": why, "timeout_s": timeout, "progress": progress}
+    out, wall, cpu = done
+    walls, cpus = [wall], [cpu]
+    while len(walls) < REPEATS and sum(walls) + statistics.median(walls) <= ROW_BUDGET:
+        start_wall, start_cpu = time.perf_counter(), time.process_time()
+        run()
+        walls.append(time.perf_counter() - start_wall)
+        cpus.append(time.process_time() - start_cpu)
+    return {
+        **out,
+        "runs": len(walls),
+        "median_wall_s": statistics.median(walls),
+        "median_cpu_s": statistics.median(cpus),
+        "wall_s": walls,
+        "progress": progress,
+    }
+
+
+def median_time(func: Callable[[], object], repeats: int = REPEATS) -> tuple[float, float]:
+    """Median wall and CPU time [s] of ``func()`` over ``repeats`` runs."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        wall, cpu = time.perf_counter(), time.process_time()
+        func()
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.process_time() - cpu)
+    return statistics.median(walls), statistics.median(cpus)
+
+
+# -- the direct transcription --------------------------------------------------
+def replay_error(system: Any, x0: np.ndarray, target: np.ndarray, result: Any) -> float:
+    """Terminal error norm of IPOPT's piecewise-constant controls, integrated accurately."""
+    x, h = np.array(x0, dtype=float), result.final_time / INTERVALS
+    try:
+        for u in result.controls:
+            x, _ = system.propagate(x, u, h)
+    except FloatingPointError:
+        return float("inf")
+    return float(np.linalg.norm(x - target))
+
+
+def casadi_runs(
+    transcription: DirectTranscription,
+    system: Any,
+    ex: ThesisExample,
+    states: np.ndarray | None = None,
+    controls: np.ndarray | None = None,
+) -> dict[str, Any]:
+    """Median IPOPT solve time of the transcription, with its t_f and status."""
+    tf = ex.guess.final_time
+    results = [transcription.solve(ex.x0, ex.target, tf, states, controls)]
+    while len(results) < REPEATS and sum(r.wall_time for r in results) <= ROW_BUDGET:
+        results.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
+    first = results[0]
+    return {
+        "final_time": first.final_time,
+        "status": first.status,
+        "success": first.success,
+        "iterations": first.iterations,
+        "replay_terminal_error": replay_error(system, ex.x0, ex.target, first),
+        "runs": len(results),
+        "median_wall_s": statistics.median(r.wall_time for r in results),
+        "median_cpu_s": statistics.median(r.cpu_time for r in results),
+        "build_s": transcription.build_time,
+    }
+
+
+def guess_trajectory(system: Any, ex: ThesisExample) -> tuple[np.ndarray, np.ndarray]:
+    """States ``(N + 1, n)`` and controls ``(N, m)`` of the thesis guess on IPOPT's grid."""
+    t = np.linspace(0.0, ex.guess.final_time, INTERVALS + 1)
+    states = sample_states(system, ex.x0, ex.guess, t)
+    controls = ex.guess.controls(0.5 * (t[1:] + t[:-1]), system.lower, system.upper)
+    return states, controls
+
+
+def model_check(model: Any, system: Any, ex: ThesisExample, samples: int = 20) -> float:
+    """Largest difference between the CasADi model and ``system.dynamics`` near ``x0``."""
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(samples):
+        x = ex.x0 + 0.3 * rng.standard_normal(system.n_states)
+        u = rng.uniform(system.lower, system.upper)
+        fx = np.asarray(model.dynamics(x, u)).ravel()
+        worst = max(worst, float(np.abs(fx - system.dynamics(x, u)).max()))
+    return worst
+
+
+# -- sections ---------------------------------------------------------------
+def thesis_rows() -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """lagbang and CasADi on every example from the guess, and once per problem from none."""
+    transcriptions: dict[str, DirectTranscription] = {}
+    with_guess, without_guess, seen = [], [], set()
+    for ex in thesis.EXAMPLES + thesis.URDF_EXAMPLES:
+        system = ex.system()
+        model = model_for(ex.key)
+        kind = model.dynamics.name() + ("-urdf" if ex.key.endswith("-urdf") else "")
+        if kind not in transcriptions:
+            transcriptions[kind] = DirectTranscription(model, INTERVALS)
+        transcription = transcriptions[kind]
+        mismatch = model_check(model, system, ex)
+        print(f"{ex.key}: from the guess ...", flush=True)
+        lag = timed_runs(
+            lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, e.guess, **kw)
+        )
+        states, controls = guess_trajectory(system, ex)
+        direct = casadi_runs(transcription, system, ex, states, controls)
+        with_guess.append(row(ex, lag, direct, mismatch))
+
+        problem = (kind, ex.x0.tobytes(), ex.target.tobytes())
+        if problem in seen:
+            continue
+        seen.add(problem)
+        print(f"{ex.key}: from no guess ...", flush=True)
+        lag = timed_runs(lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, **kw))
+        direct = casadi_runs(transcription, system, ex)
+        without_guess.append(row(ex, lag, direct, mismatch))
+    return with_guess, without_guess
+
+
+def row(ex: ThesisExample, lag: dict[str, Any], direct: dict[str, Any], mismatch: float) -> dict:
+    out: dict[str, Any] = {
+        "key": ex.key,
+        "title": ex.title,
+        "lagbang": lag,
+        "casadi": direct,
+        "casadi_model_max_abs_difference": mismatch,
+    }
+    if "median_wall_s" in lag:
+        out["ratio_casadi_over_lagbang"] = direct["median_wall_s"] / lag["median_wall_s"]
+        out["lagbang_tf_not_larger"] = lag["final_time"] <= direct["final_time"] + TF_SLACK
+    return out
+
+
+UR5_Q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
+UR5_MOTION = np.array([0.5, -0.4, 0.6, 0.3, -0.5, 0.7])
+
+
+def rest_to_rest(robot: Robot, q0: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Boundary states and a guess: per joint sign of ``dq``, one switch, t_f from
+    double integrators with acceleration ``upper / M_jj`` at ``q0``."""
+    n = robot.n_joints
+    x0 = np.concatenate([q0, np.zeros(n)])
+    target = np.concatenate([q0 + dq, np.zeros(n)])
+    model = robot.model
+    M = pin.crba(model, model.createData(), robot.configuration(q0))
+    tf = float(np.max(2.0 * np.sqrt(np.abs(dq) * np.diag(M) / robot.upper)))
+    guess = Schedule(np.where(dq >= 0, 1, -1), [[0.5 * tf]] * n, tf)
+    return x0, target, guess
+
+
+def ur5_section() -> dict[str, Any]:
+    robot = Robot.from_example_robot_data("ur5")
+    x0, target, guess = rest_to_rest(robot, UR5_Q0, UR5_MOTION)
+    print("UR5: from a double-integrator guess ...", flush=True)
+    with_guess = timed_runs(lambda **kw: minimum_time(robot, x0, target, guess, **kw), UR5_TIMEOUT)
+    print("UR5: from no guess ...", flush=True)
+    without_guess = timed_runs(lambda **kw: minimum_time(robot, x0, target, **kw), UR5_TIMEOUT / 2)
+    return {
+        "q0_rad": UR5_Q0.tolist(),
+        "dq_rad": UR5_MOTION.tolist(),
+        "gravity": True,
+        "guess": guess.to_dict(),
+        "from_guess": with_guess,
+        "from_no_guess": without_guess,
+    }
+
+
+def staggered(m: int, switches: int, tf: float) -> list[np.ndarray]:
+    """``switches`` evenly spaced times per control, control j shifted by j/(m+1) of a gap."""
+    gap = tf / (switches + 1)
+    return [gap * (np.arange(1, switches + 1) + (j - 0.5 * (m - 1)) / (m + 1)) for j in range(m)]
+
+
+def rhs_cost(robot: Robot, schedule: Schedule, x0: np.ndarray) -> dict[str, Any]:
+    """One simulate with sensitivities: time, right-hand-side calls, per-call costs."""
+    calls = [0]
+    counted = robot.dynamics_and_jacobian
+
+    def counting(x: np.ndarray, u: np.ndarray) -> Any:
+        calls[0] += 1
+        return counted(x, u)
+
+    robot.dynamics_and_jacobian = counting  # type: ignore[method-assign]
+    simulate(robot, x0, schedule, sensitivities=True)
+    del robot.dynamics_and_jacobian
+    wall, cpu = median_time(lambda: simulate(robot, x0, schedule, sensitivities=True))
+    u = robot.control(schedule.initial)
+    bare = median_time(lambda: [robot.dynamics_and_jacobian(x0, u) for _ in range(200)])[1] / 200
+    n = robot.n_states
+    jac, phi = np.ones((n, n)), np.ones((n, n))
+    matmul = median_time(lambda: [jac @ phi for _ in range(2000)])[1] / 2000
+    return {
+        "joints": robot.n_joints,
+        "states": n,
+        "arcs": int(len(schedule.to_vector())),
+        "median_wall_s": wall,
+        "median_cpu_s": cpu,
+        "rhs_calls": calls[0],
+        "cpu_us_per_rhs": 1e6 * cpu / calls[0],
+        "cpu_us_dynamics_and_jacobian": 1e6 * bare,
+        "cpu_us_variational_matmul": 1e6 * matmul,
+    }
+
+
+def scaling_section(ur5: dict[str, Any]) -> dict[str, Any]:
+    robots = {
+        "double_pendulum": Robot.from_urdf(ROBOTS_DIR / "double_pendulum.urdf"),
+        "ur5": Robot.from_example_robot_data("ur5"),
+        "panda": Robot.from_example_robot_data("panda"),
+    }
+    starts = {
+        "double_pendulum": (np.zeros(2), np.array([-np.pi / 3, 2 * np.pi / 3])),
+        "ur5": (UR5_Q0, UR5_MOTION),
+        "panda": (
+            np.array([0.0, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8]),
+            np.array([0.5, 0.4, -0.5, 0.6, 0.5, -0.4, 0.7]),
+        ),
+    }
+    print("scaling with joints ...", flush=True)
+    joints = {}
+    for name, robot in robots.items():
+        x0, target, guess = rest_to_rest(robot, *starts[name])
+        schedule = Schedule(guess.initial, staggered(robot.n_controls, 2, 0.3), 0.3)
+        joints[name] = rhs_cost(robot, schedule, x0)
+    joints["double_pendulum"]["minimum_time"] = "see thesis row 5.4a-1-urdf"
+    joints["ur5"]["minimum_time"] = "see the ur5 section"
+    x0, target, guess = rest_to_rest(robots["panda"], *starts["panda"])
+    print("Panda: minimum_time from a double-integrator guess ...", flush=True)
+    joints["panda"]["minimum_time"] = timed_runs(
+        lambda **kw: minimum_time(robots["panda"], x0, target, guess, **kw), UR5_TIMEOUT / 2
+    )
+    states = np.array([joints[k]["states"] for k in joints], dtype=float)
+    per_rhs = np.array([joints[k]["cpu_us_per_rhs"] for k in joints])
+    exponent = float(np.polyfit(np.log(states), np.log(per_rhs), 1)[0])
+
+    print("scaling with switches ...", flush=True)
+    robot, ex = robots["double_pendulum"], thesis.example("5.4a-1-urdf")
+    switches = []
+    for k in range(1, 9):
+        schedule = Schedule(ex.guess.initial, staggered(2, k, ex.guess.final_time), 0.46)
+        cost = rhs_cost(robot, schedule, ex.x0)
+        cost["switches_per_control"] = k
+        cost["arcs"] = 2 * k + 1
+        cost["minimum_time"] = timed_runs(
+            lambda schedule=schedule, **kw: minimum_time(robot, ex.x0, ex.target, schedule, **kw),
+            15.0,
+        )
+        switches.append(cost)
+    arcs = np.array([s["arcs"] for s in switches], dtype=float)
+    cpu = np.array([s["median_cpu_s"] for s in switches])
+    slope, intercept = np.polyfit(arcs, cpu, 1)
+    fitted = slope * arcs + intercept
+    r2 = 1.0 - float(np.sum((cpu - fitted) ** 2) / np.sum((cpu - cpu.mean()) ** 2))
+    return {
+        "joints": joints,
+        "per_rhs_cost_exponent_in_states": exponent,
+        "switches": switches,
+        "simulate_cpu_fit_vs_arcs": {
+            "seconds_per_arc": float(slope),
+            "intercept_s": float(intercept),
+            "r2": r2,
+        },
+        "ur5_minimum_time": ur5["from_guess"],
+    }
+
+
+# -- report -----------------------------------------------------------------
+def _ms(seconds: float) -> str:
+    return f"{1e3 * seconds:.1f}" if seconds < 10 else f"{seconds:.1f} s"
+
+
+def table(rows: list[dict[str, Any]]) -> list[str]:
+    lines = [
+        "| example | lagbang t_f [s] | certified | lagbang median wall [ms] | CasADi t_f [s] "
+        "| IPOPT status | CasADi median wall [ms] | ratio (wall) | t_f <= CasADi |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        lag, direct = r["lagbang"], r["casadi"]
+        casadi_part = (
+            f"{direct['final_time']:.6f} | {direct['status']} | {_ms(direct['median_wall_s'])} "
+            f"(cpu {_ms(direct['median_cpu_s'])})"
+        )
+        if "skipped" in lag:
+            lines.append(f"| {r['key']} | skipped ({lag['skipped']}) | | | {casadi_part} | | |")
+            continue
+        compared = "yes" if r["lagbang_tf_not_larger"] else "no"
+        if not direct["success"]:
+            compared = "n/a (IPOPT failed)"
+        lines.append(
+            f"| {r['key']} | {lag['final_time']:.6f} | {'yes' if lag['certified'] else 'no'} "
+            f"| {_ms(lag['median_wall_s'])} (cpu {_ms(lag['median_cpu_s'])}, {lag['runs']} runs) "
+            f"| {casadi_part} "
+            f"| {r['ratio_casadi_over_lagbang']:.2f} "
+            f"| {compared} |"
+        )
+    return lines
+
+
+def targets(results: dict[str, Any]) -> dict[str, Any]:
+    rows = results["thesis_from_guess"]
+    timed = [r for r in rows if "median_wall_s" in r["lagbang"]]
+    ur5 = [results["ur5"]["from_guess"], results["ur5"]["from_no_guess"]]
+    return {
+        "all_certified": all(r["lagbang"].get("certified", False) for r in rows),
+        "rows_timed": len(timed),
+        "rows_under_0.1_s_wall": sum(r["lagbang"]["median_wall_s"] < TARGET_MEDIAN for r in timed),
+        "rows_under_0.1_s_cpu": sum(r["lagbang"]["median_cpu_s"] < TARGET_MEDIAN for r in timed),
+        "rows_10x_faster_wall": sum(
+            r["ratio_casadi_over_lagbang"] >= TARGET_SPEEDUP for r in timed
+        ),
+        "rows_10x_faster_cpu": sum(
+            r["casadi"]["median_cpu_s"] >= TARGET_SPEEDUP * r["lagbang"]["median_cpu_s"]
+            for r in timed
+        ),
+        "rows_casadi_succeeded": sum(r["casadi"]["success"] for r in rows),
+        "rows_tf_not_larger_where_ipopt_succeeded": sum(
+            r["lagbang_tf_not_larger"] for r in timed if r["casadi"]["success"]
+        ),
+        "rows": len(rows),
+        "ur5_certified_under_1_s": any(
+            run.get("certified") and run["median_wall_s"] < TARGET_UR5 for run in ur5
+        ),
+    }
+
+
+def main() -> dict[str, Any]:
+    start = time.perf_counter()
+    with_guess, without_guess = thesis_rows()
+    ur5 = ur5_section()
+    results: dict[str, Any] = {
+        "python": platform.python_version(),
+        "pinocchio": pin.__version__,
+        "casadi": casadi.__version__,
+        "numpy": np.__version__,
+        "machine": platform.machine(),
+        "settings": {
+            "repeats": REPEATS,
+            "row_budget_s": ROW_BUDGET,
+            "timeout_s": TIMEOUT,
+            "intervals": INTERVALS,
+            "tf_slack_s": TF_SLACK,
+        },
+        "thesis_from_guess": with_guess,
+        "thesis_from_no_guess": without_guess,
+        "ur5": ur5,
+        "scaling": scaling_section(ur5),
+    }
+    results["targets"] = targets(results)
+    results["total_wall_s"] = time.perf_counter() - start
+    RESULTS.parent.mkdir(parents=True, exist_ok=True)
+    RESULTS.write_text(json.dumps(results, indent=2) + "\n")
+    print_report(results)
+    print(f"results written to {RESULTS}")
+    return results
+
+
+def print_report(results: dict[str, Any]) -> None:
+    print("\n### From the thesis's guess (runs in parentheses)\n")
+    print("\n".join(table(results["thesis_from_guess"])))
+    print("\n### From no guess (CasADi: straight-line states, zero controls)\n")
+    print("\n".join(table(results["thesis_from_no_guess"])))
+    print("\n### UR5 rest-to-rest, gravity\n")
+    for label in ("from_guess", "from_no_guess"):
+        run = results["ur5"][label]
+        if "skipped" in run:
+            last = run["progress"][-1] if run.get("progress") else "no round finished"
+            print(f"- {label.replace('_', ' ')}: skipped ({run['skipped']}; last: {last})")
+        else:
+            print(
+                f"- {label.replace('_', ' ')}: {run['status']}, t_f = {run['final_time']:.6f} s, "
+                f"wall {run['median_wall_s']:.2f} s, {run['structure']}"
+            )
+    scaling = results["scaling"]
+    print("\n### Scaling\n")
+    print("| robot | states | rhs calls | us/rhs | us dyn+jac | us J@Phi | simulate [ms] |")
+    print("|---|---|---|---|---|---|---|")
+    for name, s in scaling["joints"].items():
+        print(
+            f"| {name} | {s['states']} | {s['rhs_calls']} | {s['cpu_us_per_rhs']:.1f} "
+            f"| {s['cpu_us_dynamics_and_jacobian']:.1f} | {s['cpu_us_variational_matmul']:.2f} "
+            f"| {_ms(s['median_wall_s'])} |"
+        )
+    print(f"\nper-rhs cost ~ n^{scaling['per_rhs_cost_exponent_in_states']:.2f}\n")
+    print("| switches/control | arcs | simulate [ms] | minimum_time [ms] | result |")
+    print("|---|---|---|---|---|")
+    for s in scaling["switches"]:
+        mt = s["minimum_time"]
+        outcome = mt.get("skipped") or f"{mt['status']}, t_f = {mt['final_time']:.6f}"
+        mt_time = _ms(mt["median_wall_s"]) if "median_wall_s" in mt else "-"
+        print(
+            f"| {s['switches_per_control']} | {s['arcs']} | {_ms(s['median_wall_s'])} "
+            f"| {mt_time} | {outcome} |"
+        )
+    fit = scaling["simulate_cpu_fit_vs_arcs"]
+    print(
+        f"\nsimulate ~ {1e3 * fit['intercept_s']:.1f} ms + {1e3 * fit['seconds_per_arc']:.2f} "
+        f"ms/arc (R^2 = {fit['r2']:.3f})"
+    )
+    print(f"\ntargets: {json.dumps(results['targets'])}")
+    print(f"total wall time {results['total_wall_s']:.0f} s")
+
+
+if __name__ == "__main__":
+    main()
