@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
+from .exceptions import RobotModelError
 from .schedule import Schedule
 from .system import ControlAffineSystem, LinearSystem
 
@@ -509,14 +510,22 @@ EXAMPLES: tuple[ThesisExample, ...] = (
 )
 
 
-#: Our URDFs of the thesis's robots (``robots/`` at the root of the source tree).
-ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
+def robots_dir() -> Path:
+    """Our URDFs of the thesis's robots: ``robots/`` of the source tree, else of the
+    working directory (a non-editable install has no source tree)."""
+    for candidate in (Path(__file__).resolve().parents[1] / "robots", Path.cwd() / "robots"):
+        if (candidate / "double_pendulum.urdf").is_file():
+            return candidate
+    raise RobotModelError(
+        "no robots/ folder with double_pendulum.urdf and r_theta.urdf: run from the "
+        "lagbang repository root, or install it editable (pip install -e .)"
+    )
 
 
 def _urdf_robot(name: str, gravity: float | None = None) -> ControlAffineSystem:
     from .robot import Robot  # Pinocchio is only needed for these rows
 
-    return Robot.from_urdf(ROBOTS_DIR / f"{name}.urdf", gravity=gravity)
+    return Robot.from_urdf(robots_dir() / f"{name}.urdf", gravity=gravity)
 
 
 def _urdf_rows() -> tuple[ThesisExample, ...]:
