@@ -13,6 +13,7 @@ from .exceptions import (
     InvalidScheduleError,
     LagbangError,
     LimitViolationError,
+    MeshcatServerError,
     RobotModelError,
 )
 from .minimum_time import MinimumTimeResult, minimum_time
@@ -35,6 +36,7 @@ __all__ = [
     "LimitViolation",
     "LimitViolationError",
     "LinearSystem",
+    "MeshcatServerError",
     "MinimumTimeResult",
     "Plan",
     "Robot",

@@ -7,6 +7,9 @@ reported by the ``success``/``status``/``message`` fields of a result.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 
 class LagbangError(Exception):
     """Root of every exception raised by lagbang."""
@@ -37,4 +40,20 @@ class RobotModelError(LagbangError):
 
 
 class LimitViolationError(LagbangError):
-    """A plan violates a joint position or velocity limit."""
+    """A plan violates a joint position or velocity limit.
+
+    Parameters
+    ----------
+    message
+        Which limits are violated, where in time, and what to change.
+    violations
+        The :class:`lagbang.LimitViolation` records.
+    """
+
+    def __init__(self, message: str, violations: Sequence[Any] = ()) -> None:
+        self.violations = tuple(violations)
+        super().__init__(message)
+
+
+class MeshcatServerError(LagbangError):
+    """The meshcat server subprocess failed to start, died, or stopped answering."""

@@ -489,6 +489,6 @@ def plan(
     if violations:
         text = limit_message(made)
         if strict_limits:
-            raise LimitViolationError(text)
+            raise LimitViolationError(text, violations)
         warnings.warn(text, UserWarning, stacklevel=2)
     return made

@@ -151,8 +151,9 @@ def test_velocity_violation_warns_with_joint_time_and_value(monkeypatch, tmp_pat
 def test_strict_limits_raise(monkeypatch, tmp_path):
     use_engine_solver(monkeypatch)
     robot = pendulum_robot(tmp_path, velocity_limit=3.0)
-    with pytest.raises(LimitViolationError, match=r"joint 'joint2' speed .* at t = "):
+    with pytest.raises(LimitViolationError, match=r"joint 'joint2' speed .* at t = ") as error:
         plan(robot, PENDULUM_START, PENDULUM_GOAL, strict_limits=True, guess=PENDULUM_GUESS)
+    assert error.value.violations and error.value.violations[0].joint == "joint2"
 
 
 def test_plan_within_limits_does_not_warn(monkeypatch):

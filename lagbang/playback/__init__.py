@@ -4,7 +4,7 @@ Inputs are plain Pinocchio objects: a ``pin.Model``, its visual ``pin.GeometryMo
 sample ``times`` of shape (N,) in [s] and ``configurations`` of shape (N, nq).
 """
 
-from .exceptions import MeshcatServerError
+from ..exceptions import MeshcatServerError
 from .html import write_html
 from .live import play
 from .scene import RobotScene

@@ -18,7 +18,7 @@ from typing import Any
 
 import zmq
 
-from .exceptions import MeshcatServerError
+from ..exceptions import MeshcatServerError
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore", DeprecationWarning)

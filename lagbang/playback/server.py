@@ -16,8 +16,8 @@ from pathlib import Path
 from types import FrameType, TracebackType
 from typing import Any
 
+from ..exceptions import MeshcatServerError
 from ._meshcat import connect, meshcat
-from .exceptions import MeshcatServerError
 
 logger = logging.getLogger(__name__)
 
