@@ -253,25 +253,34 @@ def double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
     """
     position, velocity = [0, 2], [1, 3]
     order = [0, 2, 1, 3]  # x index of q1, q2, v1, v2
+    last: dict[bytes, tuple[Vector, ...]] = {}
+
+    def terms(x: Vector) -> tuple[Vector, ...]:
+        """M^-1, H, dM/dq2, dH/d[q1, q2, v1, v2] at ``x``, for the last state only:
+        the integrator asks all four callables about the same state in a row."""
+        key = x.tobytes()
+        if key not in last:
+            q, v = x[position], x[velocity]
+            M, H = pendulum_mass_and_bias(q, v, gravity)
+            dM, dH = pendulum_partials(q, v, gravity)
+            last.clear()
+            last[key] = (np.linalg.inv(M), H, dM, dH)
+        return last[key]
 
     def drift(x: Vector) -> Vector:
-        M, H = pendulum_mass_and_bias(x[position], x[velocity], gravity)
+        Minv, H, _, _ = terms(x)
         out = np.empty(4)
         out[position] = x[velocity]
-        out[velocity] = np.linalg.solve(M, -H)
+        out[velocity] = -Minv @ H
         return out
 
     def input_matrix(x: Vector) -> Vector:
-        M, _ = pendulum_mass_and_bias(x[position], x[velocity], gravity)
         out = np.zeros((4, 2))
-        out[velocity] = np.linalg.inv(M)
+        out[velocity] = terms(x)[0]
         return out
 
     def drift_jacobian(x: Vector) -> Vector:
-        q, v = x[position], x[velocity]
-        M, H = pendulum_mass_and_bias(q, v, gravity)
-        dM, dH = pendulum_partials(q, v, gravity)
-        Minv = np.linalg.inv(M)
+        Minv, H, dM, dH = terms(x)
         accel = -Minv @ H
         partial = -Minv @ dH  # d accel / d[q1, q2, v1, v2] at fixed M
         partial[:, 1] -= Minv @ dM @ accel
@@ -281,10 +290,7 @@ def double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
         return J
 
     def input_jacobian(x: Vector) -> Vector:
-        q, v = x[position], x[velocity]
-        M, _ = pendulum_mass_and_bias(q, v, gravity)
-        dM, _ = pendulum_partials(q, v, gravity)
-        Minv = np.linalg.inv(M)
+        Minv, _, dM, _ = terms(x)
         d = np.zeros((4, 2, 4))
         d[np.ix_(velocity, [0, 1], [2])] = (-Minv @ dM @ Minv)[:, :, None]
         return d
