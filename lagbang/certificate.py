@@ -65,7 +65,6 @@ from ._validation import as_vector
 from .costate import sample_trajectory
 from .exceptions import InvalidInputError
 from .schedule import Schedule
-from .simulate import simulate
 from .switching_function import ControlCertificate, check_switching_function
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
@@ -147,7 +146,7 @@ def certify(
     schedule: Schedule,
     *,
     target: ArrayLike | None = None,
-    samples: int = 200,
+    samples: int = 32,
     multiplier_tol: float = 1e-6,
     sign_tol: float = 1e-6,
     switch_tol: float = 1e-6,
@@ -174,8 +173,10 @@ def certify(
         Desired final state; when given, a schedule that misses it by more
         than ``target_tol`` (max norm, state units) fails.
     samples
-        Equal sub-intervals per arc at which :math:`\lambda`, :math:`\sigma`
-        and :math:`H` are sampled (both arc ends are always samples).
+        Minimum sub-intervals per arc at which :math:`\lambda`, :math:`\sigma`
+        and :math:`H` are sampled (both arc ends are always samples): the
+        integrator's accepted steps, capped at arc length / ``samples``
+        (exactly ``samples`` equal ones on a :class:`lagbang.LinearSystem`).
     multiplier_tol
         Bound on :math:`\|J^T \nu - b\|_\infty` (dimensionless: jumps of H).
     sign_tol
@@ -231,10 +232,10 @@ def certify(
     x0v = as_vector(x0, "x0", system.n_states)
     reduced, removed = schedule.without_void_switches(void_tol)
     duration = 0.01 * reduced.final_time if singular_duration is None else singular_duration
-    sim = simulate(system, x0v, reduced, sensitivities=True, rtol=rtol, atol=atol)
-    assert sim.jacobian is not None  # sensitivities=True always returns it
+    trajectory = sample_trajectory(system, x0v, reduced, samples, rtol, atol)
+    sim = trajectory.simulation
+    assert sim.jacobian is not None  # sample_trajectory always returns it
     nu, jumps, rank = _terminal_multipliers(sim.jacobian)
-    trajectory = sample_trajectory(system, sim, samples, rtol, atol)
     costates = trajectory.costates(nu)
     sigma = np.stack([lam @ system.input_matrix(x) for lam, x in zip(costates, trajectory.states)])
     velocity = np.stack(

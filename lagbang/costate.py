@@ -9,12 +9,16 @@ the costate obeys :math:`\dot\lambda = -(\partial \dot x/\partial x)^T \lambda`
 :math:`\sigma_j = \lambda^T F_j(x)` (the sum of eqs. 2.9-2.10). With the
 terminal value :math:`\lambda(t_f) = \nu` the costate is
 :math:`\lambda(t) = \Phi(t_f, t)^T \nu`. We sample it without integrating the
-adjoint equation: every arc is cut into equal sub-intervals, the state and the
-sub-interval's transition matrix :math:`\Phi_k` come from one
-:meth:`~lagbang.ControlAffineSystem.propagate` call each, and the costate is
-accumulated backwards, :math:`\lambda_k = \Phi_k^T \lambda_{k+1}`. The forward
-pass does not depend on :math:`\nu`, so one :class:`SampledTrajectory` serves
-any number of multipliers.
+adjoint equation: one forward pass per arc integrates the state and the
+transition matrix from the arc's start, :math:`C_k = \Phi(t_k, t_a)`, and
+records them at every accepted integrator step (at least ``samples`` per
+arc; linear systems use equal sub-intervals and exact exponentials). The
+costate at the arc's start follows from the arcs' transition matrices,
+:math:`\lambda_a = \Phi(t_{a+1}, t_a)^T \lambda_{a+1}`, and inside the arc
+:math:`\lambda(t_k) = C_k^{-T} \lambda_a`. The same pass gives the node
+states and arc transitions that :func:`lagbang.simulate` would (so the
+certificate integrates the trajectory once), and it does not depend on
+:math:`\nu`, so one :class:`SampledTrajectory` serves any number of multipliers.
 """
 
 from __future__ import annotations
@@ -25,7 +29,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .exceptions import InvalidInputError
-from .simulate import Simulation
+from .schedule import Schedule
+from .simulate import Arcs, Simulation, terminal_jacobian
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 Vector = NDArray[np.float64]
@@ -34,12 +39,12 @@ Matrix = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class SampledTrajectory:
-    """States and sub-interval transition matrices at dense samples of every arc.
+    r"""States and transition matrices at dense samples of every arc, from one pass.
 
-    Every arc of positive length contributes ``samples + 1`` samples, both of
-    its ends included, so each interior node appears twice: as the end of one
-    arc and as the start of the next (with that arc's control). Zero-length
-    arcs (coincident switches of different controls) contribute none.
+    Every arc of positive length contributes its samples, both of its ends
+    included, so each interior node appears twice: as the end of one arc and
+    as the start of the next (with that arc's control). Zero-length arcs
+    (coincident switches of different controls) contribute none.
 
     Attributes
     ----------
@@ -49,14 +54,21 @@ class SampledTrajectory:
         :math:`x(t_k)`.
     controls : ndarray, shape (N, m)
         The control of the sample's arc (:class:`lagbang.simulate.Arcs`).
-    steps : ndarray, shape (N - 1, n, n)
-        :math:`\\Phi(t_{k+1}, t_k)`; the identity between the two samples of a node.
+    arc : ndarray of int, shape (N,)
+        The arc of each sample.
+    from_arc_start : ndarray, shape (N, n, n)
+        :math:`\Phi(t_k, t_a)` from the start :math:`t_a` of the sample's arc.
+    simulation : Simulation
+        Terminal state, terminal Jacobian, node states and arc transitions of
+        the same pass (what :func:`lagbang.simulate` returns with sensitivities).
     """
 
     times: Vector
     states: Matrix
     controls: Matrix
-    steps: NDArray[np.float64]
+    arc: NDArray[np.int64]
+    from_arc_start: NDArray[np.float64]
+    simulation: Simulation
 
     def costates(self, terminal: Vector) -> Matrix:
         r"""Costate :math:`\lambda(t_k) = \Phi(t_f, t_k)^T \nu` at every sample, shape (N, n).
@@ -66,69 +78,74 @@ class SampledTrajectory:
         terminal : ndarray, shape (n,)
             :math:`\nu = \lambda(t_f)`.
         """
-        out = np.empty_like(self.states)
-        out[-1] = terminal
-        for k in range(self.times.size - 2, -1, -1):
-            out[k] = self.steps[k].T @ out[k + 1]
-        return out
+        transitions = self.simulation.transitions
+        assert transitions is not None  # sample_trajectory always fills them
+        at_node = np.empty((transitions.shape[0] + 1, terminal.size))
+        at_node[-1] = terminal
+        for k in range(transitions.shape[0] - 1, -1, -1):
+            at_node[k] = transitions[k].T @ at_node[k + 1]
+        start = at_node[self.arc][:, :, None]
+        return np.linalg.solve(self.from_arc_start.transpose(0, 2, 1), start)[:, :, 0]
 
 
 def sample_trajectory(
     system: ControlAffineSystem,
-    simulation: Simulation,
+    x0: Vector,
+    schedule: Schedule,
     samples: int,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
 ) -> SampledTrajectory:
-    """Sample the trajectory of ``simulation`` with ``samples`` equal sub-intervals per arc.
-
-    Each arc starts from the simulation's node state, so samples are as
-    accurate as :func:`lagbang.simulate` itself.
+    """Integrate ``schedule`` from ``x0`` once, sampling every arc at least ``samples`` times.
 
     Parameters
     ----------
     system
-        The system that was simulated.
-    simulation
-        Output of :func:`lagbang.simulate` for the schedule.
+        The controlled system.
+    x0 : ndarray, shape (n,)
+        Initial state.
+    schedule
+        The bang-bang schedule.
     samples
-        Sub-intervals per arc, ``>= 1``.
+        Minimum sub-intervals per arc, ``>= 1``
+        (:meth:`lagbang.ControlAffineSystem.sample_arc`).
     rtol, atol
         Integrator tolerances (DOP853); linear systems are propagated exactly.
     """
     if samples < 1:
         raise InvalidInputError("samples", f"need at least 1 sub-interval per arc, got {samples}")
-    arcs = simulation.arcs
+    arcs = Arcs.of(schedule)
     controls = system.control(arcs.signs)
-    n = system.n_states
+    n, k_arcs = system.n_states, arcs.nodes.size - 1
+    node_states = np.empty((k_arcs + 1, n))
+    node_states[0] = x0
+    transitions = np.empty((k_arcs, n, n))
     times: list[Vector] = []
     arc_of: list[NDArray[np.int64]] = []
     states: list[Matrix] = []
-    steps: list[NDArray[np.float64]] = []
-    for k in range(arcs.nodes.size - 1):
+    from_start: list[NDArray[np.float64]] = []
+    for k in range(k_arcs):
         start, end = arcs.nodes[k], arcs.nodes[k + 1]
         if end <= start:
+            node_states[k + 1], transitions[k] = node_states[k], np.eye(n)
             continue
-        dt = (end - start) / samples
-        x = simulation.node_states[k]
-        arc_states = np.empty((samples + 1, n))
-        arc_steps = np.empty((samples, n, n))
-        arc_states[0] = x
-        for i in range(samples):
-            x, phi = system.propagate(x, controls[k], dt, True, rtol, atol)
-            arc_states[i + 1] = x
-            arc_steps[i] = phi
-        if steps:
-            steps.append(np.eye(n)[None])  # the node's two samples
-        times.append(np.linspace(start, end, samples + 1))
-        arc_of.append(np.full(samples + 1, k, dtype=np.int64))
-        states.append(arc_states)
-        steps.append(arc_steps)
+        t, x, phi = system.sample_arc(
+            node_states[k], controls[k], end - start, samples, rtol, atol
+        )
+        node_states[k + 1], transitions[k] = x[-1], phi[-1]
+        times.append(start + t)
+        arc_of.append(np.full(t.size, k, dtype=np.int64))
+        states.append(x)
+        from_start.append(phi)
+    jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
+    arc = np.concatenate(arc_of)
     return SampledTrajectory(
         times=np.concatenate(times),
         states=np.concatenate(states),
-        controls=controls[np.concatenate(arc_of)],
-        steps=np.concatenate(steps),
+        controls=controls[arc],
+        arc=arc,
+        from_arc_start=np.concatenate(from_start),
+        simulation=Simulation(node_states[-1], jacobian, arcs, node_states, transitions),
     )
 
 

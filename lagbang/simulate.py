@@ -157,7 +157,7 @@ def simulate(
             transitions[k] = phi
     jacobian = None
     if transitions is not None:
-        jacobian = _terminal_jacobian(system, arcs, node_states, transitions, controls)
+        jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
     return Simulation(x, jacobian, arcs, node_states, transitions)
 
 
@@ -170,7 +170,7 @@ def check_schedule(system: ControlAffineSystem, schedule: Schedule) -> None:
         )
 
 
-def _terminal_jacobian(
+def terminal_jacobian(
     system: ControlAffineSystem,
     arcs: Arcs,
     node_states: Matrix,

@@ -235,37 +235,105 @@ class ControlAffineSystem:
         n = self.n_states
         if duration <= 0.0:
             return x.copy(), (np.eye(n) if transition else None)
+        y0 = np.concatenate([x, np.eye(n).ravel()]) if transition else np.asarray(x, dtype=float)
+        y = self._integrate(self._flow_rhs(u, transition), y0, duration, rtol, atol)
         if transition:
+            return y[:n], y[n:].reshape(n, n)
+        return y, None
 
-            def rhs(_t: float, y: Vector) -> Vector:
-                state = y[:n]
-                phi = y[n:].reshape(n, n)
-                xdot, jac = self.dynamics_and_jacobian(state, u)
-                out = np.empty_like(y)
-                out[:n] = xdot
-                out[n:] = (jac @ phi).ravel()
-                return out
+    def sample_arc(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        samples: int,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
+        r"""States and transition matrices along one constant-control arc, in one pass.
 
-            y0 = np.concatenate([x, np.eye(n).ravel()])
-        else:
+        The integrator's own accepted steps are the samples, with the step
+        capped at ``duration / samples`` so an arc has at least ``samples``
+        sub-intervals; the state and :math:`\Phi` at a sample are as accurate
+        as at the arc's end.
 
-            def rhs(_t: float, y: Vector) -> Vector:
-                return self.dynamics(y, u)
+        Parameters
+        ----------
+        x : ndarray, shape (n,)
+            State at the arc's start.
+        u : ndarray, shape (m,)
+            The arc's control.
+        duration
+            Arc length [s], > 0.
+        samples
+            Minimum number of sub-intervals.
 
-            y0 = np.asarray(x, dtype=float)
-        solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=10**6)
+        Returns
+        -------
+        times : ndarray, shape (N,)
+            From 0 to ``duration`` [s] (relative to the arc's start), ``N > samples``.
+        states : ndarray, shape (N, n)
+        transitions : ndarray, shape (N, n, n)
+            :math:`\Phi(t_k, 0)`, the identity first.
+        """
+        n = self.n_states
+        y0 = np.concatenate([x, np.eye(n).ravel()])
+        times: list[float] = []
+        values: list[Vector] = []
+
+        def record(t: float, y: Vector) -> None:
+            times.append(t)
+            values.append(y.copy())
+
+        self._integrate(
+            self._flow_rhs(u, True), y0, duration, rtol, atol, duration / samples, record
+        )
+        y = np.array(values)
+        return np.array(times), y[:, :n], y[:, n:].reshape(-1, n, n)
+
+    def _flow_rhs(self, u: Vector, transition: bool) -> Callable[[float, Vector], Vector]:
+        r"""Right-hand side ``f(t, y)`` of the state, or of state and :math:`\Phi` stacked."""
+        n = self.n_states
+        if not transition:
+            return lambda _t, y: self.dynamics(y, u)
+
+        def rhs(_t: float, y: Vector) -> Vector:
+            xdot, jac = self.dynamics_and_jacobian(y[:n], u)
+            out = np.empty_like(y)
+            out[:n] = xdot
+            out[n:] = (jac @ y[n:].reshape(n, n)).ravel()
+            return out
+
+        return rhs
+
+    def _integrate(
+        self,
+        rhs: Callable[[float, Vector], Vector],
+        y0: Vector,
+        duration: float,
+        rtol: float,
+        atol: float,
+        max_step: float = 0.0,
+        record: Callable[[float, Vector], None] | None = None,
+    ) -> Vector:
+        """DOP853 from 0 to ``duration``; ``record(t, y)`` sees every accepted step."""
+        n = self.n_states
+        solver = ode(rhs).set_integrator(
+            "dop853", rtol=rtol, atol=atol, nsteps=10**6, max_step=max_step
+        )
+        if record is not None:
+            solver.set_solout(record)
         solver.set_initial_value(y0, 0.0)
         with warnings.catch_warnings():  # failure is raised below, with the state
             warnings.simplefilter("ignore", UserWarning)
             y = solver.integrate(duration)
         if not solver.successful() or not np.all(np.isfinite(y)):
             raise FloatingPointError(
-                f"integration failed over an interval of {duration:.6g} s from x={x}: "
+                f"integration failed over an interval of {duration:.6g} s from "
+                f"x={y0[:n]}: "
                 "the dynamics diverge or are singular on this arc"
             )
-        if transition:
-            return y[:n], y[n:].reshape(n, n)
-        return y, None
+        return y
 
 
 class LinearSystem(ControlAffineSystem):
@@ -337,6 +405,26 @@ class LinearSystem(ControlAffineSystem):
             return x.copy(), (np.eye(n) if transition else None)
         phi, gamma = self._flow(float(duration))
         return phi @ x + gamma @ u, (phi.copy() if transition else None)
+
+    def sample_arc(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        samples: int,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
+        """Exactly ``samples`` equal sub-intervals, each one cached matrix exponential."""
+        phi, gamma = self._flow(float(duration) / samples)
+        states = np.empty((samples + 1, self.n_states))
+        transitions = np.empty((samples + 1, self.n_states, self.n_states))
+        states[0], transitions[0] = x, np.eye(self.n_states)
+        drive = gamma @ u
+        for k in range(samples):
+            states[k + 1] = phi @ states[k] + drive
+            transitions[k + 1] = phi @ transitions[k]
+        return np.linspace(0.0, duration, samples + 1), states, transitions
 
     @functools.lru_cache(maxsize=512)  # noqa: B019 - bounded, per instance key
     def _flow(self, duration: float) -> tuple[Matrix, Matrix]:
