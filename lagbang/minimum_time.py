@@ -18,15 +18,24 @@ structure (initial signs and number of switches per control) itself:
 4. **Simplify**: switches that meet cancel, a switch at 0 flips the initial
    sign (Ex. 3.1), a switch at :math:`t_f` is dropped; if anything was
    removed, go back to 3 with the smaller structure.
-5. **Certify** with :func:`lagbang.certify` (Pontryagin). Where a switching
-   function demands the other bound (or crosses zero with no switch), a pair
-   of coincident switches is inserted there -- it leaves the trajectory
-   unchanged, so step 3 starts feasible and can open the pair -- and the
-   loop repeats, until the schedule is certified or ``max_rounds`` is spent.
+5. **Certify** with :func:`lagbang.certify` (Pontryagin). Where it fails,
+   every failing control is first replaced by the bang-bang control its
+   switching function asks for (lower bound where :math:`\sigma_j > 0`,
+   switches at the zero crossings of :math:`\sigma_j`) and the target is
+   reached again from there; this corrects a wrong initial sign in one go.
+   If that does not reach the target, a pair of coincident switches is
+   inserted where a switching function demands the other bound (or crosses
+   zero with no switch) -- it leaves the trajectory unchanged, so step 3
+   starts feasible and can open the pair. The loop repeats until the
+   schedule is certified or ``max_rounds`` is spent.
+
+The search (steps 2-4) integrates at ``rtol >= 1e-7`` and stops the first
+reach at a terminal error of ``1e-6``; every schedule it keeps is polished,
+and certified, at the caller's tolerances.
 
 Growing the structure from the switching functions, rather than a direct
 transcription on a time grid, keeps every intermediate schedule exactly
-bang-bang and feasible, and uses the certificate we need anyway. The result is
+bang-bang and uses the certificate we need anyway. The result is
 a Pontryagin extremal, a local minimum of :math:`t_f`: not a proof that no
 faster schedule with another structure exists.
 """
@@ -66,6 +75,9 @@ Structure = tuple[tuple[int, ...], tuple[int, ...], float]
 
 #: Gauss-Newton iterations allowed to reach the target from a start (guess or generated).
 START_ITERATIONS = 40
+#: Loosest terminal error [state units] and integrator tolerances of the search
+#: (start and SLSQP); the result is polished and certified at the caller's.
+SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-7, 1e-9
 
 
 @dataclass(frozen=True)
@@ -199,6 +211,11 @@ def minimum_time(
     limit = 2 * system.n_states if max_switches is None else int(max_switches)
     options = dict(certificate_options or {})
     solve_options = {"tol": tol, "rtol": rtol, "atol": atol}
+    search_options = {
+        "tol": max(tol, SEARCH_TOL),
+        "rtol": max(rtol, SEARCH_RTOL),
+        "atol": max(atol, SEARCH_ATOL),
+    }
     notify = progress or (lambda _line: None)
 
     generated = _generated_guesses(system, x0v, target_v, limit)
@@ -212,7 +229,7 @@ def minimum_time(
             out_of_time = True
             break
         reached = solve_switching_times(
-            system, x0v, target_v, candidate, maxiter=START_ITERATIONS, **solve_options
+            system, x0v, target_v, candidate, maxiter=START_ITERATIONS, **search_options
         )
         iterations += reached.iterations
         if not reached.success:
@@ -227,7 +244,7 @@ def minimum_time(
             limit,
             maxiter,
             merge_tol,
-            solve_options,
+            (search_options, solve_options),
             options,
             notify,
             deadline,
@@ -290,7 +307,7 @@ def _rounds(
     limit: int,
     maxiter: int,
     merge_tol: float,
-    solve_options: dict[str, float],
+    options: tuple[dict[str, float], dict[str, float]],
     certificate_options: dict[str, float],
     notify: Callable[[str], None],
     deadline: float,
@@ -301,7 +318,7 @@ def _rounds(
     for round_index in range(1, max_rounds + 1):
         if round_index > 1 and time.perf_counter() > deadline:
             break
-        schedule, its = _shortest(system, x0, target, schedule, maxiter, merge_tol, solve_options)
+        schedule, its = _shortest(system, x0, target, schedule, maxiter, merge_tol, options)
         iterations += its
         certificate = certify(system, x0, schedule, target=target, **certificate_options)
         structure = (
@@ -319,6 +336,15 @@ def _rounds(
         )
         if certificate.ok:
             break
+        implied = _costate_schedule(certificate, limit)
+        if implied is not None:
+            repaired = solve_switching_times(
+                system, x0, target, implied, maxiter=START_ITERATIONS, **options[0]
+            )
+            iterations += repaired.iterations
+            if repaired.success:
+                schedule = repaired.schedule
+                continue
         grown = _grow(schedule, certificate, limit)
         if grown is None:
             break
@@ -401,9 +427,14 @@ def _shortest(
     schedule: Schedule,
     maxiter: int,
     merge_tol: float,
-    solve_options: dict[str, float],
+    options: tuple[dict[str, float], dict[str, float]],
 ) -> tuple[Schedule, int]:
-    """Steps 3-4: minimise t_f on this structure, simplify, repeat while it shrinks."""
+    """Steps 3-4: minimise t_f on this structure, simplify, repeat while it shrinks.
+
+    ``options`` are the solver options of the search (SLSQP, repairs) and of
+    the final polish: the schedule returned reaches the target at the latter.
+    """
+    search, final = options
     iterations = 0
     while True:
         problem = SwitchingTimeProblem(
@@ -412,25 +443,27 @@ def _shortest(
             target,
             schedule,
             np.ones(x0.size),
-            rtol=solve_options["rtol"],
-            atol=solve_options["atol"],
+            rtol=search["rtol"],
+            atol=search["atol"],
         )
         solution = _slsqp(problem, schedule.to_vector(), maxiter)
         iterations += int(solution.nit)
         T = feasible(schedule, solution.x, problem.min_final_time)
         candidate = schedule.with_vector(T)
-        polished = solve_switching_times(system, x0, target, candidate, **solve_options)
+        polished = solve_switching_times(system, x0, target, candidate, **final)
         iterations += polished.iterations
         if polished.success:
             candidate = polished.schedule
         else:
-            logger.debug("SLSQP point does not polish (%s); keeping the start", polished.message)
-            candidate = schedule
+            logger.debug("SLSQP point does not polish (%s); polishing the start", polished.message)
+            start = solve_switching_times(system, x0, target, schedule, **final)
+            iterations += start.iterations
+            candidate = start.schedule
         simplified, removed = candidate.without_void_switches(merge_tol)
         schedule = simplified
         if removed == 0:
             return schedule, iterations
-        repaired = solve_switching_times(system, x0, target, schedule, **solve_options)
+        repaired = solve_switching_times(system, x0, target, schedule, **search)
         iterations += repaired.iterations
         schedule = repaired.schedule
 
@@ -460,6 +493,36 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> OptimizeR
         ],
         options={"maxiter": maxiter, "ftol": 1e-12},
     )
+
+
+def _costate_schedule(certificate: Certificate, limit: int) -> Schedule | None:
+    r"""Step 5, first try: every failing control replaced by the bang-bang control
+    its switching function asks for (eq. 2.10): the lower bound where
+    :math:`\sigma_j > 0`, the upper where :math:`\sigma_j < 0`, switching at its
+    zero crossings. ``None`` when no control fails or the switches exceed ``limit``.
+
+    This moves the trajectory (the target must be reached again), but it
+    corrects a control that is on the wrong bound for a whole arc in one go,
+    e.g. a wrong initial sign, which inserting switch pairs cannot.
+    """
+    schedule = certificate.schedule
+    initial = schedule.initial.copy()
+    switches = list(schedule.switch_times)
+    changed = False
+    for j, check in enumerate(certificate.control_checks):
+        if not check.violation_intervals and not check.missing_switches.size:
+            continue
+        sigma = certificate.switching_functions[:, j]
+        significant = np.flatnonzero(np.abs(sigma) > 1e-6 * check.scale)
+        crossings = check.zero_crossings[
+            (check.zero_crossings > 0.0) & (check.zero_crossings < schedule.final_time)
+        ]
+        if not significant.size or crossings.size > limit:
+            continue
+        initial[j] = -1 if sigma[significant[0]] > 0.0 else 1
+        switches[j] = np.sort(crossings)
+        changed = True
+    return Schedule(initial, switches, schedule.final_time) if changed else None
 
 
 def _grow(schedule: Schedule, certificate: Certificate, limit: int) -> Schedule | None:

@@ -29,8 +29,10 @@ def test_ex_2_1_minimum_time_from_no_guess_and_from_chattering_guesses(start):
     check_reaches(result, ex)
 
 
-@pytest.mark.parametrize(("case", "keys"), [("a", ["5.1a-1", "5.1a-2", "5.1a-3"]),
-                                            ("b", ["5.1b-1", "5.1b-2", "5.1b-3"])])
+@pytest.mark.parametrize(
+    ("case", "keys"),
+    [("a", ["5.1a-1", "5.1a-2", "5.1a-3"]), ("b", ["5.1b-1", "5.1b-2", "5.1b-3"])],
+)
 def test_ex_5_1_matches_the_analytic_switching_curve(case, keys):
     """Every thesis guess leads to the optimum of the semicircle feedback (eqs. 5.2-5.3)."""
     reference = optimal_schedule(thesis.example(keys[0]).x0)
@@ -79,6 +81,19 @@ def test_thesis_equations_certified(key):
     assert result.success, result.message
     urdf_or_eq = ex.thesis_T[-1] if key != "5.4b" else 0.385238
     assert result.final_time <= urdf_or_eq + 1e-5
+    check_reaches(result, ex, atol=1e-6)
+
+
+def test_a_wrong_initial_sign_is_read_off_the_switching_function():
+    """Ex. 5.3b from the thesis guess: SLSQP ends at t_f 23.27 with u3 on the wrong
+    bound from t = 0; the next round takes u3's signs from sigma_3 and is certified."""
+    ex = thesis.example("5.3b")
+    result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess, max_starts=1)
+    assert result.success, result.message
+    first, second = result.structures
+    assert first[0][2] == -second[0][2] == -1  # u3 starts at the other bound
+    assert first[2] > result.final_time + 0.5
+    assert result.final_time == pytest.approx(22.411387, abs=1e-5)
     check_reaches(result, ex, atol=1e-6)
 
 
