@@ -1,9 +1,11 @@
-"""The thesis's robots through our URDFs give the same schedules as its equations."""
+"""The thesis's examples: closed-form right-hand sides, and the URDF rows against the equations."""
+
+import itertools
 
 import numpy as np
 import pytest
 
-from lagbang import solve_switching_times, thesis
+from lagbang import ControlAffineSystem, solve_switching_times, thesis
 from tests.resimulate import resimulate
 
 
@@ -41,3 +43,71 @@ def test_ex_5_2_through_the_urdf_reaches_the_thesis_final_time_from_near_it():
 def test_example_lookup_lists_valid_keys():
     with pytest.raises(KeyError, match="valid keys"):
         thesis.example("9.9")
+
+
+EQUATIONS = {
+    "r-theta (5.4)": thesis.r_theta,
+    "satellite (5.5)": thesis.satellite,
+    "double pendulum (5.6)": thesis.double_pendulum,
+    "double pendulum (5.6), no gravity": lambda: thesis.double_pendulum(0.0),
+}
+
+
+def states_and_controls(system, count=4, seed=3):
+    """Random states (``x[0] > 0``: r-theta's radius) with u = 0 and every bang-bang control."""
+    rng = np.random.default_rng(seed)
+    states = rng.uniform(-1.0, 1.0, (count, system.n_states))
+    states[:, 0] = np.abs(states[:, 0]) + 0.5
+    controls = [np.zeros(system.n_controls)] + [
+        system.control(signs) for signs in itertools.product([-1, 1], repeat=system.n_controls)
+    ]
+    return list(itertools.product(states, controls))
+
+
+@pytest.mark.parametrize("factory", EQUATIONS.values(), ids=EQUATIONS.keys())
+def test_closed_form_right_hand_side_matches_drift_plus_input_matrix(factory):
+    """The fused scalar form equals G + F u and dG/dx + u dF/dx assembled generically."""
+    system = factory()
+    generic = ControlAffineSystem(
+        system.drift,
+        system.input_matrix,
+        system.lower,
+        system.upper,
+        system.drift_jacobian,
+        system.input_jacobian,
+        state_dimension=system.n_states,
+    )
+    for x, u in states_and_controls(system):
+        xdot, jacobian = system.dynamics_and_jacobian(x, u)
+        np.testing.assert_array_equal(xdot, system.dynamics(x, u))
+        np.testing.assert_array_equal(jacobian, system.state_jacobian(x, u))
+        np.testing.assert_allclose(xdot, generic.dynamics(x, u), rtol=1e-12, atol=1e-13)
+        np.testing.assert_allclose(jacobian, generic.state_jacobian(x, u), rtol=1e-12, atol=1e-13)
+
+
+@pytest.mark.parametrize("factory", EQUATIONS.values(), ids=EQUATIONS.keys())
+def test_closed_form_state_jacobian_matches_central_differences(factory, h=1e-6):
+    system = factory()
+    for x, u in states_and_controls(system):
+        steps = h * np.eye(system.n_states)
+        columns = [
+            (system.dynamics(x + e, u) - system.dynamics(x - e, u)) / (2 * h) for e in steps
+        ]
+        _, jacobian = system.dynamics_and_jacobian(x, u)
+        np.testing.assert_allclose(jacobian, np.stack(columns, axis=1), rtol=1e-6, atol=1e-6)
+
+
+def test_pendulum_mass_and_bias_and_partials_agree_with_the_system():
+    """The public M, H and partials agree with the system's F = [0; M^-1] and its Jacobian."""
+    system = thesis.double_pendulum()
+    x = np.array([0.3, 1.1, -0.7, 0.4])
+    q, v = x[[0, 2]], x[[1, 3]]
+    M, H = thesis.pendulum_mass_and_bias(q, v, 9.81)
+    np.testing.assert_allclose(system.input_matrix(x)[[1, 3]], np.linalg.inv(M), rtol=1e-13)
+    np.testing.assert_allclose(system.drift(x)[[1, 3]], -np.linalg.solve(M, H), rtol=1e-12)
+    dM, dH = thesis.pendulum_partials(q, v, 9.81)
+    accel = -np.linalg.solve(M, H)
+    expected = -np.linalg.solve(M, dH + np.outer(dM @ accel, [0.0, 1.0, 0.0, 0.0]))
+    np.testing.assert_allclose(
+        system.drift_jacobian(x)[np.ix_([1, 3], [0, 2, 1, 3])], expected, rtol=1e-12
+    )
