@@ -40,6 +40,16 @@ ARMIJO = 1e-4
 MAX_STEP = 1.0
 #: Step halvings tried before the damping is raised.
 HALVINGS = 12
+#: A step whose predicted decrease is below this fraction of the cost means a
+#: stationary point (e.g. Ex. 2.1's degenerate T -> 0, approached geometrically).
+NEGLIGIBLE_DECREASE = 1e-9
+#: Stop when the cost has not fallen below CREEP_FACTOR times its value
+#: CREEP_ITERATIONS iterations ago (Gauss-Newton near a solution is much faster).
+CREEP_ITERATIONS, CREEP_FACTOR = 10, 0.99
+STATIONARY = (
+    "constrained stationary point: no admissible change of the switch times "
+    "reduces the terminal error; change the initial signs or add switches"
+)
 
 
 def constrained_least_squares(E: Matrix, f: Vector, G: Matrix, h: Vector) -> Vector | None:
@@ -79,10 +89,23 @@ def solve_gauss_newton(
     history = [T.copy()]
     r, J = problem.residual_and_jacobian(T)
     p = T.size
+    costs: list[float] = []
     for iteration in range(maxiter):
         cost = 0.5 * float(r @ r)
         if np.linalg.norm(r) <= tol:
             return Outcome(T, r, "converged", "terminal error below tolerance", iteration, history)
+        costs.append(cost)
+        if len(costs) > CREEP_ITERATIONS and cost > CREEP_FACTOR * costs[-1 - CREEP_ITERATIONS]:
+            return Outcome(
+                T,
+                r,
+                "stalled",
+                f"the terminal error fell by less than {1 - CREEP_FACTOR:.0%} in "
+                f"{CREEP_ITERATIONS} iterations: this structure creeps towards a point "
+                "that does not reach the target; change the initial signs or add switches",
+                iteration,
+                history,
+            )
         mu = BASE_DAMPING * max(float(np.max(np.sum(J * J, axis=0))), 1e-12)
         step = None
         while step is None and mu < 1e20:
@@ -93,20 +116,14 @@ def solve_gauss_newton(
                     T, r, "stalled", "linearised constraints became infeasible", iteration, history
                 )
             if np.linalg.norm(d) <= gtol * (np.linalg.norm(T) + gtol):
-                return Outcome(
-                    T,
-                    r,
-                    "stationary",
-                    "constrained stationary point: no admissible change of the switch times "
-                    "reduces the terminal error; change the initial signs or add switches",
-                    iteration,
-                    history,
-                )
+                return Outcome(T, r, "stationary", STATIONARY, iteration, history)
             longest = float(np.max(np.abs(d)))
             if longest > MAX_STEP * T[-1]:  # a near-singular J: stay where it is valid
                 d = d * (MAX_STEP * T[-1] / longest)
             linear = r + J @ d
             predicted = cost - 0.5 * float(linear @ linear)
+            if predicted <= NEGLIGIBLE_DECREASE * cost:
+                return Outcome(T, r, "stationary", STATIONARY, iteration, history)
             alpha = 1.0
             for _ in range(HALVINGS):
                 trial = feasible(problem.template, T + alpha * d, problem.min_final_time)
