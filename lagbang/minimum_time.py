@@ -398,18 +398,27 @@ def _generated_guesses(
     ceil((n-1)/m) switches per control, then one switch more, ..."""
     first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
     middle = 0.5 * (system.lower + system.upper)
-    pulses = {}
-    for horizon in HORIZONS:
-        try:
-            x_end, phi = system.propagate(x0, middle, horizon, transition=True)
-        except FloatingPointError:
-            continue
-        assert phi is not None
-        # dC/du_j of a pulse at t = 0: positive -> the lower bound reduces the error.
-        pulses[horizon] = (x_end - target) @ phi @ system.input_matrix(x0)
+    pulses: dict[float, Vector | None] = {}
+
+    def pulse(horizon: float) -> Vector | None:
+        """dC/du_j of a pulse at t = 0 (positive: the lower bound reduces the error),
+        computed when first needed: long horizons cost long integrations."""
+        if horizon not in pulses:
+            try:
+                x_end, phi = system.propagate(x0, middle, horizon, transition=True)
+            except FloatingPointError:
+                pulses[horizon] = None
+            else:
+                assert phi is not None
+                pulses[horizon] = (x_end - target) @ phi @ system.input_matrix(x0)
+        return pulses[horizon]
+
     for per_control in range(first, max(first, limit) + 1):
-        for horizon, pulse in pulses.items():
-            favoured = np.where(pulse > 0.0, -1, 1)
+        for horizon in HORIZONS:
+            sensitivity = pulse(horizon)
+            if sensitivity is None:
+                continue
+            favoured = np.where(sensitivity > 0.0, -1, 1)
             times = horizon * np.arange(1, per_control + 1) / (per_control + 1)
             # The favoured signs first, then each with one control flipped: the
             # pulse test only looks at t = 0 and drift (gravity) can mislead it.
