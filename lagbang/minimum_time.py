@@ -458,23 +458,19 @@ def _shortest(
         solution = _slsqp(problem, schedule.to_vector(), maxiter)
         iterations += int(solution.nit)
         T = feasible(schedule, solution.x, problem.min_final_time)
-        candidate = schedule.with_vector(T)
-        polished = solve_switching_times(system, x0, target, candidate, **final)
+        simplified, removed = schedule.with_vector(T).without_void_switches(merge_tol)
+        if removed:  # a smaller structure: reach the target again and minimise anew
+            repaired = solve_switching_times(system, x0, target, simplified, **search)
+            iterations += repaired.iterations
+            schedule = repaired.schedule
+            continue
+        polished = solve_switching_times(system, x0, target, schedule.with_vector(T), **final)
         iterations += polished.iterations
         if polished.success:
-            candidate = polished.schedule
-        else:
-            logger.debug("SLSQP point does not polish (%s); polishing the start", polished.message)
-            start = solve_switching_times(system, x0, target, schedule, **final)
-            iterations += start.iterations
-            candidate = start.schedule
-        simplified, removed = candidate.without_void_switches(merge_tol)
-        schedule = simplified
-        if removed == 0:
-            return schedule, iterations
-        repaired = solve_switching_times(system, x0, target, schedule, **search)
-        iterations += repaired.iterations
-        schedule = repaired.schedule
+            return polished.schedule, iterations
+        logger.debug("SLSQP point does not polish (%s); polishing the start", polished.message)
+        start = solve_switching_times(system, x0, target, schedule, **final)
+        return start.schedule, iterations + start.iterations
 
 
 def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> OptimizeResult:
