@@ -368,7 +368,10 @@ def _result(
         schedule = Schedule(
             np.ones(system.n_controls, dtype=int), [[] for _ in range(system.n_controls)], 1.0
         )
-    error = simulate(system, x0, schedule).terminal_state - target
+    if certificate is not None and certificate.terminal_error is not None:
+        error = certificate.terminal_error  # the certificate simulated this schedule
+    else:
+        error = simulate(system, x0, schedule).terminal_state - target
     if status == "certified":
         message = f"certified minimum time t_f = {schedule.final_time:.9g} s"
     elif status == "not_certified":
