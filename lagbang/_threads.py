@@ -2,9 +2,10 @@
 
 OpenBLAS spreads even a 3x3 product over its thread pool; on a loaded 2-core
 machine that made SciPy's ``expm`` on a 3x3 matrix 13x slower (330 us instead
-of 26 us, measured here). The public entry points run under
-:func:`threadpoolctl.threadpool_limits` with one BLAS thread; entering the
-limit costs about 1 ms, so nested entry points skip it.
+of 26 us, measured here). The public entry points run with one BLAS thread.
+Finding the loaded BLAS libraries costs about 1 ms, so it is done once, by a
+:class:`threadpoolctl.ThreadpoolController` made at the first call (15 µs per
+limit after that); nested entry points skip the limit.
 """
 
 from __future__ import annotations
@@ -14,12 +15,18 @@ import functools
 from collections.abc import Callable
 from typing import ParamSpec, TypeVar
 
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 P = ParamSpec("P")
 R = TypeVar("R")
 
 _limited: contextvars.ContextVar[bool] = contextvars.ContextVar("lagbang_blas", default=False)
+
+
+@functools.cache
+def _controller() -> ThreadpoolController:
+    """The thread pools of the libraries loaded by the first limited call."""
+    return ThreadpoolController()
 
 
 def single_threaded_blas(func: Callable[P, R]) -> Callable[P, R]:
@@ -31,7 +38,7 @@ def single_threaded_blas(func: Callable[P, R]) -> Callable[P, R]:
             return func(*args, **kwargs)
         token = _limited.set(True)
         try:
-            with threadpool_limits(limits=1, user_api="blas"):
+            with _controller().limit(limits=1, user_api="blas"):
                 return func(*args, **kwargs)
         finally:
             _limited.reset(token)
