@@ -14,6 +14,9 @@ from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
+#: Tolerance factor of state-only simulations (see :meth:`SwitchingTimeProblem.residual`).
+STATE_ONLY_TIGHTENING = 1e-2
+
 
 @dataclass
 class SwitchingTimeProblem:
@@ -57,10 +60,18 @@ class SwitchingTimeProblem:
         return self.template.with_vector(feasible(self.template, T, self.min_final_time))
 
     def residual(self, T: Vector) -> Vector:
-        """Weighted terminal error, shape (n,)."""
+        """Weighted terminal error, shape (n,), as accurate as :meth:`residual_and_jacobian`'s.
+
+        Without the transition matrix in DOP853's error control the state
+        comes out about 50x less accurate at the same tolerances (measured:
+        1.7e-8 against 3e-10 on Ex. 5.4a at rtol 1e-7), enough to make a
+        line search reject good steps near the solution; so this integrates at
+        :data:`STATE_ONLY_TIGHTENING` times the tolerances.
+        """
         self.simulations += 1
+        rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
         try:
-            sim = simulate(self.system, self.x0, self.schedule(T), False, self.rtol, self.atol)
+            sim = simulate(self.system, self.x0, self.schedule(T), False, rtol, atol)
         except FloatingPointError:  # a trial step into diverging dynamics: reject it
             return np.full(self.target.size, np.inf)
         return self.weights * (sim.terminal_state - self.target)
