@@ -208,6 +208,9 @@ def minimum_time(
     for name, value in (("tol", tol), ("merge_tol", merge_tol)):
         if not (np.isfinite(value) and value > 0.0):
             raise InvalidInputError(name, f"must be a positive number, got {value!r}")
+    for name, count in (("max_rounds", max_rounds), ("max_starts", max_starts)):
+        if int(count) < 1:
+            raise InvalidInputError(name, f"must be at least 1, got {count!r}")
     limit = 2 * system.n_states if max_switches is None else int(max_switches)
     options = dict(certificate_options or {})
     solve_options = {"tol": tol, "rtol": rtol, "atol": atol}
@@ -312,23 +315,33 @@ def _rounds(
     notify: Callable[[str], None],
     deadline: float,
 ) -> tuple[Schedule, Certificate, list[Structure], int]:
-    """Steps 3-5 from a schedule that reaches the target (until ``deadline``)."""
+    """Steps 3-5 from a schedule that reaches the target (until ``deadline``).
+
+    Returns the best schedule that was certified-checked (certified first,
+    then the shortest), with its own certificate; a structure met again with
+    the same :math:`t_f` (a cycle of repairs) ends the rounds.
+    """
     structures: list[Structure] = []
     iterations = 0
+    best: tuple[Schedule, Certificate] | None = None
     for round_index in range(1, max_rounds + 1):
         if round_index > 1 and time.perf_counter() > deadline:
             break
         schedule, its = _shortest(system, x0, target, schedule, maxiter, merge_tol, options)
         iterations += its
         certificate = certify(system, x0, schedule, target=target, **certificate_options)
+        if best is None or _better(schedule, certificate, *best):
+            best = (schedule, certificate)
         structure = (
             tuple(int(s) for s in schedule.initial),
             schedule.switch_counts,
             schedule.final_time,
         )
-        if structures and structure[:2] == structures[-1][:2]:
-            if abs(structure[2] - structures[-1][2]) <= merge_tol:
-                break  # the inserted pair closed again: growing here leads nowhere
+        if any(
+            seen[:2] == structure[:2] and abs(seen[2] - structure[2]) <= merge_tol
+            for seen in structures
+        ):
+            break  # back at a schedule already checked: the repairs go round in a cycle
         structures.append(structure)
         notify(
             f"round {round_index}: t_f = {schedule.final_time:.9g} s, "
@@ -349,7 +362,8 @@ def _rounds(
         if grown is None:
             break
         schedule = grown
-    return schedule, certificate, structures, iterations
+    assert best is not None  # max_rounds >= 1 and the first round always runs
+    return best[0], best[1], structures, iterations
 
 
 def _result(

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lagbang import LinearSystem, Schedule, thesis
+from lagbang import InvalidInputError, LinearSystem, Schedule, thesis
 from lagbang.minimum_time import describe_structure, minimum_time
 from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
@@ -112,6 +112,22 @@ def test_progress_reports_each_round():
     lines = []
     minimum_time(ex.system(), ex.x0, ex.target, ex.guess, progress=lines.append)
     assert lines and lines[0].startswith("round 1: t_f = 3.44948974")
+
+
+@pytest.mark.parametrize("option", ["max_rounds", "max_starts"])
+def test_rejects_zero_rounds_or_starts(option):
+    ex = thesis.example("2.1b")
+    with pytest.raises(InvalidInputError, match=option):
+        minimum_time(ex.system(), ex.x0, ex.target, ex.guess, **{option: 0})
+
+
+def test_result_certificate_belongs_to_the_result_schedule():
+    """With one round, the round's repair is not returned under the round's certificate."""
+    ex = thesis.example("5.3b")
+    result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess, max_rounds=1, max_starts=1)
+    assert result.status == "not_certified"
+    assert result.certificate.schedule.to_vector() == pytest.approx(result.schedule.to_vector())
+    assert result.final_time == pytest.approx(23.2727597, abs=1e-6)
 
 
 def test_describe_structure():
