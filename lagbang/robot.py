@@ -34,11 +34,12 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
+from ._arc_flow import arc_flow
 from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError, RobotModelError
-from .system import ControlAffineSystem, Matrix, Vector
+from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem, Matrix, Vector
 
 logger = logging.getLogger(__name__)
 
@@ -286,6 +287,7 @@ class Robot(ControlAffineSystem):
         self.name = model.name if name is None else name
         self.urdf_path = None if urdf_path is None else Path(urdf_path)
         self.joint_names = self._check_joints()
+        self._flow = arc_flow(self._model)  # the compiled arcs of propagate and sample_arc
         n = self._nv = self._model.nv
         self._neutral = pin.neutral(self._model)
         self._continuous = self._model.nq != n
@@ -445,6 +447,49 @@ class Robot(ControlAffineSystem):
             return np.asarray(u, dtype=float)
         self._tau[self._actuated] = u
         return self._tau
+
+    # -- integration (compiled) --------------------------------------------
+    def propagate(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix | None]:
+        r"""Integrate one constant-torque arc of ``duration`` [s] in one compiled call.
+
+        As :meth:`ControlAffineSystem.propagate`, with the arc integrated by
+        :mod:`lagbang._flow` (``src/flow.cpp``): Pinocchio's ABA and its analytic
+        derivatives under an adaptive Runge-Kutta-Fehlberg 7(8) method with the
+        same tolerances (``atol + rtol |y|`` on every component of the state and
+        of :math:`\Phi`), so results agree with the Python DOP853 path to about
+        ``rtol``.
+
+        Returns
+        -------
+        x_end : ndarray, shape (2 nv,)
+        Phi : ndarray, shape (2 nv, 2 nv), or None when ``transition`` is False
+        """
+        return self._flow.propagate(x, self._torque(u), duration, transition, rtol, atol)
+
+    def sample_arc(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        samples: int,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
+        """States and transition matrices along one arc, in one compiled call.
+
+        The contract of :meth:`ControlAffineSystem.sample_arc` (the integrator's
+        accepted steps, capped at ``duration / samples`` [s], from 0 to
+        ``duration``), integrated as by :meth:`propagate`.
+        """
+        return self._flow.sample_arc(x, self._torque(u), duration, samples, rtol, atol)
 
     # -- model functions (eq. 4.8) -------------------------------------------
     def dynamics(self, x: Vector, u: Vector) -> Vector:

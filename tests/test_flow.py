@@ -10,6 +10,7 @@ import pytest
 
 from lagbang import Robot
 from lagbang._arc_flow import arc_flow
+from lagbang.system import ControlAffineSystem
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
 NAMES = ["double_pendulum", "r_theta", "ur5", "panda", "double_pendulum_continuous"]
@@ -62,3 +63,93 @@ def test_rebuilt_model_reproduces_pinocchio(robots: dict[str, Robot], name: str)
         compiled_dq, compiled_dv = flow.acceleration_derivatives(q, v, tau)
         np.testing.assert_allclose(compiled_dq, ddq_dq, rtol=0, atol=scale)
         np.testing.assert_allclose(compiled_dv, ddq_dv, rtol=0, atol=scale)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_propagate_matches_python_dop853(robots: dict[str, Robot], name: str) -> None:
+    robot = robots[name]
+    rng = np.random.default_rng(2)
+    for duration in (0.01, 0.1, 0.3):
+        x, u = random_arc(robot, rng)
+        x_py, phi_py = ControlAffineSystem.propagate(robot, x, u, duration, True)
+        x_c, phi_c = robot.propagate(x, u, duration, True)
+        x_state, none = robot.propagate(x, u, duration)
+        assert none is None
+        # Both integrators hold each step to atol + rtol |y| (rtol = 1e-10), so the
+        # two agree to about 1e-8 relative to the size of what they integrate.
+        for compiled, python in ((x_c, x_py), (phi_c, phi_py), (x_state, x_py)):
+            atol = 1e-8 * max(1.0, np.abs(python).max())
+            np.testing.assert_allclose(compiled, python, rtol=0, atol=atol)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_transition_is_the_derivative_of_the_flow(robots: dict[str, Robot], name: str) -> None:
+    robot = robots[name]
+    x, u = random_arc(robot, np.random.default_rng(3))
+    duration, h = 0.2, 1e-5
+    _, phi = robot.propagate(x, u, duration, True)
+    columns = []
+    for k in range(x.size):
+        step = np.zeros(x.size)
+        step[k] = h
+        plus, _ = robot.propagate(x + step, u, duration)
+        minus, _ = robot.propagate(x - step, u, duration)
+        columns.append((plus - minus) / (2 * h))
+    np.testing.assert_allclose(
+        phi, np.column_stack(columns), rtol=0, atol=1e-6 * max(1.0, np.abs(phi).max())
+    )
+
+
+def test_zero_duration_is_the_identity(robots: dict[str, Robot]) -> None:
+    robot = robots["ur5"]
+    x, u = random_arc(robot, np.random.default_rng(4))
+    x_end, phi = robot.propagate(x, u, 0.0, True)
+    np.testing.assert_array_equal(x_end, x)
+    np.testing.assert_array_equal(phi, np.eye(x.size))
+
+
+@pytest.mark.parametrize("name", ["double_pendulum", "ur5", "double_pendulum_continuous"])
+def test_sample_arc_contract(robots: dict[str, Robot], name: str) -> None:
+    robot = robots[name]
+    x, u = random_arc(robot, np.random.default_rng(5))
+    duration, samples = 0.4, 25
+    times, states, transitions = robot.sample_arc(x, u, duration, samples)
+    n = x.size
+    assert times.shape[0] > samples
+    assert states.shape == (times.size, n) and transitions.shape == (times.size, n, n)
+    assert times[0] == 0.0 and times[-1] == duration
+    assert np.all(np.diff(times) > 0.0)
+    assert np.all(np.diff(times) <= duration / samples * (1 + 1e-12))
+    np.testing.assert_array_equal(states[0], x)
+    np.testing.assert_array_equal(transitions[0], np.eye(n))
+    x_end, phi_end = robot.propagate(x, u, duration, True)
+    np.testing.assert_allclose(states[-1], x_end, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        transitions[-1], phi_end, rtol=0, atol=1e-9 * max(1.0, np.abs(phi_end).max())
+    )
+    middle = times.size // 2
+    x_mid, phi_mid = robot.propagate(x, u, times[middle], True)
+    np.testing.assert_allclose(states[middle], x_mid, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(
+        transitions[middle], phi_mid, rtol=0, atol=1e-9 * max(1.0, np.abs(phi_mid).max())
+    )
+    py_times, py_states, py_transitions = ControlAffineSystem.sample_arc(
+        robot, x, u, duration, samples
+    )
+    assert py_times[-1] == pytest.approx(duration)
+    np.testing.assert_allclose(states[-1], py_states[-1], rtol=0, atol=1e-8)
+
+
+def test_non_finite_state_raises_floating_point_error(robots: dict[str, Robot]) -> None:
+    robot = robots["double_pendulum"]
+    x = np.array([0.1, np.nan, 0.0, 0.0])
+    with pytest.raises(FloatingPointError, match="integration failed over an interval of 0.1 s"):
+        robot.propagate(x, np.zeros(2), 0.1, True)
+
+
+def test_invalid_arguments_are_refused(robots: dict[str, Robot]) -> None:
+    robot = robots["double_pendulum"]
+    with pytest.raises(ValueError, match="x needs 2 nv = 4 entries"):
+        robot.propagate(np.zeros(3), np.zeros(2), 0.1)
+    with pytest.raises(ValueError, match="duration > 0 and samples >= 1"):
+        robot.sample_arc(np.zeros(4), np.zeros(2), 0.1, 0)
