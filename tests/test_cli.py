@@ -225,7 +225,9 @@ def test_plan_ur5_by_name(tmp_path):
     else:
         assert result.returncode == 1
         assert len(result.stderr.strip().splitlines()) == 1
-        assert "not certified" in result.stderr or "time budget" in result.stderr
+        # A certified minimum time that breaks the URDF speed limits is a failed plan too.
+        reasons = ("not certified", "time budget", "(limit_violation)")
+        assert any(reason in result.stderr for reason in reasons)
 
 
 @pytest.mark.slow
