@@ -297,7 +297,10 @@ class ArcFlow {
         integration_failed(duration, start.data(), n);
       if (stepper.try_step(system, y, dydt, t, dt) != odeint::success) continue;
       if (!all_finite(y)) integration_failed(duration, start.data(), n);
-      if (last) t = duration;
+      // A step that ends within round-off of duration ends the arc: the remainder
+      // (t is a sum of steps) would be too short to take.
+      if (last || duration - t <= 16.0 * std::numeric_limits<double>::epsilon() * duration)
+        t = duration;
       if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
       if (t < duration) system(y, dydt, t);
     }

@@ -153,3 +153,19 @@ def test_invalid_arguments_are_refused(robots: dict[str, Robot]) -> None:
         robot.propagate(np.zeros(3), np.zeros(2), 0.1)
     with pytest.raises(ValueError, match="duration > 0 and samples >= 1"):
         robot.sample_arc(np.zeros(4), np.zeros(2), 0.1, 0)
+
+
+def test_sample_arc_ends_arcs_whose_steps_sum_to_just_below_duration(
+    robots: dict[str, Robot],
+) -> None:
+    """Steps capped at duration / samples add up to duration only within round-off;
+    the arc must end there, not fail on a remainder of 1e-18 s (seen on UR5 arcs)."""
+    robot = robots["double_pendulum"]
+    x = np.array([0.1, 0.2, 0.0, 0.0])
+    u = robot.control(np.array([1, -1]))
+    for duration in np.linspace(0.001, 0.01, 25):
+        for samples in (3, 7, 10, 32):
+            times, _, _ = robot.sample_arc(x, u, float(duration), samples, 1e-3, 1e-3)
+            assert times[-1] == duration
+            assert np.all(np.diff(times) > 0.0)
+            assert np.diff(times).max() <= duration / samples * (1 + 1e-12)
