@@ -198,7 +198,6 @@ def test_plan_double_pendulum_urdf(tmp_path):
 
 @needs_minimum_time
 @pytest.mark.slow
-@pytest.mark.slow
 def test_plan_ur5_by_name(tmp_path):
     """UR5 from example-robot-data: a clear outcome within the time budget, never a
     traceback; certified or not, the summary says which."""
