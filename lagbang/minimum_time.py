@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import OptimizeResult, minimize
+from scipy.optimize import minimize
 
 from ._threads import single_threaded_blas
 from ._validation import as_vector
@@ -78,6 +78,10 @@ START_ITERATIONS = 40
 #: Loosest terminal error [state units] and integrator tolerances of the search
 #: (start and SLSQP); the result is polished and certified at the caller's.
 SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-7, 1e-9
+#: SLSQP has stalled when t_f changed by less than STALL_TF (relative) in
+#: STALL_ITERATIONS iterations at an iterate within STALL_ERROR [state units,
+#: max norm] of the target (see ``_slsqp``).
+STALL_ITERATIONS, STALL_TF, STALL_ERROR = 5, 1e-11, 1e-6
 
 
 @dataclass(frozen=True)
@@ -295,9 +299,12 @@ def minimum_time(
 
 
 def _better(a: Schedule, cert_a: Certificate, b: Schedule, cert_b: Certificate) -> bool:
-    """Certified beats uncertified; then the shorter final time wins."""
-    if cert_a.ok != cert_b.ok:
-        return cert_a.ok
+    """Certified beats uncertified, reaching the target beats missing it; then the
+    shorter final time wins."""
+    rank_a = (cert_a.ok, "target" not in cert_a.failed_checks)
+    rank_b = (cert_b.ok, "target" not in cert_b.failed_checks)
+    if rank_a != rank_b:
+        return rank_a > rank_b
     return a.final_time < b.final_time
 
 
@@ -472,15 +479,17 @@ def _shortest(
             rtol=search["rtol"],
             atol=search["atol"],
         )
-        solution = _slsqp(problem, schedule.to_vector(), maxiter)
-        iterations += int(solution.nit)
-        T = feasible(schedule, solution.x, problem.min_final_time)
+        T, its = _slsqp(problem, schedule.to_vector(), maxiter)
+        iterations += its
+        T = feasible(schedule, T, problem.min_final_time)
         simplified, removed = schedule.with_vector(T).without_void_switches(merge_tol)
         if removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(system, x0, target, simplified, **search)
             iterations += repaired.iterations
-            schedule = repaired.schedule
-            continue
+            if repaired.success:
+                schedule = repaired.schedule
+                continue
+            logger.debug("the smaller structure does not reach the target; keeping this one")
         polished = solve_switching_times(system, x0, target, schedule.with_vector(T), **final)
         iterations += polished.iterations
         if polished.success:
@@ -490,8 +499,30 @@ def _shortest(
         return start.schedule, iterations + start.iterations
 
 
-def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> OptimizeResult:
-    """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP."""
+class _Stop(Exception):
+    """Raised from SLSQP's callback to end the minimisation at iterate ``T``."""
+
+    def __init__(self, T: Vector, iterations: int) -> None:
+        super().__init__()
+        self.T, self.iterations = T, iterations
+
+
+def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vector, int]:
+    """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
+
+    Besides SLSQP's own tests, it stops at the first iterate that misses the
+    target by at most :data:`STALL_ERROR` where :math:`t_f` has changed by less
+    than :data:`STALL_TF` (relative) over the last :data:`STALL_ITERATIONS`
+    iterations: SLSQP's tolerance is tighter than the search integration can
+    resolve, and at the optimum it could line search for hundreds of
+    iterations (seen on UR5: 200 iterations, 1217 simulations, 11 s).
+
+    Returns
+    -------
+    T : ndarray
+        The last iterate.
+    iterations : int
+    """
     cache: dict[bytes, tuple[Vector, NDArray[np.float64]]] = {}
 
     def evaluate(T: Vector) -> tuple[Vector, NDArray[np.float64]]:
@@ -501,20 +532,37 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> OptimizeR
             cache[key] = problem.residual_and_jacobian(T)
         return cache[key]
 
+    final_times: list[float] = []
+
+    def stop_early(T: Vector) -> None:
+        final_times.append(float(T[-1]))
+        if len(final_times) <= STALL_ITERATIONS:
+            return
+        change = abs(final_times[-1] - final_times[-1 - STALL_ITERATIONS])
+        if change <= STALL_TF * final_times[-1] and (
+            float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
+        ):
+            raise _Stop(np.array(T), len(final_times))
+
     unit = np.zeros(T0.size)
     unit[-1] = 1.0
     N, b = problem.normals, problem.offsets
-    return minimize(
-        lambda T: T[-1],
-        T0,
-        jac=lambda T: unit,
-        method="SLSQP",
-        constraints=[
-            {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
-            {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
-        ],
-        options={"maxiter": maxiter, "ftol": 1e-12},
-    )
+    try:
+        solution = minimize(
+            lambda T: T[-1],
+            T0,
+            jac=lambda T: unit,
+            method="SLSQP",
+            constraints=[
+                {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
+                {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
+            ],
+            callback=stop_early,
+            options={"maxiter": maxiter, "ftol": 1e-12},
+        )
+    except _Stop as stop:
+        return stop.T, stop.iterations
+    return solution.x, int(solution.nit)
 
 
 def _costate_schedule(certificate: Certificate, limit: int) -> Schedule | None:
