@@ -9,7 +9,15 @@
 //
 // The Pinocchio model is rebuilt here from plain arrays (see
 // lagbang/_arc_flow.py), so this module shares no C++ object with the `pin`
-// Python wheel: Pinocchio, Eigen and Boost are used header-only.
+// Python wheel: Pinocchio, Eigen and Boost are used header-only. The model is built on
+// JointCollectionLagbangTpl, the one-DoF joints lagbang.Robot accepts, instead of Pinocchio's
+// default collection: every joint visitor is instantiated for 12 joint types, not 25
+// (free-flyer, spherical, planar, composite, mimic, ...), which cuts compile time and memory.
+
+// Pinocchio names JointModelMimicTpl in boost::get on the joint variant (ModelTpl::addJoint,
+// DataTpl); Boost's default strict get rejects a type the variant cannot hold, the relaxed one
+// returns nullptr, which is the truth here. Must precede every Boost include.
+#define BOOST_VARIANT_USE_RELAXED_GET_BY_DEFAULT
 
 #include <cmath>
 #include <cstdio>
@@ -33,13 +41,69 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+namespace lagbang {
+
+/// Pinocchio joint collection of the revolute, prismatic and continuous joints of
+/// lagbang/robot.py (_REVOLUTE, _PRISMATIC, _CONTINUOUS); same shape as
+/// pinocchio::JointCollectionDefaultTpl (pinocchio/src/multibody/joint/joint-collection.hxx).
+template <typename _Scalar, int _Options>
+struct JointCollectionLagbangTpl {
+  typedef _Scalar Scalar;
+  static constexpr int Options = _Options;
+
+  typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 0> JointModelRX;
+  typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 1> JointModelRY;
+  typedef pinocchio::JointModelRevoluteTpl<Scalar, Options, 2> JointModelRZ;
+  typedef pinocchio::JointModelRevoluteUnalignedTpl<Scalar, Options> JointModelRevoluteUnaligned;
+  typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 0> JointModelPX;
+  typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 1> JointModelPY;
+  typedef pinocchio::JointModelPrismaticTpl<Scalar, Options, 2> JointModelPZ;
+  typedef pinocchio::JointModelPrismaticUnalignedTpl<Scalar, Options> JointModelPrismaticUnaligned;
+  typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 0> JointModelRUBX;
+  typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 1> JointModelRUBY;
+  typedef pinocchio::JointModelRevoluteUnboundedTpl<Scalar, Options, 2> JointModelRUBZ;
+  typedef pinocchio::JointModelRevoluteUnboundedUnalignedTpl<Scalar, Options>
+      JointModelRevoluteUnboundedUnaligned;
+
+  typedef boost::variant<JointModelRX, JointModelRY, JointModelRZ, JointModelRevoluteUnaligned,
+                         JointModelPX, JointModelPY, JointModelPZ, JointModelPrismaticUnaligned,
+                         JointModelRUBX, JointModelRUBY, JointModelRUBZ,
+                         JointModelRevoluteUnboundedUnaligned>
+      JointModelVariant;
+
+  typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 0> JointDataRX;
+  typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 1> JointDataRY;
+  typedef pinocchio::JointDataRevoluteTpl<Scalar, Options, 2> JointDataRZ;
+  typedef pinocchio::JointDataRevoluteUnalignedTpl<Scalar, Options> JointDataRevoluteUnaligned;
+  typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 0> JointDataPX;
+  typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 1> JointDataPY;
+  typedef pinocchio::JointDataPrismaticTpl<Scalar, Options, 2> JointDataPZ;
+  typedef pinocchio::JointDataPrismaticUnalignedTpl<Scalar, Options> JointDataPrismaticUnaligned;
+  typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 0> JointDataRUBX;
+  typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 1> JointDataRUBY;
+  typedef pinocchio::JointDataRevoluteUnboundedTpl<Scalar, Options, 2> JointDataRUBZ;
+  typedef pinocchio::JointDataRevoluteUnboundedUnalignedTpl<Scalar, Options>
+      JointDataRevoluteUnboundedUnaligned;
+
+  typedef boost::variant<JointDataRX, JointDataRY, JointDataRZ, JointDataRevoluteUnaligned,
+                         JointDataPX, JointDataPY, JointDataPZ, JointDataPrismaticUnaligned,
+                         JointDataRUBX, JointDataRUBY, JointDataRUBZ,
+                         JointDataRevoluteUnboundedUnaligned>
+      JointDataVariant;
+};
+
+}  // namespace lagbang
+
 namespace py = pybind11;
 namespace odeint = boost::numeric::odeint;
 
 namespace {
 
-using Model = pinocchio::Model;
-using Data = pinocchio::Data;
+using Model =
+    pinocchio::ModelTpl<double, pinocchio::context::Options, lagbang::JointCollectionLagbangTpl>;
+using Data =
+    pinocchio::DataTpl<double, pinocchio::context::Options, lagbang::JointCollectionLagbangTpl>;
+using JointModel = Model::JointModel;
 using Vector = Eigen::VectorXd;
 using Vector3 = Eigen::Vector3d;
 using Matrix3 = Eigen::Matrix3d;
@@ -56,7 +120,7 @@ constexpr long kMaxAttempts = 1000000;  // SciPy's nsteps in ControlAffineSystem
 constexpr int kOrder = 8;               // order used by the initial-step guess
 
 /// The joint model named by Pinocchio's shortname(); `axis` is used by the unaligned kinds.
-pinocchio::JointModel joint_model(const std::string &kind, const Vector3 &axis) {
+JointModel joint_model(const std::string &kind, const Vector3 &axis) {
   if (kind == "JointModelRX") return pinocchio::JointModelRX();
   if (kind == "JointModelRY") return pinocchio::JointModelRY();
   if (kind == "JointModelRZ") return pinocchio::JointModelRZ();
