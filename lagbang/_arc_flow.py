@@ -31,9 +31,14 @@ def arc_flow(model: pin.Model) -> ArcFlow:
     """
     joints = list(model.joints)[1:]
     kinds = [joint.shortname() for joint in joints]
+    # Axes from each joint's motion subspace S = [linear; angular] (pin 4.1 exposes no
+    # ``axis`` on JointModelRevoluteUnboundedUnaligned): angular for revolute kinds.
+    data = model.createData()
+    pin.forwardKinematics(model, data, pin.neutral(model))
+    subspaces = [np.array(joint.S, dtype=float).ravel() for joint in list(data.joints)[1:]]
     axes = [
-        np.array(joint.extract().axis, dtype=float) if kind in _UNALIGNED else np.zeros(3)
-        for joint, kind in zip(joints, kinds, strict=True)
+        (s[:3] if "Prismatic" in kind else s[3:]) if kind in _UNALIGNED else np.zeros(3)
+        for s, kind in zip(subspaces, kinds, strict=True)
     ]
     placements = list(model.jointPlacements)[1:]
     inertias = list(model.inertias)[1:]

@@ -169,3 +169,43 @@ def test_sample_arc_ends_arcs_whose_steps_sum_to_just_below_duration(
             assert times[-1] == duration
             assert np.all(np.diff(times) > 0.0)
             assert np.diff(times).max() <= duration / samples * (1 + 1e-12)
+
+
+UNALIGNED_URDF = """<robot name="unaligned">
+  <link name="base"/>
+  <link name="l1"><inertial><origin xyz="0 0 -0.25"/><mass value="1"/>
+    <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l2"><inertial><origin xyz="0 0 -0.25"/><mass value="1"/>
+    <inertia ixx="0.02" iyy="0.02" izz="0.001" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <link name="l3"><inertial><origin xyz="0.1 0 0"/><mass value="0.5"/>
+    <inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>
+  <joint name="continuous" type="continuous"><parent link="base"/><child link="l1"/>
+    <axis xyz="0 0.6 0.8"/><limit effort="10" velocity="10"/></joint>
+  <joint name="revolute" type="revolute"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0 0 -0.5"/><axis xyz="0.6 0 0.8"/>
+    <limit effort="10" velocity="10" lower="-3" upper="3"/></joint>
+  <joint name="prismatic" type="prismatic"><parent link="l2"/><child link="l3"/>
+    <origin xyz="0 0 -0.5"/><axis xyz="0.6 0.8 0"/>
+    <limit effort="10" velocity="10" lower="-1" upper="1"/></joint>
+</robot>
+"""
+
+
+def test_unaligned_axes_of_every_kind(tmp_path: Path) -> None:
+    """Continuous, revolute and prismatic joints about oblique axes: the compiled
+    arc equals the Python DOP853 arc of the same Pinocchio model."""
+    path = tmp_path / "unaligned.urdf"
+    path.write_text(UNALIGNED_URDF)
+    robot = Robot.from_urdf(path)
+    kinds = {joint.shortname() for joint in robot.model.joints}
+    assert {
+        "JointModelRevoluteUnboundedUnaligned",
+        "JointModelRevoluteUnaligned",
+        "JointModelPrismaticUnaligned",
+    } <= kinds
+    x = np.array([0.3, 0.2, 0.1, 0.5, -0.2, 0.3])
+    u = np.array([1.0, -2.0, 0.5])
+    compiled = robot.propagate(x, u, 0.2, True)
+    python = ControlAffineSystem.propagate(robot, x, u, 0.2, True)
+    np.testing.assert_allclose(compiled[0], python[0], atol=1e-8)
+    np.testing.assert_allclose(compiled[1], python[1], atol=1e-7)
