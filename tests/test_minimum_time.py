@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from lagbang import InvalidInputError, LinearSystem, Schedule, thesis
+from lagbang import InvalidInputError, LinearSystem, Robot, Schedule, thesis
 from lagbang.minimum_time import describe_structure, minimum_time
 from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
@@ -95,6 +95,20 @@ def test_a_wrong_initial_sign_is_read_off_the_switching_function():
     assert first[2] > result.final_time + 0.5
     assert result.final_time == pytest.approx(22.411387, abs=1e-5)
     check_reaches(result, ex, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_ur5_rest_to_rest_certified_from_no_guess():
+    """Six joints, gravity: shoulder pan 30 deg and lift -20 deg from the zero pose."""
+    robot = Robot.from_example_robot_data("ur5")
+    x0 = np.zeros(12)
+    target = np.concatenate([np.deg2rad([30.0, -20.0, 0, 0, 0, 0]), np.zeros(6)])
+    result = minimum_time(robot, x0, target, max_time=120)
+    assert result.success, result.message
+    assert sum(result.schedule.switch_counts) >= 11  # n - 1 switches at least
+    final = resimulate(robot, x0, result.schedule)
+    np.testing.assert_allclose(final, target, atol=1e-7)
+    assert result.final_time == pytest.approx(0.2014018, abs=1e-6)
 
 
 def test_unreachable_target_is_a_clear_status():
