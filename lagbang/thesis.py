@@ -419,12 +419,12 @@ NOTES = {
     "3-dimensional); minimum_time gives the thesis's 1.9644.",
     "5.3a": "Certified minimum 7.15999 s is below the thesis's 7.2224 s.",
     "5.3b": "Certified minimum 22.4114 s is below the thesis's 23.2743 s; the seed "
-    "method drifts to a degenerate corner (all switches at t_f) and hits the "
-    "iteration limit.",
+    "method drifts to a degenerate corner (all switches at t_f) and stalls there.",
     "5.4a-1": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4a-2": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4b": "The thesis's printed T (3 digits) misses the goal by 2.4 rad/s; from the "
-    "thesis guess both methods stop at a constrained stationary point (error 0.055): "
+    "thesis guess both methods end at a constrained stationary point (error 0.055; "
+    "the seed method on the equations creeps there until its iteration limit): "
     "that structure cannot reach the goal. Certified optimum 0.385237 s with "
     "u1: -+- | u2: +-.",
 }
