@@ -18,17 +18,28 @@ Measures, in one run:
    NLP is built once per model, not counted). IPOPT's controls are replayed
    through lagbang's accurate integrator to report the terminal error they
    really reach.
-3. A 6-joint UR5 rest-to-rest motion, with gravity, from a double-integrator
-   guess and from no guess.
+3. UR5 rest-to-rest motions with gravity (:data:`UR5_MOTIONS`), from a
+   double-integrator guess and from no guess.
 4. Scaling: one ``simulate(..., sensitivities=True)`` on 2-, 6- and 7-joint
-   robots (per right-hand-side cost), and on the double pendulum with 1..8
-   switches per control (arcs), plus ``minimum_time`` from those guesses.
+   robots, on the compiled arcs and on SciPy's DOP853 with the Python
+   right-hand side (its calls and per-call cost), and on the double pendulum
+   with 1..8 switches per control (arcs), plus ``minimum_time`` from those
+   guesses.
 
 Run ``python benchmarks/bench_minimum_time.py`` (needs ``pip install -e ".[bench]"``);
 results go to ``benchmarks/results/minimum_time.json`` and a Markdown table is printed.
 """
 
 from __future__ import annotations
+
+import os
+
+# One thread per solver, set before numpy and CasADi load their BLAS: lagbang runs
+# single-threaded BLAS, and CasADi's own OpenBLAS otherwise leaves threads spinning
+# after each IPOPT solve, which slowed the next lagbang run and showed as CPU time
+# above wall time.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import importlib.util
 import json
@@ -37,6 +48,7 @@ import platform
 import statistics
 import sys
 import time
+import types
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -52,7 +64,15 @@ import numpy as np
 import pinocchio as pin
 from _casadi_models import DirectTranscription, model_for
 
-from lagbang import Robot, Schedule, minimum_time, sample_states, simulate, thesis
+from lagbang import (
+    ControlAffineSystem,
+    Robot,
+    Schedule,
+    minimum_time,
+    sample_states,
+    simulate,
+    thesis,
+)
 from lagbang.thesis import ThesisExample
 
 HERE = Path(__file__).resolve().parent
@@ -255,6 +275,15 @@ def row(ex: ThesisExample, lag: dict[str, Any], direct: dict[str, Any], mismatch
 
 UR5_Q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
 UR5_MOTION = np.array([0.5, -0.4, 0.6, 0.3, -0.5, 0.7])
+#: UR5 rest-to-rest motions (start q [rad], displacement [rad]): the shoulder only
+#: (the wrist must still be held against gravity and coupling), and every joint.
+UR5_MOTIONS = {
+    "shoulder 30 deg, lift -20 deg from zero": (
+        np.zeros(6),
+        np.deg2rad([30.0, -20.0, 0.0, 0.0, 0.0, 0.0]),
+    ),
+    "every joint 0.3-0.7 rad": (UR5_Q0, UR5_MOTION),
+}
 
 
 def rest_to_rest(robot: Robot, q0: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -270,21 +299,34 @@ def rest_to_rest(robot: Robot, q0: np.ndarray, dq: np.ndarray) -> tuple[np.ndarr
     return x0, target, guess
 
 
-def ur5_section() -> dict[str, Any]:
+def ur5_section() -> list[dict[str, Any]]:
     robot = Robot.from_example_robot_data("ur5")
-    x0, target, guess = rest_to_rest(robot, UR5_Q0, UR5_MOTION)
-    print("UR5: from a double-integrator guess ...", flush=True)
-    with_guess = timed_runs(lambda **kw: minimum_time(robot, x0, target, guess, **kw), UR5_TIMEOUT)
-    print("UR5: from no guess ...", flush=True)
-    without_guess = timed_runs(lambda **kw: minimum_time(robot, x0, target, **kw), UR5_TIMEOUT / 2)
-    return {
-        "q0_rad": UR5_Q0.tolist(),
-        "dq_rad": UR5_MOTION.tolist(),
-        "gravity": True,
-        "guess": guess.to_dict(),
-        "from_guess": with_guess,
-        "from_no_guess": without_guess,
-    }
+    runs = []
+    for name, (q0, dq) in UR5_MOTIONS.items():
+        x0, target, guess = rest_to_rest(robot, q0, dq)
+        print(f"UR5 {name}: from a double-integrator guess ...", flush=True)
+        with_guess = timed_runs(
+            lambda x0=x0, target=target, guess=guess, **kw: minimum_time(
+                robot, x0, target, guess, **kw
+            ),
+            UR5_TIMEOUT,
+        )
+        print(f"UR5 {name}: from no guess ...", flush=True)
+        without_guess = timed_runs(
+            lambda x0=x0, target=target, **kw: minimum_time(robot, x0, target, **kw), UR5_TIMEOUT
+        )
+        runs.append(
+            {
+                "motion": name,
+                "q0_rad": q0.tolist(),
+                "dq_rad": dq.tolist(),
+                "gravity": True,
+                "guess": guess.to_dict(),
+                "from_guess": with_guess,
+                "from_no_guess": without_guess,
+            }
+        )
+    return runs
 
 
 def staggered(m: int, switches: int, tf: float) -> list[np.ndarray]:
@@ -294,7 +336,9 @@ def staggered(m: int, switches: int, tf: float) -> list[np.ndarray]:
 
 
 def rhs_cost(robot: Robot, schedule: Schedule, x0: np.ndarray) -> dict[str, Any]:
-    """One simulate with sensitivities: time, right-hand-side calls, per-call costs."""
+    """One simulate with sensitivities on the compiled arcs (``Robot.propagate``), and
+    the same on SciPy's DOP853 with the Python right-hand side (calls, per-call costs)."""
+    wall, cpu = median_time(lambda: simulate(robot, x0, schedule, sensitivities=True))
     calls = [0]
     counted = robot.dynamics_and_jacobian
 
@@ -302,10 +346,14 @@ def rhs_cost(robot: Robot, schedule: Schedule, x0: np.ndarray) -> dict[str, Any]
         calls[0] += 1
         return counted(x, u)
 
+    robot.propagate = types.MethodType(ControlAffineSystem.propagate, robot)  # type: ignore[method-assign]
     robot.dynamics_and_jacobian = counting  # type: ignore[method-assign]
     simulate(robot, x0, schedule, sensitivities=True)
     del robot.dynamics_and_jacobian
-    wall, cpu = median_time(lambda: simulate(robot, x0, schedule, sensitivities=True))
+    python_wall, python_cpu = median_time(
+        lambda: simulate(robot, x0, schedule, sensitivities=True)
+    )
+    del robot.propagate
     u = robot.control(schedule.initial)
     bare = median_time(lambda: [robot.dynamics_and_jacobian(x0, u) for _ in range(200)])[1] / 200
     n = robot.n_states
@@ -317,14 +365,17 @@ def rhs_cost(robot: Robot, schedule: Schedule, x0: np.ndarray) -> dict[str, Any]
         "arcs": int(len(schedule.to_vector())),
         "median_wall_s": wall,
         "median_cpu_s": cpu,
+        "python_median_wall_s": python_wall,
+        "python_median_cpu_s": python_cpu,
+        "python_over_compiled_cpu": python_cpu / cpu,
         "rhs_calls": calls[0],
-        "cpu_us_per_rhs": 1e6 * cpu / calls[0],
+        "cpu_us_per_rhs": 1e6 * python_cpu / calls[0],
         "cpu_us_dynamics_and_jacobian": 1e6 * bare,
         "cpu_us_variational_matmul": 1e6 * matmul,
     }
 
 
-def scaling_section(ur5: dict[str, Any]) -> dict[str, Any]:
+def scaling_section() -> dict[str, Any]:
     robots = {
         "double_pendulum": Robot.from_urdf(ROBOTS_DIR / "double_pendulum.urdf"),
         "ur5": Robot.from_example_robot_data("ur5"),
@@ -354,6 +405,8 @@ def scaling_section(ur5: dict[str, Any]) -> dict[str, Any]:
     states = np.array([joints[k]["states"] for k in joints], dtype=float)
     per_rhs = np.array([joints[k]["cpu_us_per_rhs"] for k in joints])
     exponent = float(np.polyfit(np.log(states), np.log(per_rhs), 1)[0])
+    compiled = np.array([joints[k]["median_cpu_s"] for k in joints])
+    compiled_exponent = float(np.polyfit(np.log(states), np.log(compiled), 1)[0])
 
     print("scaling with switches ...", flush=True)
     robot, ex = robots["double_pendulum"], thesis.example("5.4a-1-urdf")
@@ -376,13 +429,13 @@ def scaling_section(ur5: dict[str, Any]) -> dict[str, Any]:
     return {
         "joints": joints,
         "per_rhs_cost_exponent_in_states": exponent,
+        "compiled_simulate_exponent_in_states": compiled_exponent,
         "switches": switches,
         "simulate_cpu_fit_vs_arcs": {
             "seconds_per_arc": float(slope),
             "intercept_s": float(intercept),
             "r2": r2,
         },
-        "ur5_minimum_time": ur5["from_guess"],
     }
 
 
@@ -422,7 +475,7 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
 def targets(results: dict[str, Any]) -> dict[str, Any]:
     rows = results["thesis_from_guess"]
     timed = [r for r in rows if "median_wall_s" in r["lagbang"]]
-    ur5 = [results["ur5"]["from_guess"], results["ur5"]["from_no_guess"]]
+    ur5 = [m[label] for m in results["ur5"] for label in ("from_guess", "from_no_guess")]
     return {
         "all_certified": all(r["lagbang"].get("certified", False) for r in rows),
         "rows_timed": len(timed),
@@ -440,6 +493,7 @@ def targets(results: dict[str, Any]) -> dict[str, Any]:
             r["lagbang_tf_not_larger"] for r in timed if r["casadi"]["success"]
         ),
         "rows": len(rows),
+        "ur5_certified": any(run.get("certified") for run in ur5),
         "ur5_certified_under_1_s": any(
             run.get("certified") and run["median_wall_s"] < TARGET_UR5 for run in ur5
         ),
@@ -466,7 +520,7 @@ def main() -> dict[str, Any]:
         "thesis_from_guess": with_guess,
         "thesis_from_no_guess": without_guess,
         "ur5": ur5,
-        "scaling": scaling_section(ur5),
+        "scaling": scaling_section(),
     }
     results["targets"] = targets(results)
     results["total_wall_s"] = time.perf_counter() - start
@@ -483,27 +537,36 @@ def print_report(results: dict[str, Any]) -> None:
     print("\n### From no guess (CasADi: straight-line states, zero controls)\n")
     print("\n".join(table(results["thesis_from_no_guess"])))
     print("\n### UR5 rest-to-rest, gravity\n")
-    for label in ("from_guess", "from_no_guess"):
-        run = results["ur5"][label]
-        if "skipped" in run:
-            last = run["progress"][-1] if run.get("progress") else "no round finished"
-            print(f"- {label.replace('_', ' ')}: skipped ({run['skipped']}; last: {last})")
-        else:
-            print(
-                f"- {label.replace('_', ' ')}: {run['status']}, t_f = {run['final_time']:.6f} s, "
-                f"wall {run['median_wall_s']:.2f} s, {run['structure']}"
-            )
+    for motion in results["ur5"]:
+        for label in ("from_guess", "from_no_guess"):
+            run = motion[label]
+            where = f"{motion['motion']}, {label.replace('_', ' ')}"
+            if "skipped" in run:
+                last = run["progress"][-1] if run.get("progress") else "no round finished"
+                print(f"- {where}: skipped ({run['skipped']}; last: {last})")
+            else:
+                print(
+                    f"- {where}: {run['status']}, t_f = {run['final_time']:.6f} s, "
+                    f"wall {run['median_wall_s']:.2f} s, {run['structure']}: {run['message']}"
+                )
     scaling = results["scaling"]
     print("\n### Scaling\n")
-    print("| robot | states | rhs calls | us/rhs | us dyn+jac | us J@Phi | simulate [ms] |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| robot | states | simulate, compiled [ms] | simulate, Python RHS [ms] | ratio "
+        "| Python RHS calls | us/rhs | us dyn+jac | us J@Phi |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|")
     for name, s in scaling["joints"].items():
         print(
-            f"| {name} | {s['states']} | {s['rhs_calls']} | {s['cpu_us_per_rhs']:.1f} "
-            f"| {s['cpu_us_dynamics_and_jacobian']:.1f} | {s['cpu_us_variational_matmul']:.2f} "
-            f"| {_ms(s['median_wall_s'])} |"
+            f"| {name} | {s['states']} | {_ms(s['median_wall_s'])} "
+            f"| {_ms(s['python_median_wall_s'])} | {s['python_over_compiled_cpu']:.1f} "
+            f"| {s['rhs_calls']} | {s['cpu_us_per_rhs']:.1f} "
+            f"| {s['cpu_us_dynamics_and_jacobian']:.1f} | {s['cpu_us_variational_matmul']:.2f} |"
         )
-    print(f"\nper-rhs cost ~ n^{scaling['per_rhs_cost_exponent_in_states']:.2f}\n")
+    print(
+        f"\nPython right-hand side cost ~ n^{scaling['per_rhs_cost_exponent_in_states']:.2f}; "
+        f"compiled simulate ~ n^{scaling['compiled_simulate_exponent_in_states']:.2f}\n"
+    )
     print("| switches/control | arcs | simulate [ms] | minimum_time [ms] | result |")
     print("|---|---|---|---|---|")
     for s in scaling["switches"]:
