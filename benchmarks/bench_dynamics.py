@@ -6,9 +6,12 @@ Measures, in one run:
    pendulum (2 joints), UR5 (6) and Panda (7, fingers locked);
 2. the cost of one UR5 ``Robot.dynamics_and_jacobian`` relative to one bare
    ``pinocchio.computeABADerivatives`` call on the same states (target <= 3x);
-3. a UR5 ``propagate(..., transition=True)`` over 0.5 s under cProfile: the
-   share of time inside Pinocchio, numpy and other compiled code (SciPy's
-   DOP853 Fortran) versus Python-level code (target >= 50 % compiled).
+3. a UR5 ``propagate(..., transition=True)`` over 0.5 s (target >= 50 % of
+   its time in compiled code): ``Robot.propagate`` runs the whole arc in
+   ``lagbang._flow`` (its compiled share under cProfile is reported), and,
+   for comparison, the same arc on SciPy's DOP853 with the Python right-hand
+   side (``ControlAffineSystem.propagate``) under cProfile: the share inside
+   Pinocchio, numpy and other compiled code versus Python-level code.
    cProfile inflates the cost of Python calls, so an unprofiled estimate is
    reported too: (rhs calls x bare Pinocchio time + rhs calls x the 12x12
    variational product) / unprofiled time.
@@ -27,13 +30,14 @@ import json
 import platform
 import pstats
 import time
+import types
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from lagbang import Robot
+from lagbang import ControlAffineSystem, Robot
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "dynamics.json"
@@ -119,16 +123,28 @@ def profile_propagate(robot: Robot, bare_pinocchio_time: float) -> dict[str, obj
     x0 = np.concatenate([np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3]), np.zeros(6)])
     u = 0.3 * robot.upper
     n = robot.n_states
+    python_path = types.MethodType(ControlAffineSystem.propagate, robot)
 
-    cpu = np.inf
-    for _ in range(3):
-        start = time.process_time()
-        robot.propagate(x0, u, PROPAGATE_DURATION, transition=True)
-        cpu = min(cpu, time.process_time() - start)
+    def best_cpu(propagate: Callable[..., object]) -> float:
+        cpu = np.inf
+        for _ in range(3):
+            start = time.process_time()
+            propagate(x0, u, PROPAGATE_DURATION, transition=True)
+            cpu = min(cpu, time.process_time() - start)
+        return float(cpu)
 
+    compiled_cpu, cpu = best_cpu(robot.propagate), best_cpu(python_path)
     profiler = cProfile.Profile(time.process_time)
     profiler.enable()
     robot.propagate(x0, u, PROPAGATE_DURATION, transition=True)
+    profiler.disable()
+    compiled_stats = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
+    in_flow = sum(v[2] for k, v in compiled_stats.items() if "lagbang._flow" in k[2])
+    compiled_share = in_flow / sum(v[2] for v in compiled_stats.values())
+
+    profiler = cProfile.Profile(time.process_time)
+    profiler.enable()
+    python_path(x0, u, PROPAGATE_DURATION, transition=True)
     profiler.disable()
     stats = pstats.Stats(profiler).stats  # type: ignore[attr-defined]
     buckets = dict.fromkeys(("pinocchio", "numpy", "other_compiled", "python"), 0.0)
@@ -147,6 +163,9 @@ def profile_propagate(robot: Robot, bare_pinocchio_time: float) -> dict[str, obj
     top = sorted(stats.items(), key=lambda item: -item[1][2])[:8]
     return {
         "duration_s": PROPAGATE_DURATION,
+        "compiled_cpu_time_s": compiled_cpu,
+        "compiled_profiled_share_in_flow": compiled_share,
+        "python_over_compiled": cpu / compiled_cpu,
         "dynamics_and_jacobian_calls": calls,
         "cpu_time_unprofiled_s": cpu,
         "cpu_microseconds_per_rhs_unprofiled": 1e6 * cpu / max(calls, 1),
@@ -191,7 +210,13 @@ def main() -> dict[str, object]:
         )
     prof = results["propagate_ur5"]
     print(
-        f"\nUR5 propagate(transition=True) over {PROPAGATE_DURATION} s: "
+        f"\nUR5 Robot.propagate(transition=True) over {PROPAGATE_DURATION} s, compiled: "
+        f"{prof['compiled_cpu_time_s'] * 1e3:.2f} ms, "  # type: ignore[index]
+        f"{100 * prof['compiled_profiled_share_in_flow']:.1f} % inside lagbang._flow; "  # type: ignore[index]
+        f"the Python right-hand side is {prof['python_over_compiled']:.1f}x slower:"  # type: ignore[index]
+    )
+    print(
+        f"UR5 DOP853 + Python right-hand side over {PROPAGATE_DURATION} s: "
         f"{prof['cpu_time_unprofiled_s'] * 1e3:.1f} ms, "  # type: ignore[index]
         f"{prof['dynamics_and_jacobian_calls']} rhs calls, "  # type: ignore[index]
         f"{prof['cpu_microseconds_per_rhs_unprofiled']:.1f} us per rhs"  # type: ignore[index]
