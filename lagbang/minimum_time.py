@@ -499,14 +499,6 @@ def _shortest(
         return start.schedule, iterations + start.iterations
 
 
-class _Stop(Exception):
-    """Raised from SLSQP's callback to end the minimisation at iterate ``T``."""
-
-    def __init__(self, T: Vector, iterations: int) -> None:
-        super().__init__()
-        self.T, self.iterations = T, iterations
-
-
 def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vector, int]:
     """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
 
@@ -542,26 +534,23 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
         if change <= STALL_TF * final_times[-1] and (
             float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
         ):
-            raise _Stop(np.array(T), len(final_times))
+            raise StopIteration  # SciPy ends SLSQP at this iterate
 
     unit = np.zeros(T0.size)
     unit[-1] = 1.0
     N, b = problem.normals, problem.offsets
-    try:
-        solution = minimize(
-            lambda T: T[-1],
-            T0,
-            jac=lambda T: unit,
-            method="SLSQP",
-            constraints=[
-                {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
-                {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
-            ],
-            callback=stop_early,
-            options={"maxiter": maxiter, "ftol": 1e-12},
-        )
-    except _Stop as stop:
-        return stop.T, stop.iterations
+    solution = minimize(
+        lambda T: T[-1],
+        T0,
+        jac=lambda T: unit,
+        method="SLSQP",
+        constraints=[
+            {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
+            {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
+        ],
+        callback=stop_early,
+        options={"maxiter": maxiter, "ftol": 1e-12},
+    )
     return solution.x, int(solution.nit)
 
 
