@@ -509,6 +509,9 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     resolve, and at the optimum it could line search for hundreds of
     iterations (seen on UR5: 200 iterations, 1217 simulations, 11 s).
 
+    A trial point whose dynamics diverge ends the minimisation at the last
+    iterate.
+
     Returns
     -------
     T : ndarray
@@ -525,8 +528,10 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
         return cache[key]
 
     final_times: list[float] = []
+    iterates = [T0]
 
     def stop_early(T: Vector) -> None:
+        iterates.append(np.array(T))
         final_times.append(float(T[-1]))
         if len(final_times) <= STALL_ITERATIONS:
             return
@@ -539,18 +544,21 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     unit = np.zeros(T0.size)
     unit[-1] = 1.0
     N, b = problem.normals, problem.offsets
-    solution = minimize(
-        lambda T: T[-1],
-        T0,
-        jac=lambda T: unit,
-        method="SLSQP",
-        constraints=[
-            {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
-            {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
-        ],
-        callback=stop_early,
-        options={"maxiter": maxiter, "ftol": 1e-12},
-    )
+    try:
+        solution = minimize(
+            lambda T: T[-1],
+            T0,
+            jac=lambda T: unit,
+            method="SLSQP",
+            constraints=[
+                {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
+                {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
+            ],
+            callback=stop_early,
+            options={"maxiter": maxiter, "ftol": 1e-12},
+        )
+    except FloatingPointError:  # a trial point diverged: keep the last iterate
+        return iterates[-1], len(iterates) - 1
     return solution.x, int(solution.nit)
 
 

@@ -177,18 +177,31 @@ def terminal_jacobian(
     transitions: NDArray[np.float64],
     controls: Matrix,
 ) -> Matrix:
-    """Assemble dX(t_f)/dT from per-arc transition matrices (eqs. 2.14-2.16)."""
+    """Assemble dX(t_f)/dT from per-arc transition matrices (eqs. 2.14-2.16).
+
+    Raises
+    ------
+    FloatingPointError
+        When the products overflow: the trajectory diverges so fast that its
+        sensitivities leave floating point (a hopeless trial schedule).
+    """
     k_arcs, n = transitions.shape[0], node_states.shape[1]
     to_final = np.empty((k_arcs + 1, n, n))  # Phi(t_f, t_k)
     to_final[k_arcs] = np.eye(n)
-    for k in range(k_arcs - 1, -1, -1):
-        to_final[k] = to_final[k + 1] @ transitions[k]
     columns = np.empty((n, arcs.switch_node.size + 1))
-    for i, (node, j) in enumerate(zip(arcs.switch_node, arcs.switch_control)):
-        jump = controls[node - 1, j] - controls[node, j]
-        columns[:, i] = to_final[node] @ system.input_matrix(node_states[node])[:, j] * jump
+    with np.errstate(over="ignore", invalid="ignore"):
+        for k in range(k_arcs - 1, -1, -1):
+            to_final[k] = to_final[k + 1] @ transitions[k]
+        for i, (node, j) in enumerate(zip(arcs.switch_node, arcs.switch_control)):
+            jump = controls[node - 1, j] - controls[node, j]
+            columns[:, i] = to_final[node] @ system.input_matrix(node_states[node])[:, j] * jump
     final_control = system.control(arcs.signs[-1])
     columns[:, -1] = system.dynamics(node_states[-1], final_control)
+    if not np.all(np.isfinite(columns)):
+        raise FloatingPointError(
+            "the terminal Jacobian overflows: the trajectory diverges so fast that its "
+            "sensitivities leave floating point; shorten t_f or change the switches"
+        )
     return columns
 
 

@@ -3,7 +3,15 @@
 import numpy as np
 import pytest
 
-from lagbang import InvalidInputError, Schedule, solve_switching_times, thesis
+from lagbang import (
+    ControlAffineSystem,
+    InvalidInputError,
+    LinearSystem,
+    Schedule,
+    solve_switching_times,
+    thesis,
+)
+from lagbang.simulate import Arcs, terminal_jacobian
 from tests.resimulate import resimulate
 
 T_21 = np.array([1 + np.sqrt(1.5), 1 + 2 * np.sqrt(1.5)])  # analytic optimum, Ex. 2.1
@@ -102,3 +110,29 @@ def test_bad_input():
         solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=-1.0)
     with pytest.raises(InvalidInputError, match="x0"):
         solve_switching_times(system, [np.nan, 0], ex.target, ex.guess)
+
+
+def test_a_start_whose_simulation_diverges_is_a_status_not_an_exception():
+    """x' = x^2 + u blows up before t = 1.5 from x = 1: no simulation, a clear failure."""
+    system = ControlAffineSystem(
+        lambda x: np.array([x[0] ** 2]),
+        lambda x: np.array([[1.0]]),
+        [-0.1],
+        [0.1],
+        drift_jacobian=lambda x: np.array([[2.0 * x[0]]]),
+        input_jacobian=lambda x: np.zeros((1, 1, 1)),
+    )
+    result = solve_switching_times(system, [1.0], [0.0], Schedule([1], [[1.0]], 1.5))
+    assert not result.success
+    assert result.status == "stalled"
+    assert "diverge" in result.message
+
+
+def test_terminal_jacobian_overflow_is_reported():
+    """Transition matrices whose product leaves floating point (a whirling trial)."""
+    system = LinearSystem(np.eye(2), np.eye(2), [-1.0, -1.0], [1.0, 1.0])
+    schedule = Schedule([1, 1], [[0.3, 0.6], []], 1.0)
+    arcs = Arcs.of(schedule)
+    transitions = np.stack([1e200 * np.eye(2)] * 3)
+    with pytest.raises(FloatingPointError, match="overflows"):
+        terminal_jacobian(system, arcs, np.zeros((4, 2)), transitions, system.control(arcs.signs))

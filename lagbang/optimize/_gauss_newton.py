@@ -87,7 +87,10 @@ def solve_gauss_newton(
     N, b = problem.normals, problem.offsets
     T = T0.copy()
     history = [T.copy()]
-    r, J = problem.residual_and_jacobian(T)
+    try:
+        r, J = problem.residual_and_jacobian(T)
+    except FloatingPointError as error:
+        return Outcome(T, np.full(problem.target.size, np.inf), "stalled", str(error), 0, history)
     p = T.size
     costs: list[float] = []
     for iteration in range(maxiter):
@@ -106,7 +109,8 @@ def solve_gauss_newton(
                 iteration,
                 history,
             )
-        mu = BASE_DAMPING * max(float(np.max(np.sum(J * J, axis=0))), 1e-12)
+        with np.errstate(over="ignore"):  # a huge J gives mu = inf: no step, 'stalled'
+            mu = BASE_DAMPING * max(float(np.max(np.sum(J * J, axis=0))), 1e-12)
         step = None
         while step is None and mu < 1e20:
             E = np.vstack([J, np.sqrt(mu) * np.eye(p)])
@@ -139,7 +143,10 @@ def solve_gauss_newton(
             )
         T = step
         history.append(T.copy())
-        r, J = problem.residual_and_jacobian(T)
+        try:
+            r, J = problem.residual_and_jacobian(T)
+        except FloatingPointError as error:  # its state was finite, its sensitivities are not
+            return Outcome(T, r_trial, "stalled", str(error), iteration + 1, history)
     return Outcome(
         T, r, "iteration_limit", f"no convergence in {maxiter} iterations", maxiter, history
     )
