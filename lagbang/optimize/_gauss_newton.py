@@ -45,7 +45,7 @@ HALVINGS = 12
 NEGLIGIBLE_DECREASE = 1e-9
 #: Stop when the cost has not fallen below CREEP_FACTOR times its value
 #: CREEP_ITERATIONS iterations ago (Gauss-Newton near a solution is much faster).
-CREEP_ITERATIONS, CREEP_FACTOR = 10, 0.5
+CREEP_ITERATIONS, CREEP_FACTOR = 5, 0.5
 STATIONARY = (
     "constrained stationary point: no admissible change of the switch times "
     "reduces the terminal error; change the initial signs or add switches"
