@@ -103,8 +103,9 @@ def solve_gauss_newton(
                 T,
                 r,
                 "stalled",
-                f"the terminal error fell by less than {1 - CREEP_FACTOR:.0%} in "
-                f"{CREEP_ITERATIONS} iterations: this structure creeps towards a point "
+                f"the cost (half the squared terminal error) fell by less than "
+                f"{1 - CREEP_FACTOR:.0%} in {CREEP_ITERATIONS} iterations: this structure "
+                "creeps towards a point "
                 "that does not reach the target; change the initial signs or add switches",
                 iteration,
                 history,
