@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from .exceptions import InvalidInputError
 from .schedule import Schedule
-from .simulate import Arcs, Simulation, terminal_jacobian
+from .simulate import Arcs, Simulation, integrate_arcs
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 Vector = NDArray[np.float64]
@@ -115,37 +115,31 @@ def sample_trajectory(
     if samples < 1:
         raise InvalidInputError("samples", f"need at least 1 sub-interval per arc, got {samples}")
     arcs = Arcs.of(schedule)
-    controls = system.control(arcs.signs)
-    n, k_arcs = system.n_states, arcs.nodes.size - 1
-    node_states = np.empty((k_arcs + 1, n))
-    node_states[0] = x0
-    transitions = np.empty((k_arcs, n, n))
+    n = system.n_states
     times: list[Vector] = []
     arc_of: list[NDArray[np.int64]] = []
     states: list[Matrix] = []
     from_start: list[NDArray[np.float64]] = []
-    for k in range(k_arcs):
-        start, end = arcs.nodes[k], arcs.nodes[k + 1]
-        if end <= start:
-            node_states[k + 1], transitions[k] = node_states[k], np.eye(n)
-            continue
-        t, x, phi = system.sample_arc(
-            node_states[k], controls[k], end - start, samples, rtol, atol
-        )
-        node_states[k + 1], transitions[k] = x[-1], phi[-1]
-        times.append(start + t)
+
+    def sampled_arc(k: int, x: Vector, u: Vector, duration: float) -> tuple[Vector, Matrix]:
+        if duration <= 0.0:  # coincident switches: no samples
+            return x.copy(), np.eye(n)
+        t, arc_states, phi = system.sample_arc(x, u, duration, samples, rtol, atol)
+        times.append(arcs.nodes[k] + t)
         arc_of.append(np.full(t.size, k, dtype=np.int64))
-        states.append(x)
+        states.append(arc_states)
         from_start.append(phi)
-    jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
+        return arc_states[-1], phi[-1]
+
+    simulation = integrate_arcs(system, x0, arcs, sampled_arc)
     arc = np.concatenate(arc_of)
     return SampledTrajectory(
         times=np.concatenate(times),
         states=np.concatenate(states),
-        controls=controls[arc],
+        controls=system.control(arcs.signs)[arc],
         arc=arc,
         from_arc_start=np.concatenate(from_start),
-        simulation=Simulation(node_states[-1], jacobian, arcs, node_states, transitions),
+        simulation=simulation,
     )
 
 

@@ -29,6 +29,7 @@ certificate.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -142,23 +143,39 @@ def simulate(
     """
     x = as_vector(x0, "x0", system.n_states)
     check_schedule(system, schedule)
-    arcs = Arcs.of(schedule)
-    n, k_arcs = system.n_states, arcs.nodes.size - 1
-    node_states = np.empty((k_arcs + 1, n))
-    node_states[0] = x
-    transitions = np.empty((k_arcs, n, n)) if sensitivities else None
+    return integrate_arcs(
+        system,
+        x,
+        Arcs.of(schedule),
+        lambda _k, x, u, duration: system.propagate(x, u, duration, sensitivities, rtol, atol),
+    )
+
+
+#: ``arc_step(k, x, u, duration) -> (x_end, Phi or None)``: integrates arc ``k``.
+ArcStep = Callable[[int, Vector, Vector, float], tuple[Vector, Matrix | None]]
+
+
+def integrate_arcs(
+    system: ControlAffineSystem, x0: Vector, arcs: Arcs, arc_step: ArcStep
+) -> Simulation:
+    """Integrate ``arcs`` in time order from ``x0``, each by ``arc_step``.
+
+    When every arc returns its transition matrix, the terminal Jacobian is
+    assembled too (:func:`terminal_jacobian`).
+    """
     controls = system.control(arcs.signs)
-    for k in range(k_arcs):
-        x, phi = system.propagate(
-            x, controls[k], arcs.nodes[k + 1] - arcs.nodes[k], sensitivities, rtol, atol
-        )
-        node_states[k + 1] = x
-        if transitions is not None:
-            transitions[k] = phi
-    jacobian = None
-    if transitions is not None:
-        jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
-    return Simulation(x, jacobian, arcs, node_states, transitions)
+    node_states = np.empty((arcs.nodes.size, system.n_states))
+    node_states[0] = x0
+    phis = []
+    for k in range(arcs.nodes.size - 1):
+        duration = arcs.nodes[k + 1] - arcs.nodes[k]
+        node_states[k + 1], phi = arc_step(k, node_states[k], controls[k], duration)
+        phis.append(phi)
+    if not phis or any(phi is None for phi in phis):
+        return Simulation(node_states[-1], None, arcs, node_states, None)
+    transitions = np.stack(phis)
+    jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
+    return Simulation(node_states[-1], jacobian, arcs, node_states, transitions)
 
 
 def check_schedule(system: ControlAffineSystem, schedule: Schedule) -> None:
