@@ -528,10 +528,10 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
         return cache[key]
 
     final_times: list[float] = []
-    iterates = [T0]
+    last = [T0]  # the latest iterate, kept if a trial point diverges
 
     def stop_early(T: Vector) -> None:
-        iterates.append(np.array(T))
+        last[0] = np.array(T)
         final_times.append(float(T[-1]))
         if len(final_times) <= STALL_ITERATIONS:
             return
@@ -558,7 +558,7 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
             options={"maxiter": maxiter, "ftol": 1e-12},
         )
     except FloatingPointError:  # a trial point diverged: keep the last iterate
-        return iterates[-1], len(iterates) - 1
+        return last[0], len(final_times)
     return solution.x, int(solution.nit)
 
 

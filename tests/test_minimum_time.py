@@ -146,3 +146,27 @@ def test_result_certificate_belongs_to_the_result_schedule():
 
 def test_describe_structure():
     assert describe_structure(Schedule([1, -1], [[0.1], [0.2, 0.3]], 1.0)) == "u1: +- | u2: -+-"
+
+
+def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
+    """A trial whose simulation raises FloatingPointError ends the minimisation there."""
+    from lagbang.minimum_time import _slsqp
+    from lagbang.optimize._problem import SwitchingTimeProblem
+
+    ex = thesis.example("3.1-1")
+    problem = SwitchingTimeProblem(ex.system(), ex.x0, ex.target, ex.guess, np.ones(2))
+    exact = problem.residual_and_jacobian
+    calls = [0]
+
+    def diverging_after_two(T):
+        calls[0] += 1
+        if calls[0] > 2:
+            raise FloatingPointError("diverges")
+        return exact(T)
+
+    problem.residual_and_jacobian = diverging_after_two
+    T0 = ex.guess.to_vector()
+    T, iterations = _slsqp(problem, T0, 50)
+    assert calls[0] == 3
+    assert np.all(np.isfinite(T)) and T.shape == T0.shape
+    assert iterations <= 2
