@@ -2,10 +2,8 @@
 //
 // One call integrates a whole arc  x' = [v; aba(q, v, tau)]  and, on request,
 // its variational equation  Phi' = J Phi, Phi(0) = I, with
-// J = [[0, I], [d qdd/dq, d qdd/dv]] from Pinocchio's analytic ABA derivatives.
-// The integrator is Boost.Odeint's Runge-Kutta-Fehlberg 7(8) under a step
-// controller with the tolerances of SciPy's DOP853 (atol + rtol |y| on every
-// component, state and Phi alike), started with DOP853's initial-step guess.
+// J = [[0, I], [d qdd/dq, d qdd/dv]] from Pinocchio's analytic ABA derivatives
+// (the integrator is src/arc_integrator.hpp's).
 //
 // The Pinocchio model is rebuilt here from plain arrays (see
 // lagbang/_arc_flow.py), so this module shares no C++ object with the `pin`
@@ -19,27 +17,19 @@
 // returns nullptr, which is the truth here. Must precede every Boost include.
 #define BOOST_VARIANT_USE_RELAXED_GET_BY_DEFAULT
 
-#include <cmath>
-#include <cstdio>
-#include <limits>
 #include <stdexcept>
 #include <string>
-#include <type_traits>
 #include <utility>
 #include <vector>
-
-#include <boost/numeric/odeint/stepper/controlled_runge_kutta.hpp>
-#include <boost/numeric/odeint/stepper/runge_kutta_fehlberg78.hpp>
 
 #include "pinocchio/algorithm/aba-derivatives.hpp"
 #include "pinocchio/algorithm/aba.hpp"
 #include "pinocchio/algorithm/joint-configuration.hpp"
 #include "pinocchio/multibody.hpp"
 
-#include <pybind11/eigen.h>
-#include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+
+#include "arc_integrator.hpp"
 
 namespace lagbang {
 
@@ -95,29 +85,19 @@ struct JointCollectionLagbangTpl {
 }  // namespace lagbang
 
 namespace py = pybind11;
-namespace odeint = boost::numeric::odeint;
 
 namespace {
 
+using lagbang::RowMatrix;
+using lagbang::State;
+using lagbang::Vector;
 using Model =
     pinocchio::ModelTpl<double, pinocchio::context::Options, lagbang::JointCollectionLagbangTpl>;
 using Data =
     pinocchio::DataTpl<double, pinocchio::context::Options, lagbang::JointCollectionLagbangTpl>;
 using JointModel = Model::JointModel;
-using Vector = Eigen::VectorXd;
 using Vector3 = Eigen::Vector3d;
 using Matrix3 = Eigen::Matrix3d;
-using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using State = std::vector<double>;  // [x (n); Phi row-major (n*n)] or just x
-
-using Stepper = odeint::runge_kutta_fehlberg78<State>;
-using ErrorChecker =
-    odeint::default_error_checker<double, odeint::range_algebra, odeint::default_operations>;
-using StepAdjuster = odeint::default_step_adjuster<double, double>;
-using Controlled = odeint::controlled_runge_kutta<Stepper, ErrorChecker, StepAdjuster>;
-
-constexpr long kMaxAttempts = 1000000;  // SciPy's nsteps in ControlAffineSystem._integrate
-constexpr int kOrder = 8;               // order used by the initial-step guess
 
 /// The joint model named by Pinocchio's shortname(); `axis` is used by the unaligned kinds.
 JointModel joint_model(const std::string &kind, const Vector3 &axis) {
@@ -136,28 +116,6 @@ JointModel joint_model(const std::string &kind, const Vector3 &axis) {
     return pinocchio::JointModelRevoluteUnboundedUnaligned(axis);
   throw std::invalid_argument("unsupported joint kind " + kind +
                               "; expected a revolute, prismatic or continuous joint model");
-}
-
-[[noreturn]] void integration_failed(double duration, const double *x, long n) {
-  std::string state = "[";
-  char buffer[32];
-  for (long i = 0; i < n; ++i) {
-    std::snprintf(buffer, sizeof buffer, i ? " %.8g" : "%.8g", x[i]);
-    state += buffer;
-  }
-  char head[64];
-  std::snprintf(head, sizeof head, "%.6g", duration);
-  const std::string message = std::string("integration failed over an interval of ") + head +
-                              " s from x=" + state +
-                              "]: the dynamics diverge or are singular on this arc";
-  PyErr_SetString(PyExc_FloatingPointError, message.c_str());
-  throw py::error_already_set();
-}
-
-bool all_finite(const State &y) {
-  for (double value : y)
-    if (!std::isfinite(value)) return false;
-  return true;
 }
 
 /// A Pinocchio model of the given joints (see ArcFlow's docstring for the arguments).
@@ -190,7 +148,7 @@ Model build_model(const std::vector<std::string> &kinds, const std::vector<long>
   return model;
 }
 
-class ArcFlow {
+class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
  public:
   explicit ArcFlow(Model model)
       : model_(std::move(model)),
@@ -217,77 +175,12 @@ class ArcFlow {
     return {data_.ddq_dq, data_.ddq_dv};
   }
 
-  py::tuple propagate(const Vector &x, const Vector &tau, double duration, bool transition,
-                      double rtol, double atol) {
-    check_arc(x, tau);
-    const long n = 2 * nv_;
-    State y = initial(x, transition);
-    if (duration > 0.0) integrate(y, tau, duration, duration, rtol, atol, nullptr);
-    py::array_t<double> x_end(n, y.data());
-    if (!transition) return py::make_tuple(x_end, py::none());
-    return py::make_tuple(x_end, py::array_t<double>(std::vector<py::ssize_t>{n, n}, y.data() + n));
-  }
-
-  py::tuple sample_arc(const Vector &x, const Vector &tau, double duration, long samples,
-                       double rtol, double atol) {
-    check_arc(x, tau);
-    if (!(duration > 0.0) || samples < 1)
-      throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
-    const long n = 2 * nv_;
-    std::vector<double> times;
-    std::vector<double> values;
-    const auto record = [&](double t, const State &y) {
-      times.push_back(t);
-      values.insert(values.end(), y.begin(), y.end());
-    };
-    State y = initial(x, true);
-    integrate(y, tau, duration, duration / static_cast<double>(samples), rtol, atol, record);
-    const long count = static_cast<long>(times.size());
-    py::array_t<double> t_out(count, times.data());
-    py::array_t<double> x_out(std::vector<py::ssize_t>{count, n});
-    py::array_t<double> phi_out(std::vector<py::ssize_t>{count, n, n});
-    double *xs = x_out.mutable_data();
-    double *phis = phi_out.mutable_data();
-    const std::size_t width = static_cast<std::size_t>(n + n * n);
-    for (long k = 0; k < count; ++k) {
-      const double *row = values.data() + k * width;
-      std::copy(row, row + n, xs + k * n);
-      std::copy(row + n, row + width, phis + k * n * n);
-    }
-    return py::make_tuple(t_out, x_out, phi_out);
-  }
-
- private:
-  void check_sizes(const Vector &q, const Vector &v, const Vector &tau) const {
-    if (q.size() != nv_ || v.size() != nv_ || tau.size() != nv_)
-      throw std::invalid_argument("q, v and tau need nv = " + std::to_string(nv_) +
-                                  " entries each");
-  }
+  long states() const { return 2 * nv_; }
 
   void check_arc(const Vector &x, const Vector &tau) const {
     if (x.size() != 2 * nv_ || tau.size() != nv_)
       throw std::invalid_argument("x needs 2 nv = " + std::to_string(2 * nv_) +
                                   " entries and tau nv = " + std::to_string(nv_));
-  }
-
-  State initial(const Vector &x, bool transition) const {
-    const long n = 2 * nv_;
-    State y(x.data(), x.data() + n);
-    if (transition) {
-      y.resize(static_cast<std::size_t>(n + n * n), 0.0);
-      for (long i = 0; i < n; ++i) y[static_cast<std::size_t>(n + i * n + i)] = 1.0;
-    }
-    return y;
-  }
-
-  /// Pinocchio configuration of state coordinates q (tangent at neutral for continuous joints).
-  const Vector &configure(const double *q) {
-    const Eigen::Map<const Vector> tangent(q, nv_);
-    if (continuous_)
-      pinocchio::integrate(model_, neutral_, tangent, configuration_);
-    else
-      configuration_ = tangent;
-    return configuration_;
   }
 
   /// y' for the stacked state [x; Phi] (or x alone) at constant torque tau.
@@ -311,63 +204,21 @@ class ArcFlow {
     dphi.bottomRows(nv).noalias() += data_.ddq_dv.lazyProduct(phi.bottomRows(nv));
   }
 
-  /// DOP853's initial step (Hairer, Norsett & Wanner, Solving ODEs I, II.4), at most max_dt.
-  double initial_step(const State &y, const State &f0, const Vector &tau, double max_dt,
-                      double rtol, double atol) {
-    const std::size_t size = y.size();
-    double dnf = 0.0, dny = 0.0;
-    for (std::size_t i = 0; i < size; ++i) {
-      const double scale = atol + rtol * std::abs(y[i]);
-      dnf += (f0[i] / scale) * (f0[i] / scale);
-      dny += (y[i] / scale) * (y[i] / scale);
-    }
-    double h = (dnf <= 1e-10 || dny <= 1e-10) ? 1e-6 : std::sqrt(dny / dnf) * 0.01;
-    h = std::min(h, max_dt);
-    State y1(size), f1(size);
-    for (std::size_t i = 0; i < size; ++i) y1[i] = y[i] + h * f0[i];
-    rhs(y1, f1, tau);
-    double der2 = 0.0;
-    for (std::size_t i = 0; i < size; ++i) {
-      const double scale = atol + rtol * std::abs(y[i]);
-      der2 += ((f1[i] - f0[i]) / scale) * ((f1[i] - f0[i]) / scale);
-    }
-    der2 = std::sqrt(der2) / h;
-    const double der12 = std::max(std::abs(der2), std::sqrt(dnf));
-    const double h1 = der12 <= 1e-15 ? std::max(1e-6, h * 1e-3)
-                                     : std::pow(0.01 / der12, 1.0 / kOrder);
-    return std::min({100.0 * h, h1, max_dt});
+ private:
+  void check_sizes(const Vector &q, const Vector &v, const Vector &tau) const {
+    if (q.size() != nv_ || v.size() != nv_ || tau.size() != nv_)
+      throw std::invalid_argument("q, v and tau need nv = " + std::to_string(nv_) +
+                                  " entries each");
   }
 
-  /// Integrate y from t = 0 to duration with steps of at most max_dt; record(t, y) sees
-  /// t = 0 and every accepted step, the last one at t = duration exactly.
-  template <class Record>
-  void integrate(State &y, const Vector &tau, double duration, double max_dt, double rtol,
-                 double atol, Record record) {
-    const long n = 2 * nv_;
-    const State start(y.begin(), y.begin() + n);
-    const auto system = [this, &tau](const State &state, State &derivative, double) {
-      rhs(state, derivative, tau);
-    };
-    Controlled stepper(ErrorChecker(atol, rtol, 1.0, 0.0), StepAdjuster(max_dt));
-    State dydt(y.size());
-    system(y, dydt, 0.0);
-    double dt = initial_step(y, dydt, tau, max_dt, rtol, atol);
-    double t = 0.0;
-    if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
-    for (long attempt = 0; t < duration; ++attempt) {
-      const bool last = t + dt >= duration;
-      if (last) dt = duration - t;
-      if (attempt >= kMaxAttempts || !(dt > 16.0 * std::numeric_limits<double>::epsilon() * duration))
-        integration_failed(duration, start.data(), n);
-      if (stepper.try_step(system, y, dydt, t, dt) != odeint::success) continue;
-      if (!all_finite(y)) integration_failed(duration, start.data(), n);
-      // A step that ends within round-off of duration ends the arc: the remainder
-      // (t is a sum of steps) would be too short to take.
-      if (last || duration - t <= 16.0 * std::numeric_limits<double>::epsilon() * duration)
-        t = duration;
-      if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
-      if (t < duration) system(y, dydt, t);
-    }
+  /// Pinocchio configuration of state coordinates q (tangent at neutral for continuous joints).
+  const Vector &configure(const double *q) {
+    const Eigen::Map<const Vector> tangent(q, nv_);
+    if (continuous_)
+      pinocchio::integrate(model_, neutral_, tangent, configuration_);
+    else
+      configuration_ = tangent;
+    return configuration_;
   }
 
   Model model_;
