@@ -1,4 +1,6 @@
-# Builds lagbang._flow (src/flow.cpp), the compiled arc integrator of lagbang.Robot.
+# Builds lagbang._flow (src/flow.cpp), the compiled arc integrator of lagbang.Robot, and
+# lagbang._equations (src/equations.cpp), the thesis's closed-form systems on the same
+# integrator (src/arc_integrator.hpp).
 # Driven by scikit-build-core from pyproject.toml; everything it needs is a build
 # requirement there: pybind11, and the headers of Pinocchio (libpinocchio), Eigen
 # (cmeel-eigen) and Boost (cmeel-boost), used header-only (no Pinocchio library is linked).
@@ -38,4 +40,8 @@ target_compile_definitions(_flow PRIVATE
   BOOST_MPL_LIMIT_VECTOR_SIZE=30
   BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
   BOOST_FUSION_INVOKE_MAX_ARITY=12)
-install(TARGETS _flow LIBRARY DESTINATION lagbang)
+
+# No Pinocchio here: Eigen, Boost.Odeint and pybind11 only, so it compiles in seconds.
+pybind11_add_module(_equations MODULE src/equations.cpp)
+target_include_directories(_equations SYSTEM PRIVATE ${LAGBANG_HEADER_DIRS})
+install(TARGETS _flow _equations LIBRARY DESTINATION lagbang)

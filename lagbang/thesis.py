@@ -8,17 +8,18 @@ result. State orders follow the thesis: ``x = [x1, x2, ...]``.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _equations
 from .exceptions import RobotModelError
 from .schedule import Schedule
-from .system import ControlAffineSystem, LinearSystem
+from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem, LinearSystem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -107,25 +108,27 @@ def harmonic_oscillator() -> LinearSystem:
     )
 
 
-class _ClosedFormSystem(ControlAffineSystem):
-    r"""A thesis system whose right-hand side is written out in scalar arithmetic.
+class _CompiledEquations(ControlAffineSystem):
+    r"""A thesis system whose equations are compiled: :mod:`lagbang._equations`.
 
-    The integrator calls :meth:`dynamics` or :meth:`dynamics_and_jacobian` at
-    every step. With ``math`` on Python floats and one ``np.array`` per result,
-    each call takes a few µs. The generic :math:`G + F u` route takes tens of µs.
-    Subclasses write these two methods and :meth:`input_matrix` and
-    :meth:`input_jacobian`. :math:`G` and :math:`\partial G/\partial x` are the
-    dynamics at :math:`u = 0`, so each formula is written only once. ``x`` and
-    ``u`` must be numpy arrays.
+    ``src/equations.cpp`` writes each right-hand side, its state Jacobian,
+    :math:`F` and :math:`\partial F/\partial x` once, in scalar arithmetic; an
+    arc (with its transition matrix) is one call to the compiled integrator
+    that :class:`lagbang.Robot` uses (``src/arc_integrator.hpp``), so no
+    Python runs inside an integration. :math:`G` and :math:`\partial G/\partial x`
+    are the dynamics at :math:`u = 0`.
     """
 
     def __init__(
         self,
+        equations: Any,
         lower: ArrayLike,
         upper: ArrayLike,
         state_names: Sequence[str],
         control_names: Sequence[str],
     ) -> None:
+        self._equations = equations
+        self._zero = np.zeros(equations.n_controls)
         super().__init__(
             self.drift,
             self.input_matrix,
@@ -137,52 +140,52 @@ class _ClosedFormSystem(ControlAffineSystem):
             control_names=control_names,
         )
 
+    def dynamics(self, x: Vector, u: Vector) -> Vector:
+        return self._equations.dynamics(x, u)
+
+    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
+        return self._equations.dynamics_and_jacobian(x, u)
+
+    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
+        return self._equations.dynamics_and_jacobian(x, u)[1]
+
     def drift(self, x: Vector) -> Vector:
         """:math:`G(x)`, the dynamics at zero control, shape ``(n,)``."""
-        return self.dynamics(x, np.zeros(self.n_controls))
+        return self._equations.dynamics(x, self._zero)
 
     def drift_jacobian(self, x: Vector) -> Matrix:
         r""":math:`\partial G/\partial x`, the state Jacobian at zero control, shape ``(n, n)``."""
-        return self.state_jacobian(x, np.zeros(self.n_controls))
-
-    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
-        r""":math:`\partial \dot x/\partial x` at constant ``u``, shape ``(n, n)``."""
-        return self.dynamics_and_jacobian(x, u)[1]
-
-
-class _RTheta(_ClosedFormSystem):
-    """Eq. (5.4) in scalar arithmetic."""
-
-    def __init__(self) -> None:
-        super().__init__(
-            [-1.0, -1.0], [1.0, 1.0], ["r", "rdot", "theta", "thetadot"], ["u1", "u2"]
-        )
-
-    def dynamics(self, x: Vector, u: Vector) -> Vector:
-        r, rd, _, td = x.tolist()
-        u1, u2 = u.tolist()
-        return np.array([rd, r * td**2 + u1, td, -2.0 * rd * td / r + u2 / r**2])
-
-    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
-        r, rd, _, td = x.tolist()
-        u2 = u.tolist()[1]
-        jacobian = np.array(
-            [
-                [0.0, 1.0, 0.0, 0.0],
-                [td**2, 0.0, 0.0, 2.0 * r * td],
-                [0.0, 0.0, 0.0, 1.0],
-                [2.0 * rd * td / r**2 - 2.0 * u2 / r**3, -2.0 * td / r, 0.0, -2.0 * rd / r],
-            ]
-        )
-        return self.dynamics(x, u), jacobian
+        return self._equations.dynamics_and_jacobian(x, self._zero)[1]
 
     def input_matrix(self, x: Vector) -> Matrix:
-        return np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 0.0], [0.0, 1.0 / x[0] ** 2]])
+        return self._equations.input_matrix(x)
 
     def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
-        d = np.zeros((4, 2, 4))
-        d[3, 1, 0] = -2.0 / x[0] ** 3
-        return d
+        return self._equations.input_jacobian(x)
+
+    def propagate(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix | None]:
+        """One constant-control arc in one compiled call (as :meth:`lagbang.Robot.propagate`)."""
+        return self._equations.propagate(x, u, duration, transition, rtol, atol)
+
+    def sample_arc(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        samples: int,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
+        """States and transition matrices along one arc, in one compiled call."""
+        return self._equations.sample_arc(x, u, duration, samples, rtol, atol)
 
 
 def r_theta() -> ControlAffineSystem:
@@ -192,207 +195,67 @@ def r_theta() -> ControlAffineSystem:
     :math:`\ddot r = r \dot\theta^2 + u_1`,
     :math:`\ddot\theta = -2 \dot r \dot\theta / r + u_2 / r^2`.
     """
-    return _RTheta()
+    return _CompiledEquations(
+        _equations.RTheta(),
+        [-1.0, -1.0],
+        [1.0, 1.0],
+        ["r", "rdot", "theta", "thetadot"],
+        ["u1", "u2"],
+    )
 
 
 SATELLITE_INERTIA = np.array([-0.280000, 0.470588, -0.219512])
 SATELLITE_GAIN = np.array([9.6000e-3, 8.8235e-3, 7.3171e-3])
 
 
-class _Satellite(_ClosedFormSystem):
-    """Eq. (5.5) in scalar arithmetic; ``F`` is constant."""
-
-    def __init__(self) -> None:
-        self._inertia = SATELLITE_INERTIA.tolist()
-        self._gain = SATELLITE_GAIN.tolist()
-        self._input_matrix_value = np.zeros((6, 3))
-        self._input_matrix_value[3:] = np.diag(SATELLITE_GAIN)
-        self._input_matrix_value.flags.writeable = False
-        super().__init__(
-            -np.ones(3),
-            np.ones(3),
-            ["x1", "x2", "x3", "x4", "x5", "x6"],
-            ["u1", "u2", "u3"],
-        )
-
-    def dynamics(self, x: Vector, u: Vector) -> Vector:
-        x1, x2, _, x4, x5, x6 = x.tolist()
-        u1, u2, u3 = u.tolist()
-        I4, I5, I6 = self._inertia
-        k1, k2, k3 = self._gain
-        s1, c1, s2, c2 = math.sin(x1), math.cos(x1), math.sin(x2), math.cos(x2)
-        w = s1 * x5 + c1 * x6
-        return np.array(
-            [
-                x4 + s2 * w / c2,
-                c1 * x5 - s1 * x6,
-                w / c2,
-                I4 * x5 * x6 + k1 * u1,
-                I5 * x4 * x6 + k2 * u2,
-                I6 * x4 * x5 + k3 * u3,
-            ]
-        )
-
-    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
-        x1, x2, _, x4, x5, x6 = x.tolist()
-        I4, I5, I6 = self._inertia
-        s1, c1, s2, c2 = math.sin(x1), math.cos(x1), math.sin(x2), math.cos(x2)
-        w = s1 * x5 + c1 * x6
-        dw = c1 * x5 - s1 * x6  # dw/dx1
-        t2, sec2 = s2 / c2, 1.0 / c2
-        jacobian = np.array(
-            [
-                [t2 * dw, w * sec2**2, 0.0, 1.0, t2 * s1, t2 * c1],
-                [-s1 * x5 - c1 * x6, 0.0, 0.0, 0.0, c1, -s1],
-                [dw * sec2, w * s2 * sec2**2, 0.0, 0.0, s1 * sec2, c1 * sec2],
-                [0.0, 0.0, 0.0, 0.0, I4 * x6, I4 * x5],
-                [0.0, 0.0, 0.0, I5 * x6, 0.0, I5 * x4],
-                [0.0, 0.0, 0.0, I6 * x5, I6 * x4, 0.0],
-            ]
-        )
-        return self.dynamics(x, u), jacobian
-
-    def input_matrix(self, x: Vector) -> Matrix:
-        """The constant ``[0; diag(SATELLITE_GAIN)]``, shape (6, 3), read-only."""
-        return self._input_matrix_value
-
-    def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
-        return np.zeros((6, 3, 6))
-
-
 def satellite() -> ControlAffineSystem:
-    r"""Eq. (5.5): satellite attitude (three angles, three rates), :math:`|u_i| \le 1`."""
-    return _Satellite()
+    r"""Eq. (5.5): satellite attitude (three angles, three rates), :math:`|u_i| \le 1`.
+
+    Inertia ratios :data:`SATELLITE_INERTIA` and control gains :data:`SATELLITE_GAIN`;
+    ``F = [0; diag(SATELLITE_GAIN)]`` is constant.
+    """
+    return _CompiledEquations(
+        _equations.Satellite(SATELLITE_INERTIA, SATELLITE_GAIN),
+        -np.ones(3),
+        np.ones(3),
+        ["x1", "x2", "x3", "x4", "x5", "x6"],
+        ["u1", "u2", "u3"],
+    )
 
 
 #: Ex. 5.4 arm parameters: lengths [m], masses [kg], inertias about the centres of mass [kg·m²].
 PENDULUM = {"l1": 0.5, "l2": 0.5, "m1": 50.0, "m2": 30.0, "I1": 5.0, "I2": 3.0}
 
 
-def _pendulum_mass_and_bias(
-    q1: float, q2: float, v1: float, v2: float, gravity: float
-) -> tuple[float, float, float, float, float]:
-    """Eq. (5.6)'s ``m11, m12, m22`` (M is symmetric) and ``h1, h2``, in scalar arithmetic."""
-    p = PENDULUM
-    l1, l2, m1, m2, I1, I2 = p["l1"], p["l2"], p["m1"], p["m2"], p["I1"], p["I2"]
-    c1, c2, s2, c12 = math.cos(q1), math.cos(q2), math.sin(q2), math.cos(q1 + q2)
-    m11 = I1 + I2 + 0.25 * (m1 * l1**2 + m2 * l2**2) + m2 * l1**2 + m2 * l1 * l2 * c2
-    m12 = I2 + 0.25 * m2 * l2**2 + 0.5 * m2 * l1 * l2 * c2
-    m22 = I2 + 0.25 * m2 * l2**2
-    h1 = (
-        -m2 * l1 * l2 * s2 * (0.5 * v2**2 + v1 * v2)
-        + (0.5 * m2 * l2 * c12 + l1 * (0.5 * m1 + m2) * c1) * gravity
-    )
-    h2 = 0.5 * m2 * l2 * l1 * s2 * v1**2 + 0.5 * m2 * l2 * c12 * gravity
-    return m11, m12, m22, h1, h2
-
-
-def _pendulum_partials(
-    q1: float, q2: float, v1: float, v2: float, gravity: float
-) -> tuple[float, float, tuple[float, ...], tuple[float, ...]]:
-    """Eq. (5.6)'s ``dM/dq2`` entries ``dm11, dm12`` (``dm22 = 0``; M depends on q2 only)
-    and the rows of ``dH/d[q1, q2, v1, v2]``, in scalar arithmetic."""
-    p = PENDULUM
-    l1, l2, m1, m2 = p["l1"], p["l2"], p["m1"], p["m2"]
-    s1, c2, s2, s12 = math.sin(q1), math.cos(q2), math.sin(q2), math.sin(q1 + q2)
-    a = m2 * l1 * l2
-    dh1 = (
-        -(0.5 * m2 * l2 * s12 + l1 * (0.5 * m1 + m2) * s1) * gravity,
-        -a * c2 * (0.5 * v2**2 + v1 * v2) - 0.5 * m2 * l2 * s12 * gravity,
-        -a * s2 * v2,
-        -a * s2 * (v2 + v1),
-    )
-    dh2 = (
-        -0.5 * m2 * l2 * s12 * gravity,
-        0.5 * a * c2 * v1**2 - 0.5 * m2 * l2 * s12 * gravity,
-        a * s2 * v1,
-        0.0,
-    )
-    return -a * s2, -0.5 * a * s2, dh1, dh2
-
-
 def pendulum_mass_and_bias(q: Vector, v: Vector, gravity: float) -> tuple[Matrix, Vector]:
     """Eq. (5.6)'s M (2x2) and H (2,) at joint angles ``q`` [rad] and rates ``v`` [rad/s]."""
-    m11, m12, m22, h1, h2 = _pendulum_mass_and_bias(*q, *v, gravity)
-    return np.array([[m11, m12], [m12, m22]]), np.array([h1, h2])
+    return _equations.DoublePendulum(**PENDULUM, gravity=gravity).mass_and_bias(q, v)
 
 
 def pendulum_partials(q: Vector, v: Vector, gravity: float) -> tuple[Matrix, Matrix]:
     """Partials of eq. (5.6): ``dM/dq2`` (2x2) and ``dH/d[q1, q2, v1, v2]`` (2x4)."""
-    dm11, dm12, dh1, dh2 = _pendulum_partials(*q, *v, gravity)
-    return np.array([[dm11, dm12], [dm12, 0.0]]), np.array([dh1, dh2])
-
-
-class _DoublePendulum(_ClosedFormSystem):
-    """Eq. (5.6) with H on the left, in scalar arithmetic with M^-1 written out."""
-
-    def __init__(self, gravity: float) -> None:
-        self.gravity = gravity
-        super().__init__(
-            [-350.0, -100.0], [350.0, 100.0], ["q1", "q1dot", "q2", "q2dot"], ["u1", "u2"]
-        )
-
-    def _accelerations(
-        self, x: Vector, u: Vector
-    ) -> tuple[list[float], tuple[float, float, float], tuple[float, float]]:
-        """``x`` as floats, M^-1's ``(i11, i12, i22)`` and ``qdd = M^-1 (u - H)`` [rad/s²]."""
-        q1, v1, q2, v2 = state = x.tolist()
-        u1, u2 = u.tolist()
-        m11, m12, m22, h1, h2 = _pendulum_mass_and_bias(q1, q2, v1, v2, self.gravity)
-        det = m11 * m22 - m12 * m12
-        i11, i12, i22 = m22 / det, -m12 / det, m11 / det
-        r1, r2 = u1 - h1, u2 - h2
-        return state, (i11, i12, i22), (i11 * r1 + i12 * r2, i12 * r1 + i22 * r2)
-
-    def dynamics(self, x: Vector, u: Vector) -> Vector:
-        (_, v1, _, v2), _, (a1, a2) = self._accelerations(x, u)
-        return np.array([v1, a1, v2, a2])
-
-    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
-        r"""Accelerations' rows: :math:`-M^{-1}(\partial H + \partial M\,\ddot q)`, since
-        :math:`\partial M^{-1} = -M^{-1}\,\partial M\,M^{-1}` (eq. 4.12) and
-        :math:`M^{-1}(u - H) = \ddot q`."""
-        (q1, v1, q2, v2), (i11, i12, i22), (a1, a2) = self._accelerations(x, u)
-        dm11, dm12, dh1, dh2 = _pendulum_partials(q1, q2, v1, v2, self.gravity)
-        # dH + dM qdd, by columns [q1, q2, v1, v2]: only q2 moves M
-        b1 = (dh1[0], dh1[1] + dm11 * a1 + dm12 * a2, dh1[2], dh1[3])
-        b2 = (dh2[0], dh2[1] + dm12 * a1, dh2[2], dh2[3])
-        state_order = (0, 2, 1, 3)
-        jacobian = np.array(
-            [
-                [0.0, 1.0, 0.0, 0.0],
-                [-(i11 * b1[k] + i12 * b2[k]) for k in state_order],
-                [0.0, 0.0, 0.0, 1.0],
-                [-(i12 * b1[k] + i22 * b2[k]) for k in state_order],
-            ]
-        )
-        return np.array([v1, a1, v2, a2]), jacobian
-
-    def input_matrix(self, x: Vector) -> Matrix:
-        _, (i11, i12, i22), _ = self._accelerations(x, np.zeros(2))
-        return np.array([[0.0, 0.0], [i11, i12], [0.0, 0.0], [i12, i22]])
-
-    def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
-        (q1, v1, q2, v2), (i11, i12, i22), _ = self._accelerations(x, np.zeros(2))
-        dm11, dm12, _, _ = _pendulum_partials(q1, q2, v1, v2, self.gravity)
-        Minv = np.array([[i11, i12], [i12, i22]])
-        d = np.zeros((4, 2, 4))
-        d[[1, 3], :, 2] = -Minv @ np.array([[dm11, dm12], [dm12, 0.0]]) @ Minv
-        return d
+    return _equations.DoublePendulum(**PENDULUM, gravity=gravity).partials(q, v)
 
 
 def double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
     r"""Eq. (5.6) with H on the left-hand side: :math:`M \ddot q + H = u`.
 
     ``x = [q1, q1dot, q2, q2dot]``, :math:`|u_1| \le 350`, :math:`|u_2| \le 100` N·m,
-    ``gravity`` [m/s²]. The thesis prints :math:`M \dot X = H + F U`; H is the bias
-    vector of Lagrange's equations and belongs on the left (``shared/seed/NOTES.md``):
-    only that reading reproduces the thesis's own case (a) result. The
-    Jacobians are Chapter IV's, by hand, with eq. (4.12)
+    ``gravity`` [m/s²], arm parameters :data:`PENDULUM`. The thesis prints
+    :math:`M \dot X = H + F U`; H is the bias vector of Lagrange's equations and
+    belongs on the left (``shared/seed/NOTES.md``): only that reading reproduces
+    the thesis's own case (a) result. The Jacobians are Chapter IV's, by hand
+    (``src/equations.cpp``), with eq. (4.12)
     :math:`\partial M^{-1} = -M^{-1}\,\partial M\,M^{-1}`; the URDF route
     replaces all of this with Pinocchio.
     """
-    return _DoublePendulum(gravity)
+    return _CompiledEquations(
+        _equations.DoublePendulum(**PENDULUM, gravity=gravity),
+        [-350.0, -100.0],
+        [350.0, 100.0],
+        ["q1", "q1dot", "q2", "q2dot"],
+        ["u1", "u2"],
+    )
 
 
 #: Why our results differ from the thesis's, per example (checked by the tests).

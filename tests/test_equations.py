@@ -1,0 +1,95 @@
+"""The compiled thesis systems (lagbang._equations): arcs against SciPy, arguments, failures."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from lagbang import ControlAffineSystem, thesis
+
+SYSTEMS = {
+    "r-theta (5.4)": thesis.r_theta,
+    "satellite (5.5)": thesis.satellite,
+    "double pendulum (5.6)": thesis.double_pendulum,
+    "double pendulum (5.6), no gravity": lambda: thesis.double_pendulum(0.0),
+}
+
+
+def arcs(system: ControlAffineSystem, count: int = 3, seed: int = 5):
+    """Random states (r > 0.5 for r-theta), controls inside the bounds and durations [s]."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        x = rng.uniform(-1.0, 1.0, system.n_states)
+        x[0] = abs(x[0]) + 0.5
+        yield x, rng.uniform(system.lower, system.upper), rng.uniform(0.05, 0.5)
+
+
+@pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
+def test_compiled_arc_and_transition_match_scipy_dop853(factory):
+    """One C++ call against SciPy's DOP853 on the same right-hand side (the base class's path)."""
+    system = factory()
+    for x, u, duration in arcs(system):
+        x_end, phi = system.propagate(x, u, duration, True, 1e-11, 1e-13)
+        x_ref, phi_ref = ControlAffineSystem.propagate(system, x, u, duration, True, 1e-11, 1e-13)
+        np.testing.assert_allclose(x_end, x_ref, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(phi, phi_ref, rtol=0, atol=1e-8)
+        state_only, none = system.propagate(x, u, duration, False, 1e-11, 1e-13)
+        assert none is None
+        np.testing.assert_allclose(state_only, x_ref, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
+def test_transition_matrix_is_the_derivative_of_the_compiled_flow(factory, h=1e-6):
+    system = factory()
+    x, u, duration = next(arcs(system))
+    _, phi = system.propagate(x, u, duration, True, 1e-12, 1e-14)
+    columns = [
+        (
+            system.propagate(x + e, u, duration, False, 1e-12, 1e-14)[0]
+            - system.propagate(x - e, u, duration, False, 1e-12, 1e-14)[0]
+        )
+        / (2 * h)
+        for e in h * np.eye(system.n_states)
+    ]
+    np.testing.assert_allclose(phi, np.stack(columns, axis=1), rtol=1e-6, atol=1e-6)
+
+
+@pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
+def test_sampled_arc_runs_from_zero_to_the_end_of_propagate(factory):
+    system = factory()
+    x, u, duration = next(arcs(system))
+    times, states, transitions = system.sample_arc(x, u, duration, 16)
+    assert times[0] == 0.0 and times[-1] == duration and times.size > 16
+    assert np.all(np.diff(times) > 0.0) and np.max(np.diff(times)) <= duration / 16 * (1 + 1e-12)
+    np.testing.assert_array_equal(states[0], x)
+    np.testing.assert_array_equal(transitions[0], np.eye(system.n_states))
+    x_end, phi = system.propagate(x, u, duration, True)
+    np.testing.assert_allclose(states[-1], x_end, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(transitions[-1], phi, rtol=0, atol=1e-7)
+
+
+def test_zero_duration_returns_the_start_and_the_identity():
+    system = thesis.satellite()
+    x = np.linspace(0.1, 0.6, 6)
+    x_end, phi = system.propagate(x, np.ones(3), 0.0, True)
+    np.testing.assert_array_equal(x_end, x)
+    np.testing.assert_array_equal(phi, np.eye(6))
+
+
+def test_wrong_sizes_are_refused_with_the_expected_sizes():
+    system = thesis.r_theta()
+    with pytest.raises(ValueError, match="x needs n = 4 entries and u m = 2"):
+        system.propagate(np.ones(3), np.zeros(2), 0.1)
+    with pytest.raises(ValueError, match="x needs n = 4 entries and u m = 2"):
+        system.dynamics(np.ones(4), np.zeros(3))
+    with pytest.raises(ValueError, match="x needs n = 4 entries"):
+        system.input_matrix(np.ones(5))
+    with pytest.raises(ValueError, match="duration > 0 and samples >= 1"):
+        system.sample_arc(np.ones(4), np.zeros(2), 0.1, 0)
+
+
+def test_singular_arc_start_raises_floating_point_error_with_the_state():
+    """r = 0 puts u2 / r^2 at infinity: the arc fails, it does not return NaN."""
+    system = thesis.r_theta()
+    with pytest.raises(FloatingPointError, match="integration failed over an interval of 0.1 s"):
+        system.propagate(np.array([0.0, 0.0, 0.0, 0.0]), np.array([0.0, 1.0]), 0.1, True)
