@@ -29,7 +29,7 @@ structure (initial signs and number of switches per control) itself:
    starts feasible and can open the pair. The loop repeats until the
    schedule is certified or ``max_rounds`` is spent.
 
-The search (steps 2-4) integrates at ``rtol >= 1e-7`` and stops the first
+The search (steps 2-4) integrates at ``rtol >= 1e-6`` and stops the first
 reach at a terminal error of ``1e-6``; every schedule it keeps is polished,
 and certified, at the caller's tolerances.
 
@@ -77,7 +77,7 @@ Structure = tuple[tuple[int, ...], tuple[int, ...], float]
 START_ITERATIONS = 40
 #: Loosest terminal error [state units] and integrator tolerances of the search
 #: (start and SLSQP); the result is polished and certified at the caller's.
-SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-7, 1e-9
+SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-6, 1e-8
 #: SLSQP has stalled when t_f changed by less than STALL_TF (relative) in
 #: STALL_ITERATIONS iterations at an iterate within STALL_ERROR [state units,
 #: max norm] of the target (see ``_slsqp``).
