@@ -280,15 +280,17 @@ NOTES = {
     "5.1b-3": "As 5.1b-1.",
     "5.2": "The default method stops at another zero-error point (the set is "
     "3-dimensional); minimum_time gives the thesis's 1.9644.",
-    "5.3a": "Certified minimum 7.15999 s is below the thesis's 7.2224 s.",
+    "5.3a": "Certified minimum 7.15999 s is below the thesis's 7.2224 s. The seed method "
+    "stalls after about 18 iterations (its line search finds no decrease, error 5e-3); "
+    "it converged in 63 only at rtol exactly 1e-10, and 1% changes of rtol stall it.",
     "5.3b": "Certified minimum 22.4114 s is below the thesis's 23.2743 s; the seed "
     "method drifts to a degenerate corner (all switches at t_f) and stalls there.",
     "5.4a-1": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4a-2": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4b": "The thesis's printed T (3 digits) misses the goal by 2.4 rad/s; from the "
-    "thesis guess both methods end at a constrained stationary point (error 0.055; "
-    "the seed method on the equations creeps there until its iteration limit): "
-    "that structure cannot reach the goal. Certified optimum 0.385237 s with "
+    "thesis guess both methods end at a constrained stationary point (error 0.055, "
+    "where the seed method's line search stalls): that structure cannot reach the "
+    "goal. Certified optimum 0.385237 s with "
     "u1: -+- | u2: +-.",
 }
 
