@@ -444,13 +444,31 @@ def _generated_guesses(
                 continue
             favoured = np.where(sensitivity > 0.0, -1, 1)
             times = horizon * np.arange(1, per_control + 1) / (per_control + 1)
-            # The favoured signs first, then each with one control flipped: the
-            # pulse test only looks at t = 0 and drift (gravity) can mislead it.
+            # The favoured signs and each with one control flipped (the pulse
+            # test only looks at t = 0 and drift, e.g. gravity, can mislead it),
+            # nearest the target first.
+            candidates = []
             for flip in range(-1, system.n_controls):
                 signs = favoured.copy()
                 if flip >= 0:
                     signs[flip] = -signs[flip]
-                yield Schedule(signs, [times] * system.n_controls, horizon)
+                candidates.append(Schedule(signs, [times] * system.n_controls, horizon))
+            yield from sorted(candidates, key=lambda c: _miss(system, x0, target, c))
+
+
+def _miss(system: ControlAffineSystem, x0: Vector, target: Vector, schedule: Schedule) -> float:
+    """Terminal-error norm of ``schedule`` at the search tolerances (inf if it diverges).
+
+    Ranking a horizon's generated starts by it is cheap (state only) next to
+    Gauss-Newton from a start that fails: measured on the UR5 shoulder motion,
+    the one start of its first horizon that reaches the target is also the
+    nearest (|r| 130 against 136-171), and each failing start cost 0.15-0.23 s.
+    """
+    try:
+        x_end = simulate(system, x0, schedule, rtol=SEARCH_RTOL, atol=SEARCH_ATOL).terminal_state
+    except FloatingPointError:
+        return math.inf
+    return float(np.linalg.norm(x_end - target))
 
 
 def _shortest(

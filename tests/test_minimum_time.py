@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from lagbang import InvalidInputError, LinearSystem, Robot, Schedule, thesis
-from lagbang.minimum_time import describe_structure, minimum_time
+from lagbang.minimum_time import _generated_guesses, _miss, describe_structure, minimum_time
+from lagbang.simulate import simulate
 from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
 
@@ -170,3 +171,19 @@ def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
     assert calls[0] == 3
     assert np.all(np.isfinite(T)) and T.shape == T0.shape
     assert iterations <= 2
+
+
+def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
+    """Each horizon's starts (pulse-test signs and every one-control flip), ranked by
+    the terminal error they reach, so the one most likely to converge is tried first."""
+    ex = thesis.example("5.4a-1-urdf")
+    system = ex.system()
+    starts = _generated_guesses(system, ex.x0, ex.target, 8)
+    first = [next(starts) for _ in range(system.n_controls + 1)]
+    assert {c.final_time for c in first} == {first[0].final_time}
+    signs = {tuple(c.initial) for c in first}
+    assert len(signs) == system.n_controls + 1  # the favoured signs and one flip per control
+    misses = [_miss(system, ex.x0, ex.target, c) for c in first]
+    assert misses == sorted(misses) and misses[0] < misses[-1]
+    direct = np.linalg.norm(simulate(system, ex.x0, first[0]).terminal_state - ex.target)
+    assert misses[0] == pytest.approx(direct, rel=1e-5)
