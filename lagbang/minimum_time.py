@@ -80,8 +80,9 @@ START_ITERATIONS = 40
 SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-6, 1e-8
 #: SLSQP has stalled when t_f changed by less than STALL_TF (relative) in
 #: STALL_ITERATIONS iterations at an iterate within STALL_ERROR [state units,
-#: max norm] of the target (see ``_slsqp``).
-STALL_ITERATIONS, STALL_TF, STALL_ERROR = 5, 1e-11, 1e-6
+#: max norm] of the target (see ``_slsqp``). At the search's rtol (1e-6) t_f
+#: jitters by ~1e-9 relative at the optimum (UR5: 34 more evaluations there).
+STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
 
 
 @dataclass(frozen=True)
