@@ -474,6 +474,29 @@ class Robot(ControlAffineSystem):
         """
         return self._flow.propagate(x, self._torque(u), duration, transition, rtol, atol)
 
+    def propagate_arcs(
+        self,
+        x: Vector,
+        controls: Matrix,
+        durations: Vector,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Matrix, NDArray[np.float64] | None]:
+        """Consecutive constant-torque arcs in one compiled call.
+
+        The contract of :meth:`ControlAffineSystem.propagate_arcs`; each arc
+        starts with the step the previous one would have taken next (short
+        arcs then take one or two steps instead of ramping up from a guess).
+        """
+        controls = np.asarray(controls, dtype=float).reshape(-1, self.n_controls)
+        if self._fully_actuated:
+            torques = controls
+        else:
+            torques = np.zeros((controls.shape[0], self._nv))
+            torques[:, self._actuated] = controls
+        return self._flow.propagate_arcs(x, torques, durations, transition, rtol, atol)
+
     def sample_arc(
         self,
         x: Vector,

@@ -143,12 +143,11 @@ def simulate(
     """
     x = as_vector(x0, "x0", system.n_states)
     check_schedule(system, schedule)
-    return integrate_arcs(
-        system,
-        x,
-        Arcs.of(schedule),
-        lambda _k, x, u, duration: system.propagate(x, u, duration, sensitivities, rtol, atol),
+    arcs = Arcs.of(schedule)
+    node_states, transitions = system.propagate_arcs(
+        x, system.control(arcs.signs), np.diff(arcs.nodes), sensitivities, rtol, atol
     )
+    return _simulation(system, arcs, node_states, transitions)
 
 
 #: ``arc_step(k, x, u, duration) -> (x_end, Phi or None)``: integrates arc ``k``.
@@ -171,9 +170,21 @@ def integrate_arcs(
         duration = arcs.nodes[k + 1] - arcs.nodes[k]
         node_states[k + 1], phi = arc_step(k, node_states[k], controls[k], duration)
         phis.append(phi)
-    if not phis or any(phi is None for phi in phis):
+    transitions = None if any(phi is None for phi in phis) else np.stack(phis)
+    return _simulation(system, arcs, node_states, transitions)
+
+
+def _simulation(
+    system: ControlAffineSystem,
+    arcs: Arcs,
+    node_states: Matrix,
+    transitions: NDArray[np.float64] | None,
+) -> Simulation:
+    """The :class:`Simulation` of integrated arcs, with the terminal Jacobian when every
+    arc's transition matrix is known."""
+    if transitions is None:
         return Simulation(node_states[-1], None, arcs, node_states, None)
-    transitions = np.stack(phis)
+    controls = system.control(arcs.signs)
     jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
     return Simulation(node_states[-1], jacobian, arcs, node_states, transitions)
 

@@ -241,6 +241,48 @@ class ControlAffineSystem:
             return y[:n], y[n:].reshape(n, n)
         return y, None
 
+    def propagate_arcs(
+        self,
+        x: Vector,
+        controls: Matrix,
+        durations: Vector,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Matrix, NDArray[np.float64] | None]:
+        """Consecutive constant-control arcs from ``x``, each by :meth:`propagate`.
+
+        Compiled systems (:class:`lagbang.Robot`, the thesis's equations)
+        override this with one call that also starts each arc with the step the
+        previous arc would have taken next.
+
+        Parameters
+        ----------
+        x : ndarray, shape (n,)
+            State at the first arc's start.
+        controls : ndarray, shape (K, m)
+            Control of each arc.
+        durations : ndarray, shape (K,)
+            Arc lengths [s], >= 0 (a zero-length arc leaves the state unchanged).
+
+        Returns
+        -------
+        node_states : ndarray, shape (K + 1, n)
+            ``x`` and the state at the end of every arc.
+        transitions : ndarray, shape (K, n, n), or None when ``transition`` is False
+        """
+        node_states = np.empty((len(durations) + 1, self.n_states))
+        node_states[0] = x
+        phis = []
+        for k, (u, duration) in enumerate(zip(controls, durations)):
+            node_states[k + 1], phi = self.propagate(
+                node_states[k], u, duration, transition, rtol, atol
+            )
+            phis.append(phi)
+        return node_states, (
+            np.array(phis).reshape(-1, self.n_states, self.n_states) if transition else None
+        )
+
     def sample_arc(
         self,
         x: Vector,

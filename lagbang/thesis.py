@@ -175,6 +175,18 @@ class _CompiledEquations(ControlAffineSystem):
         """One constant-control arc in one compiled call (as :meth:`lagbang.Robot.propagate`)."""
         return self._equations.propagate(x, u, duration, transition, rtol, atol)
 
+    def propagate_arcs(
+        self,
+        x: Vector,
+        controls: Matrix,
+        durations: Vector,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Matrix, NDArray[np.float64] | None]:
+        """Consecutive arcs in one compiled call (as :meth:`lagbang.Robot.propagate_arcs`)."""
+        return self._equations.propagate_arcs(x, controls, durations, transition, rtol, atol)
+
     def sample_arc(
         self,
         x: Vector,

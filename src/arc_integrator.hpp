@@ -76,6 +76,37 @@ class ArcIntegrator {
     return py::make_tuple(x_end, py::array_t<double>(std::vector<py::ssize_t>{n, n}, y.data() + n));
   }
 
+  /// Consecutive arcs from x: row k of `controls` (K, m) held for durations[k] [s] (>= 0).
+  /// Returns (node states (K + 1, n), transition matrices (K, n, n) or None). Each arc
+  /// starts with the step the previous one would have taken next, not with a fresh
+  /// initial-step guess: short arcs then take one or two steps.
+  py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
+                           bool transition, double rtol, double atol) {
+    const long n = self().states(), arcs = durations.size();
+    if (controls.rows() != arcs)
+      throw std::invalid_argument("controls need one row per duration");
+    py::array_t<double> nodes(std::vector<py::ssize_t>{arcs + 1, n});
+    py::array_t<double> phis(std::vector<py::ssize_t>{transition ? arcs : 0, n, n});
+    double *node = nodes.mutable_data();
+    double *phi = phis.mutable_data();
+    std::copy(x.data(), x.data() + n, node);
+    Vector start = x, u;
+    double step = 0.0;  // none yet: the first arc guesses one
+    for (long k = 0; k < arcs; ++k) {
+      u = controls.row(k).transpose();
+      self().check_arc(start, u);
+      State y = initial(start, transition);
+      if (durations[k] > 0.0)  // no step cap: the arc's end cuts the last step anyway
+        integrate(y, u, durations[k], std::numeric_limits<double>::infinity(), rtol, atol,
+                  nullptr, &step);
+      std::copy(y.begin(), y.begin() + n, node + (k + 1) * n);
+      if (transition) std::copy(y.begin() + n, y.end(), phi + k * n * n);
+      start = Eigen::Map<const Vector>(y.data(), n);
+    }
+    if (!transition) return py::make_tuple(nodes, py::none());
+    return py::make_tuple(nodes, phis);
+  }
+
   /// (times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted step,
   /// the step capped at duration / samples.
   py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples,
@@ -157,10 +188,12 @@ class ArcIntegrator {
   }
 
   /// Integrate y from t = 0 to duration with steps of at most max_dt; record(t, y) sees
-  /// t = 0 and every accepted step, the last one at t = duration exactly.
+  /// t = 0 and every accepted step, the last one at t = duration exactly. With `step`,
+  /// *step > 0 is the first step tried (else DOP853's guess), and on return *step is the
+  /// step the controller proposed before the last one was cut to end at `duration`.
   template <class Record>
   void integrate(State &y, const Vector &u, double duration, double max_dt, double rtol,
-                 double atol, Record record) {
+                 double atol, Record record, double *step = nullptr) {
     const long n = self().states();
     const State start(y.begin(), y.begin() + n);
     const auto system = [this, &u](const State &state, State &derivative, double) {
@@ -169,12 +202,15 @@ class ArcIntegrator {
     Controlled stepper(ErrorChecker(atol, rtol, 1.0, 0.0), StepAdjuster(max_dt));
     State dydt(y.size());
     system(y, dydt, 0.0);
-    double dt = initial_step(y, dydt, u, max_dt, rtol, atol);
+    double dt = step && *step > 0.0 ? std::min(*step, max_dt)
+                                    : initial_step(y, dydt, u, max_dt, rtol, atol);
+    double proposed = dt;  // the controller's step before the arc's end cuts it
     double t = 0.0;
     if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
     const double round_off = 16.0 * std::numeric_limits<double>::epsilon() * duration;
     for (long attempt = 0; t < duration; ++attempt) {
       const bool last = t + dt >= duration;
+      proposed = dt;
       if (last) dt = duration - t;
       if (attempt >= kMaxAttempts || !(dt > round_off)) integration_failed(duration, start.data(), n);
       if (stepper.try_step(system, y, dydt, t, dt) != odeint::success) continue;
@@ -185,6 +221,7 @@ class ArcIntegrator {
       if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
       if (t < duration) system(y, dydt, t);
     }
+    if (step) *step = proposed;
   }
 };
 

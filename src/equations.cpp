@@ -271,6 +271,11 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
            py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            "(x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u; "
            "FloatingPointError when the solution stops being finite.")
+      .def("propagate_arcs", &F::propagate_arcs, py::arg("x"), py::arg("controls"),
+           py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
+           "controls (K, m) held for durations (K,) [s]; each arc starts with the step "
+           "the previous one would have taken next.")
       .def("sample_arc", &F::sample_arc, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            "(times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted "

@@ -267,6 +267,12 @@ State after `duration` [s] at constant joint torques `tau` (nv,), and the transi
 matrix Phi (2 nv, 2 nv) when `transition` (else None). A duration <= 0 returns (x, I).
 Raises FloatingPointError when the solution stops being finite.
 )doc")
+      .def("propagate_arcs", &ArcFlow::propagate_arcs, py::arg("x"), py::arg("torques"),
+           py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"), R"doc(
+(node states (K + 1, 2 nv), transitions (K, 2 nv, 2 nv) or None) of consecutive arcs: the
+joint torques of row k of `torques` (K, nv) held for durations[k] [s]; each arc starts with
+the step the previous one would have taken next.
+)doc")
       .def("sample_arc", &ArcFlow::sample_arc, py::arg("x"), py::arg("tau"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"), R"doc(
 (times (N,), states (N, 2 nv), transitions (N, 2 nv, 2 nv)) at t = 0 and every accepted

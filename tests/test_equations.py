@@ -93,3 +93,20 @@ def test_singular_arc_start_raises_floating_point_error_with_the_state():
     system = thesis.r_theta()
     with pytest.raises(FloatingPointError, match="integration failed over an interval of 0.1 s"):
         system.propagate(np.array([0.0, 0.0, 0.0, 0.0]), np.array([0.0, 1.0]), 0.1, True)
+
+
+@pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
+def test_arcs_in_one_call_match_scipy_arc_by_arc(factory):
+    """propagate_arcs (the step carried from arc to arc) against the base class's loop."""
+    system = factory()
+    rng = np.random.default_rng(8)
+    x = next(arcs(system))[0]
+    controls = system.control(rng.choice([-1, 1], (4, system.n_controls)))
+    durations = np.array([0.2, 0.0, 0.05, 0.4])
+    nodes, phis = system.propagate_arcs(x, controls, durations, True, 1e-11, 1e-13)
+    ref_nodes, ref_phis = ControlAffineSystem.propagate_arcs(
+        system, x, controls, durations, True, 1e-11, 1e-13
+    )
+    np.testing.assert_allclose(nodes, ref_nodes, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(phis, ref_phis, rtol=0, atol=1e-7)
+    np.testing.assert_array_equal(phis[1], np.eye(system.n_states))

@@ -209,3 +209,53 @@ def test_unaligned_axes_of_every_kind(tmp_path: Path) -> None:
     python = ControlAffineSystem.propagate(robot, x, u, 0.2, True)
     np.testing.assert_allclose(compiled[0], python[0], atol=1e-8)
     np.testing.assert_allclose(compiled[1], python[1], atol=1e-7)
+
+
+def arc_sequence(robot: Robot, rng: np.random.Generator, arcs: int = 5):
+    """A start state, ``arcs`` bang-bang controls and durations [s], one of them zero."""
+    x, _ = random_arc(robot, rng)
+    controls = robot.control(rng.choice([-1, 1], (arcs, robot.n_controls)))
+    durations = rng.uniform(0.005, 0.08, arcs)
+    durations[2] = 0.0
+    return x, controls, durations
+
+
+@pytest.mark.parametrize("name", ["double_pendulum", "ur5", "r_theta"])
+def test_arcs_in_one_call_match_arc_by_arc(robots: dict[str, Robot], name: str) -> None:
+    """One propagate_arcs call (each arc starting with the previous arc's step) against
+    the arcs one by one and against SciPy's DOP853 path of the base class."""
+    robot = robots[name]
+    x, controls, durations = arc_sequence(robot, np.random.default_rng(4))
+    nodes, phis = robot.propagate_arcs(x, controls, durations, True, 1e-11, 1e-13)
+    assert nodes.shape == (6, robot.n_states) and phis.shape == (5, robot.n_states, robot.n_states)
+    np.testing.assert_array_equal(nodes[0], x)
+    np.testing.assert_array_equal(phis[2], np.eye(robot.n_states))
+    np.testing.assert_array_equal(nodes[3], nodes[2])
+    ref_nodes, ref_phis = ControlAffineSystem.propagate_arcs(
+        robot, x, controls, durations, True, 1e-11, 1e-13
+    )
+    np.testing.assert_allclose(nodes, ref_nodes, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(phis, ref_phis, rtol=0, atol=1e-7)
+    for k, (u, duration) in enumerate(zip(controls, durations)):
+        x_end, phi = robot.propagate(nodes[k], u, duration, True, 1e-11, 1e-13)
+        np.testing.assert_allclose(nodes[k + 1], x_end, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(phis[k], phi, rtol=0, atol=1e-8)
+    state_only, none = robot.propagate_arcs(x, controls, durations, False, 1e-11, 1e-13)
+    assert none is None
+    np.testing.assert_allclose(state_only, nodes, rtol=0, atol=1e-9)
+
+
+def test_arcs_of_an_underactuated_robot_put_the_controls_on_the_actuated_joints() -> None:
+    robot = Robot.from_urdf(ROBOTS_DIR / "double_pendulum.urdf", actuated=["joint2"])
+    x, controls, durations = arc_sequence(robot, np.random.default_rng(6))
+    nodes, _ = robot.propagate_arcs(x, controls, durations)
+    for k, (u, duration) in enumerate(zip(controls, durations)):
+        np.testing.assert_allclose(
+            nodes[k + 1], robot.propagate(nodes[k], u, duration)[0], rtol=0, atol=1e-8
+        )
+
+
+def test_arcs_need_one_control_row_per_duration(robots: dict[str, Robot]) -> None:
+    robot = robots["double_pendulum"]
+    with pytest.raises(ValueError, match="one row per duration"):
+        robot.propagate_arcs(np.zeros(4), np.zeros((3, 2)), np.ones(2) * 0.1)
