@@ -37,9 +37,10 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from ._arc_flow import arc_flow
+from ._compiled import CompiledArcs
 from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError, RobotModelError
-from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem, Matrix, Vector
+from .system import ControlAffineSystem, Matrix, Vector
 
 logger = logging.getLogger(__name__)
 
@@ -226,7 +227,7 @@ def _actuated_indices(actuated: Sequence[str] | str | None, names: list[str]) ->
     return [names.index(name) for name in chosen]
 
 
-class Robot(ControlAffineSystem):
+class Robot(CompiledArcs, ControlAffineSystem):
     r"""A fixed-base manipulator :math:`M \ddot q + h = S u` as :math:`\dot X = G + F U` (eq. 4.8).
 
     Build it with :meth:`from_urdf` or :meth:`from_example_robot_data`; the
@@ -287,7 +288,7 @@ class Robot(ControlAffineSystem):
         self.name = model.name if name is None else name
         self.urdf_path = None if urdf_path is None else Path(urdf_path)
         self.joint_names = self._check_joints()
-        self._flow = arc_flow(self._model)  # the compiled arcs of propagate and sample_arc
+        self._flow = arc_flow(self._model)  # the compiled arcs (CompiledArcs)
         n = self._nv = self._model.nv
         self._neutral = pin.neutral(self._model)
         self._continuous = self._model.nq != n
@@ -295,7 +296,6 @@ class Robot(ControlAffineSystem):
         self.actuated_joint_names = [self.joint_names[i] for i in act]
         self._actuated = np.array(act, dtype=int)
         self._fully_actuated = act == list(range(n))
-        self._tau = np.zeros(n)
         self._jacobian_template = np.zeros((2 * n, 2 * n))
         self._jacobian_template[:n, n:] = np.eye(n)
         lower, upper = _torque_bounds(
@@ -441,78 +441,16 @@ class Robot(ControlAffineSystem):
     def _configuration(self, q: Vector) -> Vector:
         return pin.integrate(self._model, self._neutral, q) if self._continuous else q
 
-    def _torque(self, u: Vector) -> Vector:
-        """Joint torques ``S u``, shape (nv,)."""
+    def _torque(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Joint torques ``S u``: shape (nv,) for ``u`` of shape (m,), (K, nv) for (K, m)."""
+        u = np.asarray(u, dtype=float)
         if self._fully_actuated:
-            return np.asarray(u, dtype=float)
-        self._tau[self._actuated] = u
-        return self._tau
+            return u
+        tau = np.zeros(u.shape[:-1] + (self._nv,))
+        tau[..., self._actuated] = u
+        return tau
 
-    # -- integration (compiled) --------------------------------------------
-    def propagate(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix | None]:
-        r"""Integrate one constant-torque arc of ``duration`` [s] in one compiled call.
-
-        As :meth:`ControlAffineSystem.propagate`, with the arc integrated by
-        :mod:`lagbang._flow` (``src/flow.cpp``): Pinocchio's ABA and its analytic
-        derivatives under an adaptive Runge-Kutta-Fehlberg 7(8) method with the
-        same tolerances (``atol + rtol |y|`` on every component of the state and
-        of :math:`\Phi`), so results agree with the Python DOP853 path to about
-        ``rtol``.
-
-        Returns
-        -------
-        x_end : ndarray, shape (2 nv,)
-        Phi : ndarray, shape (2 nv, 2 nv), or None when ``transition`` is False
-        """
-        return self._flow.propagate(x, self._torque(u), duration, transition, rtol, atol)
-
-    def propagate_arcs(
-        self,
-        x: Vector,
-        controls: Matrix,
-        durations: Vector,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Matrix, NDArray[np.float64] | None]:
-        """Consecutive constant-torque arcs in one compiled call.
-
-        The contract of :meth:`ControlAffineSystem.propagate_arcs`; each arc
-        starts with the step the previous one would have taken next (short
-        arcs then take one or two steps instead of ramping up from a guess).
-        """
-        controls = np.asarray(controls, dtype=float).reshape(-1, self.n_controls)
-        if self._fully_actuated:
-            torques = controls
-        else:
-            torques = np.zeros((controls.shape[0], self._nv))
-            torques[:, self._actuated] = controls
-        return self._flow.propagate_arcs(x, torques, durations, transition, rtol, atol)
-
-    def sample_arc(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        samples: int,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
-        """States and transition matrices along one arc, in one compiled call.
-
-        The contract of :meth:`ControlAffineSystem.sample_arc` (the integrator's
-        accepted steps, capped at ``duration / samples`` [s], from 0 to
-        ``duration``), integrated as by :meth:`propagate`.
-        """
-        return self._flow.sample_arc(x, self._torque(u), duration, samples, rtol, atol)
+    _compiled_controls = _torque  # the compiled arcs (CompiledArcs) take joint torques
 
     # -- model functions (eq. 4.8) -------------------------------------------
     def dynamics(self, x: Vector, u: Vector) -> Vector:

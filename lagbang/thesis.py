@@ -17,9 +17,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _equations
+from ._compiled import CompiledArcs
 from .exceptions import RobotModelError
 from .schedule import Schedule
-from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem, LinearSystem
+from .system import ControlAffineSystem, LinearSystem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -108,7 +109,7 @@ def harmonic_oscillator() -> LinearSystem:
     )
 
 
-class _CompiledEquations(ControlAffineSystem):
+class _CompiledEquations(CompiledArcs, ControlAffineSystem):
     r"""A thesis system whose equations are compiled: :mod:`lagbang._equations`.
 
     ``src/equations.cpp`` writes each right-hand side, its state Jacobian,
@@ -127,7 +128,7 @@ class _CompiledEquations(ControlAffineSystem):
         state_names: Sequence[str],
         control_names: Sequence[str],
     ) -> None:
-        self._equations = equations
+        self._flow = equations
         self._zero = np.zeros(equations.n_controls)
         super().__init__(
             self.drift,
@@ -141,63 +142,27 @@ class _CompiledEquations(ControlAffineSystem):
         )
 
     def dynamics(self, x: Vector, u: Vector) -> Vector:
-        return self._equations.dynamics(x, u)
+        return self._flow.dynamics(x, u)
 
     def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
-        return self._equations.dynamics_and_jacobian(x, u)
+        return self._flow.dynamics_and_jacobian(x, u)
 
     def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
-        return self._equations.dynamics_and_jacobian(x, u)[1]
+        return self._flow.dynamics_and_jacobian(x, u)[1]
 
     def drift(self, x: Vector) -> Vector:
         """:math:`G(x)`, the dynamics at zero control, shape ``(n,)``."""
-        return self._equations.dynamics(x, self._zero)
+        return self._flow.dynamics(x, self._zero)
 
     def drift_jacobian(self, x: Vector) -> Matrix:
         r""":math:`\partial G/\partial x`, the state Jacobian at zero control, shape ``(n, n)``."""
-        return self._equations.dynamics_and_jacobian(x, self._zero)[1]
+        return self._flow.dynamics_and_jacobian(x, self._zero)[1]
 
     def input_matrix(self, x: Vector) -> Matrix:
-        return self._equations.input_matrix(x)
+        return self._flow.input_matrix(x)
 
     def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
-        return self._equations.input_jacobian(x)
-
-    def propagate(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix | None]:
-        """One constant-control arc in one compiled call (as :meth:`lagbang.Robot.propagate`)."""
-        return self._equations.propagate(x, u, duration, transition, rtol, atol)
-
-    def propagate_arcs(
-        self,
-        x: Vector,
-        controls: Matrix,
-        durations: Vector,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Matrix, NDArray[np.float64] | None]:
-        """Consecutive arcs in one compiled call (as :meth:`lagbang.Robot.propagate_arcs`)."""
-        return self._equations.propagate_arcs(x, controls, durations, transition, rtol, atol)
-
-    def sample_arc(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        samples: int,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
-        """States and transition matrices along one arc, in one compiled call."""
-        return self._equations.sample_arc(x, u, duration, samples, rtol, atol)
+        return self._flow.input_jacobian(x)
 
 
 def r_theta() -> ControlAffineSystem:

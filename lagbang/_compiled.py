@@ -1,0 +1,99 @@
+"""Arcs of a system whose right-hand side is compiled, each integration one C++ call.
+
+:class:`lagbang.Robot` (``lagbang._flow``) and the thesis's equations
+(``lagbang._equations``) hold a compiled flow object built on
+``src/arc_integrator.hpp``: Boost.Odeint's Runge-Kutta-Fehlberg 7(8) under a
+step controller with the tolerances of SciPy's DOP853 (``atol + rtol |y|`` on
+every component of the state and of :math:`\\Phi`), started with DOP853's
+initial-step guess, so results agree with the Python DOP853 path of
+:class:`lagbang.ControlAffineSystem` to about ``rtol``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .system import DEFAULT_ATOL, DEFAULT_RTOL
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+
+class CompiledArcs:
+    """Mixin: :meth:`propagate`, :meth:`propagate_arcs` and :meth:`sample_arc` by ``self._flow``.
+
+    The class sets ``_flow``; it overrides :meth:`_compiled_controls` when the
+    compiled side wants other inputs than the controls (a robot's joint torques).
+    """
+
+    _flow: Any
+
+    def _compiled_controls(self, controls: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The compiled flow's inputs for ``controls`` (shape (m,) or (K, m))."""
+        return controls
+
+    def propagate(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix | None]:
+        """One constant-control arc of ``duration`` [s] in one compiled call.
+
+        The contract of :meth:`lagbang.ControlAffineSystem.propagate`.
+
+        Returns
+        -------
+        x_end : ndarray, shape (n,)
+        Phi : ndarray, shape (n, n), or None when ``transition`` is False
+        """
+        return self._flow.propagate(
+            x, self._compiled_controls(u), duration, transition, rtol, atol
+        )
+
+    def propagate_arcs(
+        self,
+        x: Vector,
+        controls: Matrix,
+        durations: Vector,
+        transition: bool = False,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Matrix, NDArray[np.float64] | None]:
+        """Consecutive constant-control arcs in one compiled call.
+
+        The contract of :meth:`lagbang.ControlAffineSystem.propagate_arcs`; each
+        arc starts with the step the previous one would have taken next (short
+        arcs then take one or two steps instead of ramping up from a guess).
+        """
+        return self._flow.propagate_arcs(
+            x,
+            self._compiled_controls(np.asarray(controls, dtype=float)),
+            durations,
+            transition,
+            rtol,
+            atol,
+        )
+
+    def sample_arc(
+        self,
+        x: Vector,
+        u: Vector,
+        duration: float,
+        samples: int,
+        rtol: float = DEFAULT_RTOL,
+        atol: float = DEFAULT_ATOL,
+    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
+        """States and transition matrices along one arc, in one compiled call.
+
+        The contract of :meth:`lagbang.ControlAffineSystem.sample_arc` (the
+        integrator's accepted steps, capped at ``duration / samples`` [s], from 0
+        to ``duration``).
+        """
+        return self._flow.sample_arc(x, self._compiled_controls(u), duration, samples, rtol, atol)
