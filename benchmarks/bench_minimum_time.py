@@ -336,7 +336,7 @@ def staggered(m: int, switches: int, tf: float) -> list[np.ndarray]:
 
 
 def rhs_cost(robot: Robot, schedule: Schedule, x0: np.ndarray) -> dict[str, Any]:
-    """One simulate with sensitivities on the compiled arcs (``Robot.propagate``), and
+    """One simulate with sensitivities on the compiled arcs (``Robot.propagate_arcs``), and
     the same on SciPy's DOP853 with the Python right-hand side (calls, per-call costs)."""
     wall, cpu = median_time(lambda: simulate(robot, x0, schedule, sensitivities=True))
     calls = [0]
@@ -346,14 +346,16 @@ def rhs_cost(robot: Robot, schedule: Schedule, x0: np.ndarray) -> dict[str, Any]
         calls[0] += 1
         return counted(x, u)
 
+    # The base class's arcs: one SciPy DOP853 integration per arc, Python right-hand side.
     robot.propagate = types.MethodType(ControlAffineSystem.propagate, robot)  # type: ignore[method-assign]
+    robot.propagate_arcs = types.MethodType(ControlAffineSystem.propagate_arcs, robot)  # type: ignore[method-assign]
     robot.dynamics_and_jacobian = counting  # type: ignore[method-assign]
     simulate(robot, x0, schedule, sensitivities=True)
     del robot.dynamics_and_jacobian
     python_wall, python_cpu = median_time(
         lambda: simulate(robot, x0, schedule, sensitivities=True)
     )
-    del robot.propagate
+    del robot.propagate, robot.propagate_arcs
     u = robot.control(schedule.initial)
     bare = median_time(lambda: [robot.dynamics_and_jacobian(x0, u) for _ in range(200)])[1] / 200
     n = robot.n_states
