@@ -31,9 +31,9 @@ class CompiledArcs:
 
     _flow: Any
 
-    def _compiled_controls(self, controls: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The compiled flow's inputs for ``controls`` (shape (m,) or (K, m))."""
-        return controls
+    def _compiled_controls(self, u: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The compiled flow's inputs for controls ``u`` (shape (m,) or (K, m))."""
+        return u
 
     def propagate(
         self,

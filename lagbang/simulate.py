@@ -165,12 +165,13 @@ def integrate_arcs(
     controls = system.control(arcs.signs)
     node_states = np.empty((arcs.nodes.size, system.n_states))
     node_states[0] = x0
-    phis = []
+    phis: list[Matrix] = []
     for k in range(arcs.nodes.size - 1):
         duration = arcs.nodes[k + 1] - arcs.nodes[k]
         node_states[k + 1], phi = arc_step(k, node_states[k], controls[k], duration)
-        phis.append(phi)
-    transitions = None if any(phi is None for phi in phis) else np.stack(phis)
+        if phi is not None:
+            phis.append(phi)
+    transitions = np.stack(phis) if len(phis) == arcs.nodes.size - 1 else None
     return _simulation(system, arcs, node_states, transitions)
 
 
