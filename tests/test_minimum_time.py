@@ -1,5 +1,8 @@
 """minimum_time: true minimum time, structure found automatically, Pontryagin-certified."""
 
+import dataclasses
+import importlib
+
 import numpy as np
 import pytest
 
@@ -187,3 +190,32 @@ def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
     assert misses == sorted(misses) and misses[0] < misses[-1]
     direct = np.linalg.norm(simulate(system, ex.x0, first[0]).terminal_state - ex.target)
     assert misses[0] == pytest.approx(direct, rel=1e-5)
+
+
+def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeypatch):
+    """_shortest: when the structure left after removing void switches cannot be brought
+    back to the target, the schedule keeps its switches and is polished as it is."""
+    # the module (lagbang.minimum_time is also the name of the function it exports)
+    mt = importlib.import_module("lagbang.minimum_time")
+    ex = thesis.example("3.1-1")  # 4 switches: SLSQP merges a pair
+    system = ex.system()
+    start = mt.solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-9)
+    assert start.success
+    real = mt.solve_switching_times
+    refused = []
+
+    def refuse_smaller(system, x0, target, guess, **options):
+        if sum(guess.switch_counts) < sum(ex.guess.switch_counts):
+            refused.append(guess)
+            result = real(system, x0, target, guess, **options)
+            return dataclasses.replace(result, success=False, status="stalled")
+        return real(system, x0, target, guess, **options)
+
+    monkeypatch.setattr(mt, "solve_switching_times", refuse_smaller)
+    options = {"tol": 1e-9, "rtol": 1e-10, "atol": 1e-12}
+    schedule, _ = mt._shortest(
+        system, ex.x0, ex.target, start.schedule, 200, 1e-6, (options, options)
+    )
+    assert refused, "SLSQP should have produced void switches on this chattering guess"
+    assert schedule.switch_counts == ex.guess.switch_counts
+    np.testing.assert_allclose(resimulate(system, ex.x0, schedule), ex.target, atol=1e-7)
