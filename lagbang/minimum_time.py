@@ -6,9 +6,11 @@ structure (initial signs and number of switches per control) itself:
 
 1. **Start.** From the user's guess, or from a generated one: each control
    starts at the bound that the sensitivity of the terminal error to a control
-   pulse at :math:`t = 0` favours, with :math:`\lceil (n-1)/m \rceil` evenly
-   spaced switches (an extremal generically has :math:`n - 1` switches in
-   all), over a horizon taken from a short geometric sweep.
+   pulse at :math:`t = 0` favours (and each one-control flip of that),
+   with :math:`\lceil (n-1)/m \rceil` evenly spaced switches (an extremal
+   generically has :math:`n - 1` switches in all) or more, over horizons of a
+   geometric sweep; more switches at a short horizon are tried before a long
+   horizon, and within a horizon the start nearest the target goes first.
 2. **Reach the target** with :func:`lagbang.solve_switching_times` (default
    constrained Gauss-Newton).
 3. **Minimise** :math:`t_f` subject to :math:`X(t_f) = X_d` and the ordering
@@ -419,8 +421,9 @@ def _result(
 def _generated_guesses(
     system: ControlAffineSystem, x0: Vector, target: Vector, limit: int
 ) -> Iterator[Schedule]:
-    """Schedules to start from (step 1): every horizon of :data:`HORIZONS` with
-    ceil((n-1)/m) switches per control, then one switch more, ..."""
+    """Schedules to start from (step 1): ceil((n-1)/m), ceil((n-1)/m) + 1, ...
+    switches per control, up to ``limit``, over every horizon of :data:`HORIZONS`,
+    the pairs in diagonal order (below)."""
     first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
     middle = 0.5 * (system.lower + system.upper)
     pulses: dict[float, Vector | None] = {}
@@ -438,23 +441,32 @@ def _generated_guesses(
                 pulses[horizon] = (x_end - target) @ phi @ system.input_matrix(x0)
         return pulses[horizon]
 
-    for per_control in range(first, max(first, limit) + 1):
-        for horizon in HORIZONS:
-            sensitivity = pulse(horizon)
-            if sensitivity is None:
-                continue
-            favoured = np.where(sensitivity > 0.0, -1, 1)
-            times = horizon * np.arange(1, per_control + 1) / (per_control + 1)
-            # The favoured signs and each with one control flipped (the pulse
-            # test only looks at t = 0 and drift, e.g. gravity, can mislead it),
-            # nearest the target first.
-            candidates = []
-            for flip in range(-1, system.n_controls):
-                signs = favoured.copy()
-                if flip >= 0:
-                    signs[flip] = -signs[flip]
-                candidates.append(Schedule(signs, [times] * system.n_controls, horizon))
-            yield from sorted(candidates, key=lambda c: _miss(system, x0, target, c))
+    levels = range(first, max(first, limit) + 1)
+    # Diagonal order: (switches, horizon) pairs by the sum of their indices, fewer
+    # switches first, so more switches at a short horizon come before a long horizon
+    # (on a UR5 a 4-32 s horizon spins the wrists at thousands of rad/s: each such
+    # start cost seconds, and a motion whose short starts fail swept them for 3 min).
+    pairs = sorted(
+        itertools.product(range(len(levels)), range(len(HORIZONS))),
+        key=lambda pair: (pair[0] + pair[1], pair[0]),
+    )
+    for level, index in pairs:
+        per_control, horizon = levels[level], HORIZONS[index]
+        sensitivity = pulse(horizon)
+        if sensitivity is None:
+            continue
+        favoured = np.where(sensitivity > 0.0, -1, 1)
+        times = horizon * np.arange(1, per_control + 1) / (per_control + 1)
+        # The favoured signs and each with one control flipped (the pulse
+        # test only looks at t = 0 and drift, e.g. gravity, can mislead it),
+        # nearest the target first.
+        candidates = []
+        for flip in range(-1, system.n_controls):
+            signs = favoured.copy()
+            if flip >= 0:
+                signs[flip] = -signs[flip]
+            candidates.append(Schedule(signs, [times] * system.n_controls, horizon))
+        yield from sorted(candidates, key=lambda c: _miss(system, x0, target, c))
 
 
 def _miss(system: ControlAffineSystem, x0: Vector, target: Vector, schedule: Schedule) -> float:
