@@ -115,6 +115,25 @@ def test_ur5_rest_to_rest_certified_from_no_guess():
     assert result.final_time == pytest.approx(0.2014018, abs=1e-6)
 
 
+@pytest.mark.slow
+def test_ur5_motion_of_every_joint_reaches_the_target_and_says_whether_it_is_certified():
+    """The benchmark's hard motion (every joint 0.3-0.7 rad): whatever the certificate
+    says, the schedule reaches the target and the result says so; not certified comes
+    with the failing check (here a possible singular arc), never as success."""
+    robot = Robot.from_example_robot_data("ur5")
+    q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
+    dq = np.array([0.5, -0.4, 0.6, 0.3, -0.5, 0.7])
+    x0 = np.concatenate([q0, np.zeros(6)])
+    target = np.concatenate([q0 + dq, np.zeros(6)])
+    result = minimum_time(robot, x0, target, max_time=120)
+    assert result.status in ("certified", "not_certified"), result.message
+    assert result.success == result.certificate.ok == (result.status == "certified")
+    if not result.success:
+        assert "not certified" in result.message.lower()
+        assert result.certificate.failed_checks
+    np.testing.assert_allclose(resimulate(robot, x0, result.schedule), target, atol=1e-7)
+
+
 def test_unreachable_target_is_a_clear_status():
     """x2 is not controllable: no schedule reaches x2 = 1."""
     system = LinearSystem(np.zeros((2, 2)), [[1.0], [0.0]], [-1.0], [1.0])
