@@ -72,6 +72,10 @@ Vector = NDArray[np.float64]
 #: Horizons [s] tried, in order, when no guess is given (shortest first: the
 #: thesis notes chatter is rarer when the guess of t_f is below the optimum).
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+#: Generated starts have ceil((n-1)/m) switches per control and at most this
+#: many more (every thesis problem and the UR5 motions start from the first two
+#: counts; more switches come from the certificate's repairs, up to max_switches).
+EXTRA_SWITCHES = 2
 #: A switching structure after a round: initial signs, switch counts, t_f [s].
 Structure = tuple[tuple[int, ...], tuple[int, ...], float]
 
@@ -421,9 +425,9 @@ def _result(
 def _generated_guesses(
     system: ControlAffineSystem, x0: Vector, target: Vector, limit: int
 ) -> Iterator[Schedule]:
-    """Schedules to start from (step 1): ceil((n-1)/m), ceil((n-1)/m) + 1, ...
-    switches per control, up to ``limit``, over every horizon of :data:`HORIZONS`,
-    the pairs in diagonal order (below)."""
+    """Schedules to start from (step 1): ceil((n-1)/m) to ceil((n-1)/m) +
+    :data:`EXTRA_SWITCHES` switches per control (at most ``limit``), over every
+    horizon of :data:`HORIZONS`, the pairs in diagonal order (below)."""
     first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
     middle = 0.5 * (system.lower + system.upper)
     pulses: dict[float, Vector | None] = {}
@@ -441,7 +445,7 @@ def _generated_guesses(
                 pulses[horizon] = (x_end - target) @ phi @ system.input_matrix(x0)
         return pulses[horizon]
 
-    levels = range(first, max(first, limit) + 1)
+    levels = range(first, max(first, min(limit, first + EXTRA_SWITCHES)) + 1)
     # Diagonal order: (switches, horizon) pairs by the sum of their indices, fewer
     # switches first, so more switches at a short horizon come before a long horizon
     # (on a UR5 a 4-32 s horizon spins the wrists at thousands of rad/s: each such

@@ -13,6 +13,8 @@ from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
 
 TF_21 = 1 + 2 * np.sqrt(1.5)
+# the module (lagbang.minimum_time is also the name of the function it exports)
+mt = importlib.import_module("lagbang.minimum_time")
 
 
 def check_reaches(result, example, atol=1e-7):
@@ -214,8 +216,6 @@ def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
 def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeypatch):
     """_shortest: when the structure left after removing void switches cannot be brought
     back to the target, the schedule keeps its switches and is polished as it is."""
-    # the module (lagbang.minimum_time is also the name of the function it exports)
-    mt = importlib.import_module("lagbang.minimum_time")
     ex = thesis.example("3.1-1")  # 4 switches: SLSQP merges a pair
     system = ex.system()
     start = mt.solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-9)
@@ -238,3 +238,11 @@ def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeyp
     assert refused, "SLSQP should have produced void switches on this chattering guess"
     assert schedule.switch_counts == ex.guess.switch_counts
     np.testing.assert_allclose(resimulate(system, ex.x0, schedule), ex.target, atol=1e-7)
+
+
+def test_generated_starts_add_at_most_extra_switches_and_respect_the_limit():
+    system = thesis.double_integrator()  # n = 2, m = 1: one switch first
+    x0, target = np.array([1.0, 1.0]), np.zeros(2)
+    counts = {c.switch_counts[0] for c in _generated_guesses(system, x0, target, 8)}
+    assert counts == set(range(1, 2 + mt.EXTRA_SWITCHES))
+    assert {c.switch_counts[0] for c in _generated_guesses(system, x0, target, 2)} == {1, 2}
