@@ -7,13 +7,15 @@
 // (n*n)]. Derived supplies the right-hand side of y (rhs) and the argument check (check_arc).
 // The integrator is Boost.Odeint's Runge-Kutta-Fehlberg 7(8) under a step controller with
 // the tolerances of SciPy's DOP853 (atol + rtol |y| on every component, state and Phi alike),
-// started with DOP853's initial-step guess.
+// started with DOP853's initial-step guess; propagate_arcs integrates consecutive arcs in one
+// call, each started with the step the previous arc's controller proposed.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
