@@ -151,7 +151,7 @@ def certify(
     sign_tol: float = 1e-6,
     switch_tol: float = 1e-6,
     hamiltonian_tol: float = 1e-6,
-    singular_tol: float = 1e-3,
+    singular_tol: float = 1e-6,
     singular_duration: float | None = None,
     target_tol: float = 1e-6,
     void_tol: float = 1e-9,
@@ -189,7 +189,11 @@ def certify(
     singular_tol, singular_duration
         :math:`|\sigma_j|/\text{scale} <` ``singular_tol`` for longer than
         ``singular_duration`` [s] (default 1 % of :math:`t_f`) flags a
-        possible singular arc.
+        possible singular arc. The default is ``switch_tol``'s: below it
+        :math:`\sigma_j` counts as zero (its sign is not trusted), above it the
+        sign checks hold it to the bound it demands. (It was 1e-3; that flagged
+        a UR5 schedule whose :math:`\sigma` has a resolved lobe of 2.5e-5 of
+        its scale between two switches, every sign check passing.)
     void_tol
         Switches within ``void_tol`` [s] of 0 or :math:`t_f`, and pairs of one
         control closer than it, are void and removed before checking.

@@ -119,9 +119,9 @@ def test_ur5_rest_to_rest_certified_from_no_guess():
 
 @pytest.mark.slow
 def test_ur5_motion_of_every_joint_reaches_the_target_and_says_whether_it_is_certified():
-    """The benchmark's hard motion (every joint 0.3-0.7 rad): whatever the certificate
-    says, the schedule reaches the target and the result says so; not certified comes
-    with the failing check (here a possible singular arc), never as success."""
+    """The benchmark's hard motion (every joint 0.3-0.7 rad, a short wrist-1 pulse):
+    whatever the certificate says, the schedule reaches the target and the result
+    says so; not certified comes with the failing check, never as success."""
     robot = Robot.from_example_robot_data("ur5")
     q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
     dq = np.array([0.5, -0.4, 0.6, 0.3, -0.5, 0.7])
