@@ -144,10 +144,11 @@ def simulate(
     x = as_vector(x0, "x0", system.n_states)
     check_schedule(system, schedule)
     arcs = Arcs.of(schedule)
+    controls = system.control(arcs.signs)
     node_states, transitions = system.propagate_arcs(
-        x, system.control(arcs.signs), np.diff(arcs.nodes), sensitivities, rtol, atol
+        x, controls, np.diff(arcs.nodes), sensitivities, rtol, atol
     )
-    return _simulation(system, arcs, node_states, transitions)
+    return _simulation(system, arcs, controls, node_states, transitions)
 
 
 #: ``arc_step(k, x, u, duration) -> (x_end, Phi or None)``: integrates arc ``k``.
@@ -172,20 +173,20 @@ def integrate_arcs(
         if phi is not None:
             phis.append(phi)
     transitions = np.stack(phis) if len(phis) == arcs.nodes.size - 1 else None
-    return _simulation(system, arcs, node_states, transitions)
+    return _simulation(system, arcs, controls, node_states, transitions)
 
 
 def _simulation(
     system: ControlAffineSystem,
     arcs: Arcs,
+    controls: Matrix,
     node_states: Matrix,
     transitions: NDArray[np.float64] | None,
 ) -> Simulation:
-    """The :class:`Simulation` of integrated arcs, with the terminal Jacobian when every
-    arc's transition matrix is known."""
+    """The :class:`Simulation` of integrated arcs (controls (K, m)), with the terminal
+    Jacobian when every arc's transition matrix is known."""
     if transitions is None:
         return Simulation(node_states[-1], None, arcs, node_states, None)
-    controls = system.control(arcs.signs)
     jacobian = terminal_jacobian(system, arcs, node_states, transitions, controls)
     return Simulation(node_states[-1], jacobian, arcs, node_states, transitions)
 
