@@ -259,3 +259,12 @@ def test_arcs_need_one_control_row_per_duration(robots: dict[str, Robot]) -> Non
     robot = robots["double_pendulum"]
     with pytest.raises(ValueError, match="one row per duration"):
         robot.propagate_arcs(np.zeros(4), np.zeros((3, 2)), np.ones(2) * 0.1)
+
+
+def test_arcs_in_one_call_raise_floating_point_error_on_a_non_finite_state(
+    robots: dict[str, Robot],
+) -> None:
+    robot = robots["double_pendulum"]
+    x = np.array([0.1, np.nan, 0.0, 0.0])
+    with pytest.raises(FloatingPointError, match="integration failed over an interval of 0.1 s"):
+        robot.propagate_arcs(x, np.zeros((2, 2)), np.array([0.1, 0.2]), True)

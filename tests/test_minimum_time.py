@@ -6,7 +6,7 @@ import importlib
 import numpy as np
 import pytest
 
-from lagbang import InvalidInputError, LinearSystem, Robot, Schedule, thesis
+from lagbang import ControlAffineSystem, InvalidInputError, LinearSystem, Robot, Schedule, thesis
 from lagbang.minimum_time import _generated_guesses, _miss, describe_structure, minimum_time
 from lagbang.simulate import simulate
 from tests.reference_oscillator import optimal_schedule
@@ -246,3 +246,15 @@ def test_generated_starts_add_at_most_extra_switches_and_respect_the_limit():
     counts = {c.switch_counts[0] for c in _generated_guesses(system, x0, target, 8)}
     assert counts == set(range(1, 2 + mt.EXTRA_SWITCHES))
     assert {c.switch_counts[0] for c in _generated_guesses(system, x0, target, 2)} == {1, 2}
+
+
+def test_a_generated_start_whose_simulation_diverges_ranks_last():
+    """_miss: a start whose integration fails (x' = x^2 + u blows up before t = 1) misses
+    by inf, so the ranking puts it last instead of raising."""
+    system = ControlAffineSystem(
+        lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0], state_dimension=1
+    )
+    blows_up = Schedule([1], [[]], 2.0)
+    assert _miss(system, np.ones(1), np.zeros(1), blows_up) == np.inf
+    short = Schedule([-1], [[]], 0.1)
+    assert np.isfinite(_miss(system, np.ones(1), np.zeros(1), short))
