@@ -19,7 +19,9 @@ Measures, in one run:
    through lagbang's accurate integrator to report the terminal error they
    really reach.
 3. UR5 rest-to-rest motions with gravity (:data:`UR5_MOTIONS`), from a
-   double-integrator guess and from no guess.
+   double-integrator guess and from no guess, and one more run from no guess
+   with its simulations and certificates counted and timed by kind
+   (:func:`time_budget`).
 4. Scaling: one ``simulate(..., sensitivities=True)`` on 2-, 6- and 7-joint
    robots, on the compiled arcs and on SciPy's DOP853 with the Python
    right-hand side (its calls and per-call cost), and on the double pendulum
@@ -68,11 +70,13 @@ from lagbang import (
     ControlAffineSystem,
     Robot,
     Schedule,
+    certify,
     minimum_time,
     sample_states,
     simulate,
     thesis,
 )
+from lagbang.optimize._problem import SwitchingTimeProblem
 from lagbang.thesis import ThesisExample
 
 HERE = Path(__file__).resolve().parent
@@ -324,9 +328,79 @@ def ur5_section() -> list[dict[str, Any]]:
                 "guess": guess.to_dict(),
                 "from_guess": with_guess,
                 "from_no_guess": without_guess,
+                "where_the_time_goes": time_budget(robot, x0, target),
             }
         )
     return runs
+
+
+def time_budget(robot: Robot, x0: np.ndarray, target: np.ndarray) -> dict[str, Any]:
+    """One ``minimum_time`` from no guess with its simulations and certificates counted
+    and timed by kind, and its result's switching functions at the old singular
+    threshold (1e-3): for each flagged interval, the peak of |sigma|/scale between
+    consecutive switches of that control inside it (its sign is checked there)."""
+    counts: dict[str, list[float]] = {}
+    originals = {
+        "residual_and_jacobian": SwitchingTimeProblem.residual_and_jacobian,
+        "residual": SwitchingTimeProblem.residual,
+    }
+
+    def counted(kind: str, method: Callable[..., Any]) -> Callable[..., Any]:
+        def wrapper(*args: Any, **kwargs: Any) -> Any:
+            start = time.perf_counter()
+            try:
+                return method(*args, **kwargs)
+            finally:
+                entry = counts.setdefault(kind, [0, 0.0])
+                entry[0] += 1
+                entry[1] += time.perf_counter() - start
+
+        return wrapper
+
+    minimum_time_module = sys.modules["lagbang.minimum_time"]
+    certify_original = minimum_time_module.certify
+    for kind, method in originals.items():
+        setattr(SwitchingTimeProblem, kind, counted(kind, method))
+    minimum_time_module.certify = counted("certify", certify_original)
+    try:
+        wall = time.perf_counter()
+        result = minimum_time(robot, x0, target)
+        wall = time.perf_counter() - wall
+    finally:
+        for kind, method in originals.items():
+            setattr(SwitchingTimeProblem, kind, method)
+        minimum_time_module.certify = certify_original
+    loose = certify(robot, x0, result.schedule, target=target, singular_tol=1e-3)
+    flagged = []
+    for check, sigma in zip(loose.control_checks, loose.switching_functions.T):
+        for a, b in check.singular_intervals:
+            cuts = np.concatenate(
+                [[a], check.switch_times[(check.switch_times > a) & (check.switch_times < b)], [b]]
+            )
+            peaks = [
+                float(
+                    np.max(np.abs(sigma[(loose.times >= lo) & (loose.times <= hi)])) / check.scale
+                )
+                for lo, hi in zip(cuts[:-1], cuts[1:])
+            ]
+            flagged.append(
+                {
+                    "control": check.name,
+                    "interval_s": [a, b],
+                    "switches_inside_s": cuts[1:-1].tolist(),
+                    "peak_abs_sigma_over_scale_between_switches": peaks,
+                }
+            )
+    return {
+        "wall_s": wall,
+        "status": result.status,
+        "calls": {
+            "simulations_with_sensitivities": counts.get("residual_and_jacobian", [0, 0.0]),
+            "simulations_state_only": counts.get("residual", [0, 0.0]),
+            "certificates": counts.get("certify", [0, 0.0]),
+        },
+        "singular_at_old_threshold_1e-3": flagged,
+    }
 
 
 def staggered(m: int, switches: int, tf: float) -> list[np.ndarray]:
@@ -551,6 +625,14 @@ def print_report(results: dict[str, Any]) -> None:
                     f"- {where}: {run['status']}, t_f = {run['final_time']:.6f} s, "
                     f"wall {run['median_wall_s']:.2f} s, {run['structure']}: {run['message']}"
                 )
+        budget = motion["where_the_time_goes"]
+        parts = ", ".join(
+            f"{kind.replace('_', ' ')}: {count} in {seconds:.2f} s"
+            for kind, (count, seconds) in budget["calls"].items()
+        )
+        print(f"  (one run from no guess, {budget['wall_s']:.2f} s: {parts})")
+        for flag in budget["singular_at_old_threshold_1e-3"]:
+            print(f"  at singular_tol 1e-3: {flag}")
     scaling = results["scaling"]
     print("\n### Scaling\n")
     print(
