@@ -35,6 +35,22 @@ class CompiledArcs:
         """The compiled flow's inputs for controls ``u`` (shape (m,) or (K, m))."""
         return u
 
+    def _compiled_input_matrices(self, F: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Input matrices (K, n, m) for the controls from the compiled flow's, which are
+        for its inputs (see :meth:`_compiled_controls`)."""
+        return F
+
+    def input_matrices(self, states: Matrix) -> NDArray[np.float64]:
+        """:math:`F(x_k)` of the rows of ``states`` (K, n) in one compiled call, (K, n, m)."""
+        return self._compiled_input_matrices(self._flow.input_matrices(states))
+
+    def velocities(self, states: Matrix, controls: Matrix) -> Matrix:
+        r""":math:`\dot x_k` of the rows of ``states`` (K, n) and ``controls`` (K, m) in
+        one compiled call, shape (K, n)."""
+        return self._flow.velocities(
+            states, self._compiled_controls(np.asarray(controls, dtype=float))
+        )
+
     def propagate(
         self,
         x: Vector,

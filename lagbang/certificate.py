@@ -241,10 +241,8 @@ def certify(
     assert sim.jacobian is not None  # sample_trajectory always returns it
     nu, jumps, rank = _terminal_multipliers(sim.jacobian)
     costates = trajectory.costates(nu)
-    sigma = np.stack([lam @ system.input_matrix(x) for lam, x in zip(costates, trajectory.states)])
-    velocity = np.stack(
-        [system.dynamics(x, u) for x, u in zip(trajectory.states, trajectory.controls)]
-    )
+    sigma = np.einsum("kn,knm->km", costates, system.input_matrices(trajectory.states))
+    velocity = system.velocities(trajectory.states, trajectory.controls)
     hamiltonian = 1.0 + np.einsum("kn,kn->k", costates, velocity)
     arcs = sim.arcs
     delta = system.control(arcs.signs[arcs.switch_node - 1]) - system.control(

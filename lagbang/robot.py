@@ -452,6 +452,10 @@ class Robot(CompiledArcs, ControlAffineSystem):
 
     _compiled_controls = _torque  # the compiled arcs (CompiledArcs) take joint torques
 
+    def _compiled_input_matrices(self, F: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``F S``: the actuated joints' columns of the torque input matrices (K, 2 nv, nv)."""
+        return F if self._fully_actuated else F[:, :, self._actuated]
+
     # -- model functions (eq. 4.8) -------------------------------------------
     def dynamics(self, x: Vector, u: Vector) -> Vector:
         r""":math:`\dot X = [\dot q;\ \mathrm{aba}(q, \dot q, S u)]`, shape (2 nv,)."""
@@ -465,12 +469,7 @@ class Robot(CompiledArcs, ControlAffineSystem):
 
     def input_matrix(self, x: Vector) -> Matrix:
         r""":math:`F(X) = [0;\ M^{-1} S]` (eq. 4.7), shape (2 nv, m)."""
-        n = self._nv
-        minv = np.triu(pin.computeMinverse(self._model, self._data, self._configuration(x[:n])))
-        minv += np.triu(minv, 1).T  # Pinocchio guarantees only the upper triangle
-        f = np.zeros((2 * n, self.n_controls))
-        f[n:] = minv[:, self._actuated]
-        return f
+        return self.input_matrices(np.asarray(x, dtype=float)[None, :])[0]
 
     def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
         r""":math:`\dot X` and :math:`\partial \dot X/\partial X` from one ABA-derivatives call.

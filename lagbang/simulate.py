@@ -218,15 +218,16 @@ def terminal_jacobian(
     k_arcs, n = transitions.shape[0], node_states.shape[1]
     to_final = np.empty((k_arcs + 1, n, n))  # Phi(t_f, t_k)
     to_final[k_arcs] = np.eye(n)
-    columns = np.empty((n, arcs.switch_node.size + 1))
+    nodes, switching = arcs.switch_node, arcs.switch_control
+    columns = np.empty((n, nodes.size + 1))
     with np.errstate(over="ignore", invalid="ignore"):
         for k in range(k_arcs - 1, -1, -1):
             to_final[k] = to_final[k + 1] @ transitions[k]
-        for i, (node, j) in enumerate(zip(arcs.switch_node, arcs.switch_control)):
-            jump = controls[node - 1, j] - controls[node, j]
-            columns[:, i] = to_final[node] @ system.input_matrix(node_states[node])[:, j] * jump
-    final_control = system.control(arcs.signs[-1])
-    columns[:, -1] = system.dynamics(node_states[-1], final_control)
+        # column i: Phi(t_f, t_i) F_j(x(t_i)) (u_j before - u_j after), j the switching control
+        jump = controls[nodes - 1, switching] - controls[nodes, switching]
+        drive = system.input_matrices(node_states[nodes])[np.arange(nodes.size), :, switching]
+        columns[:, :-1] = np.einsum("sij,sj->is", to_final[nodes], drive * jump[:, None])
+    columns[:, -1] = system.dynamics(node_states[-1], controls[-1])
     if not np.all(np.isfinite(columns)):
         raise FloatingPointError(
             "the terminal Jacobian overflows: the trajectory diverges so fast that its "

@@ -154,6 +154,25 @@ class ControlAffineSystem:
             self.n_states, self.n_controls
         )
 
+    def input_matrices(self, states: Matrix) -> NDArray[np.float64]:
+        """:math:`F(x_k)` of many states: ``states`` (K, n) -> shape ``(K, n, m)``.
+
+        Subclasses with a compiled or closed-form model evaluate all of them in
+        one call (the certificate samples hundreds of states).
+        """
+        out = np.empty((len(states), self.n_states, self.n_controls))
+        for k, x in enumerate(states):
+            out[k] = self.input_matrix(x)
+        return out
+
+    def velocities(self, states: Matrix, controls: Matrix) -> Matrix:
+        r""":math:`\dot x_k = G(x_k) + F(x_k) u_k` of many states: ``states`` (K, n)
+        and ``controls`` (K, m) -> shape ``(K, n)``."""
+        out = np.empty((len(states), self.n_states))
+        for k, (x, u) in enumerate(zip(states, controls)):
+            out[k] = self.dynamics(x, u)
+        return out
+
     def drift_jacobian(self, x: Vector) -> Matrix:
         r""":math:`\partial G/\partial x`, shape ``(n, n)``."""
         if self._drift_jacobian is None:
@@ -426,6 +445,12 @@ class LinearSystem(ControlAffineSystem):
 
     def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
         return self.A
+
+    def input_matrices(self, states: Matrix) -> NDArray[np.float64]:
+        return np.broadcast_to(self.B, (len(states),) + self.B.shape)
+
+    def velocities(self, states: Matrix, controls: Matrix) -> Matrix:
+        return np.asarray(states) @ self.A.T + np.asarray(controls) @ self.B.T
 
     def propagate(
         self,

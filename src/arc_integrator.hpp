@@ -62,7 +62,9 @@ inline bool all_finite(const State &y) {
 
 /// CRTP base: Derived has `long states() const`, `void check_arc(const Vector &x,
 /// const Vector &u) const` and `void rhs(const State &y, State &dy, const Vector &u)`, where
-/// y holds x alone (size n) or x and Phi (size n + n*n).
+/// y holds x alone (size n) or x and Phi (size n + n*n); for input_matrices also
+/// `long inputs() const` and `void fill_input_matrix(const double *x, double *F)`, which fills
+/// the nonzero entries of the zeroed row-major F (n, inputs).
 template <class Derived>
 class ArcIntegrator {
  public:
@@ -107,6 +109,38 @@ class ArcIntegrator {
     }
     if (!transition) return py::make_tuple(nodes, py::none());
     return py::make_tuple(nodes, phis);
+  }
+
+  /// Right-hand sides f(x_k, u_k) of the rows of `states` (K, n) and `inputs` (K, m): (K, n).
+  RowMatrix velocities(const RowMatrix &states, const RowMatrix &inputs) {
+    const long n = self().states();
+    if (states.rows() != inputs.rows() || states.cols() != n)
+      throw std::invalid_argument("velocities needs states (K, " + std::to_string(n) +
+                                  ") and inputs with one row per state");
+    RowMatrix out(states.rows(), n);
+    State y(static_cast<std::size_t>(n)), dy(static_cast<std::size_t>(n));
+    Vector u;
+    for (long k = 0; k < states.rows(); ++k) {
+      u = inputs.row(k).transpose();
+      self().check_arc(states.row(k).transpose(), u);
+      std::copy(states.row(k).data(), states.row(k).data() + n, y.begin());
+      self().rhs(y, dy, u);
+      std::copy(dy.begin(), dy.end(), out.row(k).data());
+    }
+    return out;
+  }
+
+  /// Input matrices F(x_k) of the rows of `states` (K, n): shape (K, n, inputs).
+  py::array_t<double> input_matrices(const RowMatrix &states) {
+    const long n = self().states(), m = self().inputs(), count = states.rows();
+    if (states.cols() != n)
+      throw std::invalid_argument("input_matrices needs states of shape (K, " +
+                                  std::to_string(n) + ")");
+    py::array_t<double> out(std::vector<py::ssize_t>{count, n, m});
+    double *F = out.mutable_data();
+    std::fill(F, F + count * n * m, 0.0);
+    for (long k = 0; k < count; ++k) self().fill_input_matrix(states.row(k).data(), F + k * n * m);
+    return out;
   }
 
   /// (times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted step,

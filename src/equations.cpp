@@ -196,6 +196,8 @@ class EquationFlow : public lagbang::ArcIntegrator<EquationFlow<E>> {
   explicit EquationFlow(E equations) : equations_(std::move(equations)) {}
 
   long states() const { return n; }
+  long inputs() const { return m; }
+  void fill_input_matrix(const double *x, double *F) const { equations_.input_matrix(x, F); }
 
   void check_arc(const Vector &x, const Vector &u) const {
     if (x.size() != n || u.size() != m)
@@ -266,6 +268,10 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
       .def("dynamics_and_jacobian", &F::dynamics_and_jacobian, py::arg("x"), py::arg("u"),
            "(f(x, u) (n,), df/dx (n, n)).")
       .def("input_matrix", &F::input_matrix, py::arg("x"), "F(x), shape (n, m).")
+      .def("input_matrices", &F::input_matrices, py::arg("states"),
+           "F(x_k) of the rows of `states` (K, n), shape (K, n, m).")
+      .def("velocities", &F::velocities, py::arg("states"), py::arg("controls"),
+           "f(x_k, u_k) of the rows of `states` (K, n) and `controls` (K, m), shape (K, n).")
       .def("input_jacobian", &F::input_jacobian, py::arg("x"),
            "dF/dx, shape (n, m, n), [i, j, k] = dF[i, j]/dx[k].")
       .def("propagate", &F::propagate, py::arg("x"), py::arg("u"), py::arg("duration"),

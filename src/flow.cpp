@@ -176,6 +176,16 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   }
 
   long states() const { return 2 * nv_; }
+  long inputs() const { return nv_; }
+
+  /// F = [0; M^-1] for joint torques, into the zeroed row-major F (2 nv, nv).
+  void fill_input_matrix(const double *x, double *F) {
+    pinocchio::computeMinverse(model_, data_, configure(x));
+    // Pinocchio fills only the upper triangle of Minv.
+    Eigen::Map<RowMatrix> minv(F + nv_ * nv_, nv_, nv_);
+    minv = data_.Minv.triangularView<Eigen::Upper>();
+    minv.triangularView<Eigen::StrictlyLower>() = data_.Minv.transpose();
+  }
 
   void check_arc(const Vector &x, const Vector &tau) const {
     if (x.size() != 2 * nv_ || tau.size() != nv_)
@@ -273,6 +283,11 @@ Raises FloatingPointError when the solution stops being finite.
 joint torques of row k of `torques` (K, nv) held for durations[k] [s]; each arc starts with
 the step the previous one would have taken next.
 )doc")
+      .def("input_matrices", &ArcFlow::input_matrices, py::arg("states"),
+           "F = [0; M^-1] (K, 2 nv, nv) for joint torques at the rows of `states` (K, 2 nv).")
+      .def("velocities", &ArcFlow::velocities, py::arg("states"), py::arg("torques"),
+           "x' = [v; aba(q, v, tau)] (K, 2 nv) at the rows of `states` (K, 2 nv) and "
+           "`torques` (K, nv).")
       .def("sample_arc", &ArcFlow::sample_arc, py::arg("x"), py::arg("tau"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"), R"doc(
 (times (N,), states (N, 2 nv), transitions (N, 2 nv, 2 nv)) at t = 0 and every accepted

@@ -110,3 +110,34 @@ def test_arcs_in_one_call_match_scipy_arc_by_arc(factory):
     np.testing.assert_allclose(nodes, ref_nodes, rtol=0, atol=1e-8)
     np.testing.assert_allclose(phis, ref_phis, rtol=0, atol=1e-7)
     np.testing.assert_array_equal(phis[1], np.eye(system.n_states))
+
+
+@pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
+def test_batched_input_matrices_and_velocities_match_one_state_at_a_time(factory):
+    """The certificate's batched F(x_k) and x'_k against the one-state calls."""
+    system = factory()
+    samples = list(arcs(system, count=4, seed=8))
+    states = np.array([x for x, _, _ in samples])
+    controls = np.array([u for _, u, _ in samples])
+    F = system.input_matrices(states)
+    assert F.shape == (4, system.n_states, system.n_controls)
+    for k, (x, u, _) in enumerate(samples):
+        np.testing.assert_array_equal(F[k], system.input_matrix(x))
+        np.testing.assert_allclose(
+            system.velocities(states, controls)[k], system.dynamics(x, u), rtol=1e-15, atol=0
+        )
+    assert system.input_matrices(np.empty((0, system.n_states))).shape == (
+        0,
+        system.n_states,
+        system.n_controls,
+    )
+
+
+def test_batched_calls_refuse_wrong_shapes_with_the_expected_sizes():
+    system = thesis.r_theta()
+    with pytest.raises(ValueError, match=r"input_matrices needs states of shape \(K, 4\)"):
+        system.input_matrices(np.ones((2, 3)))
+    with pytest.raises(ValueError, match="one row per state"):
+        system.velocities(np.ones((2, 4)), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="u m = 2"):
+        system.velocities(np.ones((2, 4)), np.zeros((2, 3)))

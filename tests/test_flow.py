@@ -268,3 +268,36 @@ def test_arcs_in_one_call_raise_floating_point_error_on_a_non_finite_state(
     x = np.array([0.1, np.nan, 0.0, 0.0])
     with pytest.raises(FloatingPointError, match="integration failed over an interval of 0.1 s"):
         robot.propagate_arcs(x, np.zeros((2, 2)), np.array([0.1, 0.2]), True)
+
+
+@pytest.mark.parametrize(
+    "name", ["double_pendulum", "ur5", "double_pendulum_continuous", "joint2"]
+)
+def test_batched_input_matrices_and_velocities_match_pinocchio(
+    robots: dict[str, Robot], name: str
+) -> None:
+    """F(x_k) = [0; M(q_k)^-1 S] with M from CRBA (not from Minv) and x'_k from ABA;
+    'joint2' is the double pendulum actuated at its second joint only."""
+    if name == "joint2":
+        robot = Robot.from_urdf(ROBOTS_DIR / "double_pendulum.urdf", actuated=["joint2"])
+    else:
+        robot = robots[name]
+    model, data = robot.model, robot.model.createData()
+    rng = np.random.default_rng(9)
+    samples = [random_arc(robot, rng) for _ in range(4)]
+    states = np.array([x for x, _ in samples])
+    controls = np.array([u for _, u in samples])
+    F = robot.input_matrices(states)
+    xdot = robot.velocities(states, controls)
+    n = robot.n_joints
+    assert F.shape == (4, 2 * n, robot.n_controls)
+    for k, (x, u) in enumerate(samples):
+        q_pin = robot.configuration(x[:n])
+        mass = pin.crba(model, data, q_pin)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        selection = np.eye(n)[:, [robot.joint_names.index(j) for j in robot.actuated_joint_names]]
+        expected = np.vstack([np.zeros((n, robot.n_controls)), np.linalg.solve(mass, selection)])
+        np.testing.assert_allclose(F[k], expected, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(robot.input_matrix(x), expected, rtol=1e-10, atol=1e-12)
+        ddq = pin.aba(model, data, q_pin, x[n:], robot._torque(u).copy())
+        np.testing.assert_allclose(xdot[k], np.concatenate([x[n:], ddq]), rtol=1e-12, atol=1e-12)

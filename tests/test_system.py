@@ -101,3 +101,25 @@ def test_generic_integrator_agrees_with_exact_linear_flow():
     numeric, phi_numeric = generic.propagate(x0, u, 5.0, transition=True)
     np.testing.assert_allclose(numeric, exact, atol=1e-11)
     np.testing.assert_allclose(phi_numeric, phi_exact, atol=1e-11)
+
+
+@pytest.mark.parametrize("factory", [thesis.double_integrator, thesis.harmonic_oscillator])
+def test_batched_model_functions_of_linear_and_generic_systems_agree(factory):
+    """LinearSystem's closed-form batches and the base class's loops give the same arrays."""
+    linear = factory()
+    generic = ControlAffineSystem(
+        lambda x: linear.A @ x, lambda x: linear.B, linear.lower, linear.upper
+    )
+    rng = np.random.default_rng(3)
+    states = rng.normal(size=(5, linear.n_states))
+    controls = rng.uniform(linear.lower, linear.upper, size=(5, linear.n_controls))
+    for system in (linear, generic):
+        F = system.input_matrices(states)
+        assert F.shape == (5, linear.n_states, linear.n_controls)
+        np.testing.assert_array_equal(F, np.stack([linear.B] * 5))
+        np.testing.assert_allclose(
+            system.velocities(states, controls),
+            [linear.A @ x + linear.B @ u for x, u in zip(states, controls)],
+            rtol=1e-15,
+            atol=1e-15,
+        )
