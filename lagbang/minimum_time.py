@@ -59,8 +59,8 @@ from ._threads import single_threaded_blas
 from ._validation import as_vector
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError
-from .optimize import solve_switching_times
-from .optimize._problem import SwitchingTimeProblem, feasible
+from .optimize import SwitchingTimeResult, solve_switching_times
+from .optimize._problem import OutOfTime, SwitchingTimeProblem, feasible
 from .schedule import Schedule
 from .simulate import check_schedule, simulate
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
@@ -98,7 +98,9 @@ class MinimumTimeResult:
     Attributes
     ----------
     schedule : Schedule
-        The minimal-structure schedule found.
+        The minimal-structure schedule found; when the status is
+        ``"unreachable"``, the start that came nearest the target (its
+        ``terminal_error`` says how near; infinite if no start was simulated).
     final_time : float
         :math:`t_f` [s].
     certificate : Certificate or None
@@ -192,9 +194,10 @@ def minimum_time(
         Starting schedules that reach the target to try when none gives a
         certified result (the guess first, then generated ones).
     max_time
-        Wall-time budget [s], checked between stages (a stage in progress is
-        finished): when it is spent the best schedule so far is returned, with
-        a message that says so. Default: no budget.
+        Wall-time budget [s], checked before every simulation of the search
+        (one simulation in progress, the polish and certificate of the round in
+        progress are finished): when it is spent the best schedule so far is
+        returned, with a message that says so. Default: no budget.
     maxiter
         SLSQP iteration limit per round.
     certificate_options
@@ -219,6 +222,8 @@ def minimum_time(
     for name, value in (("tol", tol), ("merge_tol", merge_tol)):
         if not (np.isfinite(value) and value > 0.0):
             raise InvalidInputError(name, f"must be a positive number, got {value!r}")
+    if max_time is not None and not (np.isfinite(max_time) and max_time > 0.0):
+        raise InvalidInputError("max_time", f"must be a duration > 0 s or None, got {max_time!r}")
     for name, count in (("max_rounds", max_rounds), ("max_starts", max_starts)):
         if int(count) < 1:
             raise InvalidInputError(name, f"must be at least 1, got {count!r}")
@@ -232,21 +237,28 @@ def minimum_time(
     }
     notify = progress or (lambda _line: None)
 
-    generated = _generated_guesses(system, x0v, target_v, limit)
+    deadline = math.inf if max_time is None else start + float(max_time)
+    generated = _generated_guesses(system, x0v, target_v, limit, deadline)
     starts = itertools.chain([guess] if guess is not None else [], generated)
     iterations, feasible_starts = 0, 0
     best: tuple[Schedule, Certificate, list[Structure]] | None = None
-    deadline = math.inf if max_time is None else start + float(max_time)
-    out_of_time = False
+    nearest: SwitchingTimeResult | None = None  # of the starts that miss the target
     for candidate in starts:
         if time.perf_counter() > deadline:
-            out_of_time = True
             break
         reached = solve_switching_times(
-            system, x0v, target_v, candidate, maxiter=START_ITERATIONS, **search_options
+            system,
+            x0v,
+            target_v,
+            candidate,
+            maxiter=START_ITERATIONS,
+            max_time=_left(deadline),
+            **search_options,
         )
         iterations += reached.iterations
         if not reached.success:
+            if nearest is None or reached.cost < nearest.cost:
+                nearest = reached
             continue
         feasible_starts += 1
         schedule, certificate, structures, its = _rounds(
@@ -268,9 +280,7 @@ def minimum_time(
             best = (schedule, certificate, structures)
         if certificate.ok or feasible_starts >= max_starts:
             break
-        out_of_time = time.perf_counter() > deadline
-        if out_of_time:
-            break
+    out_of_time = (best is None or not best[1].ok) and time.perf_counter() > deadline
     budget = (
         f"; stopped at the time budget max_time={max_time} s: raise it or pass a guess"
         if out_of_time
@@ -282,7 +292,7 @@ def minimum_time(
             system,
             x0v,
             target_v,
-            None,
+            nearest,
             None,
             "unreachable",
             "no switching structure tried reaches the target: check that the target is "
@@ -299,7 +309,7 @@ def minimum_time(
         schedule,
         certificate,
         "certified" if certificate.ok else "not_certified",
-        certificate.message,
+        certificate.message + budget,
         iterations,
         structures,
     )
@@ -341,7 +351,9 @@ def _rounds(
     for round_index in range(1, max_rounds + 1):
         if round_index > 1 and time.perf_counter() > deadline:
             break
-        schedule, its = _shortest(system, x0, target, schedule, maxiter, merge_tol, options)
+        schedule, its = _shortest(
+            system, x0, target, schedule, maxiter, merge_tol, options, deadline
+        )
         iterations += its
         certificate = certify(system, x0, schedule, target=target, **certificate_options)
         if best is None or _better(schedule, certificate, *best):
@@ -366,7 +378,13 @@ def _rounds(
         implied = _costate_schedule(certificate, limit)
         if implied is not None:
             repaired = solve_switching_times(
-                system, x0, target, implied, maxiter=START_ITERATIONS, **options[0]
+                system,
+                x0,
+                target,
+                implied,
+                maxiter=START_ITERATIONS,
+                max_time=_left(deadline),
+                **options[0],
             )
             iterations += repaired.iterations
             if repaired.success:
@@ -385,21 +403,25 @@ def _result(
     system: ControlAffineSystem,
     x0: Vector,
     target: Vector,
-    schedule: Schedule | None,
+    schedule: Schedule | SwitchingTimeResult | None,
     certificate: Certificate | None,
     status: str,
     message: str,
     iterations: int,
     structures: list[Structure],
 ) -> MinimumTimeResult:
-    if schedule is None:
+    """The result of ``schedule``; an unreachable target comes with the nearest start
+    (a :class:`SwitchingTimeResult`) or, when none was simulated, a placeholder."""
+    if isinstance(schedule, SwitchingTimeResult):
+        schedule, error = schedule.schedule, schedule.terminal_error
+    elif schedule is None:
         schedule = Schedule(
             np.ones(system.n_controls, dtype=int), [[] for _ in range(system.n_controls)], 1.0
         )
-    if certificate is not None and certificate.terminal_error is not None:
-        error = certificate.terminal_error  # the certificate simulated this schedule
+        error = np.full(system.n_states, np.inf)
     else:
-        error = simulate(system, x0, schedule).terminal_state - target
+        assert certificate is not None and certificate.terminal_error is not None
+        error = certificate.terminal_error  # the certificate simulated this schedule
     if status == "certified":
         message = f"certified minimum time t_f = {schedule.final_time:.9g} s"
     elif status == "not_certified":
@@ -422,12 +444,22 @@ def _result(
     )
 
 
+def _left(deadline: float) -> float | None:
+    """Seconds to ``deadline`` (a :func:`time.perf_counter` value), ``None`` for no deadline."""
+    return None if deadline == math.inf else max(deadline - time.perf_counter(), 0.0)
+
+
 def _generated_guesses(
-    system: ControlAffineSystem, x0: Vector, target: Vector, limit: int
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    limit: int,
+    deadline: float = math.inf,
 ) -> Iterator[Schedule]:
     """Schedules to start from (step 1): ceil((n-1)/m) to ceil((n-1)/m) +
     :data:`EXTRA_SWITCHES` switches per control (at most ``limit``), over every
-    horizon of :data:`HORIZONS`, the pairs in diagonal order (below)."""
+    horizon of :data:`HORIZONS`, the pairs in diagonal order (below); none after
+    ``deadline``."""
     first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
     middle = 0.5 * (system.lower + system.upper)
     pulses: dict[float, Vector | None] = {}
@@ -455,6 +487,8 @@ def _generated_guesses(
         key=lambda pair: (pair[0] + pair[1], pair[0]),
     )
     for level, index in pairs:
+        if time.perf_counter() > deadline:
+            return
         per_control, horizon = levels[level], HORIZONS[index]
         sensitivity = pulse(horizon)
         if sensitivity is None:
@@ -470,17 +504,26 @@ def _generated_guesses(
             if flip >= 0:
                 signs[flip] = -signs[flip]
             candidates.append(Schedule(signs, [times] * system.n_controls, horizon))
-        yield from sorted(candidates, key=lambda c: _miss(system, x0, target, c))
+        yield from sorted(candidates, key=lambda c: _miss(system, x0, target, c, deadline))
 
 
-def _miss(system: ControlAffineSystem, x0: Vector, target: Vector, schedule: Schedule) -> float:
-    """Terminal-error norm of ``schedule`` at the search tolerances (inf if it diverges).
+def _miss(
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    schedule: Schedule,
+    deadline: float = math.inf,
+) -> float:
+    """Terminal-error norm of ``schedule`` at the search tolerances (inf if it diverges,
+    or without simulating past ``deadline``).
 
     Ranking a horizon's generated starts by it is cheap (state only) next to
     Gauss-Newton from a start that fails: measured on the UR5 shoulder motion,
     the one start of its first horizon that reaches the target is also the
     nearest (|r| 130 against 136-171), and each failing start cost 0.15-0.23 s.
     """
+    if time.perf_counter() > deadline:
+        return math.inf
     try:
         x_end = simulate(system, x0, schedule, rtol=SEARCH_RTOL, atol=SEARCH_ATOL).terminal_state
     except FloatingPointError:
@@ -496,11 +539,13 @@ def _shortest(
     maxiter: int,
     merge_tol: float,
     options: tuple[dict[str, float], dict[str, float]],
+    deadline: float = math.inf,
 ) -> tuple[Schedule, int]:
     """Steps 3-4: minimise t_f on this structure, simplify, repeat while it shrinks.
 
     ``options`` are the solver options of the search (SLSQP, repairs) and of
     the final polish: the schedule returned reaches the target at the latter.
+    Past ``deadline`` the search stops; the polish still runs.
     """
     search, final = options
     iterations = 0
@@ -513,13 +558,16 @@ def _shortest(
             np.ones(x0.size),
             rtol=search["rtol"],
             atol=search["atol"],
+            deadline=deadline,
         )
         T, its = _slsqp(problem, schedule.to_vector(), maxiter)
         iterations += its
         T = feasible(schedule, T, problem.min_final_time)
         simplified, removed = schedule.with_vector(T).without_void_switches(merge_tol)
         if removed:  # a smaller structure: reach the target again and minimise anew
-            repaired = solve_switching_times(system, x0, target, simplified, **search)
+            repaired = solve_switching_times(
+                system, x0, target, simplified, max_time=_left(deadline), **search
+            )
             iterations += repaired.iterations
             if repaired.success:
                 schedule = repaired.schedule
@@ -544,8 +592,8 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     resolve, and at the optimum it could line search for hundreds of
     iterations (seen on UR5: 200 iterations, 1217 simulations, 11 s).
 
-    A trial point whose dynamics diverge ends the minimisation at the last
-    iterate.
+    A trial point whose dynamics diverge, or the problem's deadline, ends the
+    minimisation at the last iterate.
 
     Returns
     -------
@@ -592,7 +640,7 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
             callback=stop_early,
             options={"maxiter": maxiter, "ftol": 1e-12},
         )
-    except FloatingPointError:  # a trial point diverged: keep the last iterate
+    except (FloatingPointError, OutOfTime):  # diverged, or out of time: the last iterate
         return last[0], len(final_times)
     return solution.x, int(solution.nit)
 

@@ -2,6 +2,7 @@
 
 import dataclasses
 import importlib
+import time
 
 import numpy as np
 import pytest
@@ -144,6 +145,13 @@ def test_unreachable_target_is_a_clear_status():
     assert result.status == "unreachable"
     assert "reachable" in result.message
     assert result.certificate is None
+    # the schedule is the start that came nearest: x1 = 1 is reached, x2 stays 0
+    np.testing.assert_allclose(result.terminal_error, [0.0, -1.0], atol=1e-6)
+    np.testing.assert_allclose(
+        resimulate(system, [0.0, 0.0], result.schedule) - [1.0, 1.0],
+        result.terminal_error,
+        atol=1e-9,
+    )
 
 
 def test_progress_reports_each_round():
@@ -258,3 +266,40 @@ def test_a_generated_start_whose_simulation_diverges_ranks_last():
     assert _miss(system, np.ones(1), np.zeros(1), blows_up) == np.inf
     short = Schedule([-1], [[]], 0.1)
     assert np.isfinite(_miss(system, np.ones(1), np.zeros(1), short))
+
+
+@pytest.mark.parametrize("budget", [0.0, -1.0, np.nan, np.inf])
+def test_time_budget_must_be_a_positive_finite_duration(budget):
+    ex = thesis.example("2.1b")
+    with pytest.raises(InvalidInputError, match="max_time: must be a duration > 0 s"):
+        minimum_time(ex.system(), ex.x0, ex.target, ex.guess, max_time=budget)
+
+
+def test_time_budget_is_kept_inside_a_stage(monkeypatch):
+    """No simulation starts after the deadline (it was checked between stages only, and
+    one Gauss-Newton start overran a 150 s budget on a Panda by 24 s). A clock that
+    ticks one second per reading, a 5 s budget, and a target no start can reach (x2
+    has no input), so the search would otherwise sweep every start."""
+    system = LinearSystem(np.zeros((2, 2)), [[1.0], [0.0]], [-1.0], [1.0])
+    clock = {"now": 0.0}
+
+    def tick() -> float:
+        clock["now"] += 1.0
+        return clock["now"]
+
+    started_at = []
+    real = mt.simulate
+    import lagbang.optimize._problem as problem_module
+
+    def timed(*args, **kwargs):
+        started_at.append(clock["now"])
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(time, "perf_counter", tick)
+    monkeypatch.setattr(mt, "simulate", timed)
+    monkeypatch.setattr(problem_module, "simulate", timed)
+    result = minimum_time(system, [0.0, 0.0], [0.5, 1.0], max_time=5.0)
+    monkeypatch.undo()
+    assert started_at and max(started_at) <= 1.0 + 5.0  # the first reading is the start
+    assert (result.success, result.status) == (False, "unreachable")
+    assert "stopped at the time budget max_time=5.0 s" in result.message

@@ -136,3 +136,60 @@ def test_terminal_jacobian_overflow_is_reported():
     transitions = np.stack([1e200 * np.eye(2)] * 3)
     with pytest.raises(FloatingPointError, match="overflows"):
         terminal_jacobian(system, arcs, np.zeros((4, 2)), transitions, system.control(arcs.signs))
+
+
+class _Clock:
+    """A fake :func:`time.perf_counter` that advances one second per reading."""
+
+    def __init__(self) -> None:
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        self.now += 1.0
+        return self.now
+
+
+def test_time_budget_stops_before_the_next_simulation_with_the_best_point(monkeypatch):
+    """max_time is read before every simulation: with a clock ticking one second per
+    reading and a 3.5 s budget, the solve runs exactly three simulations, then returns
+    'time_limit' with the best schedule it evaluated (not the last one)."""
+    import lagbang.optimize._problem as problem_module
+    import lagbang.optimize.solve as solve_module
+
+    ex = thesis.example("3.1-2")  # chattering guess: many iterations to go
+    system = ex.system()
+    full = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    assert full.success and full.simulations > 3
+    clock = _Clock()
+    monkeypatch.setattr(problem_module.time, "perf_counter", clock)
+    assert solve_module.time is problem_module.time  # one clock for the start and the checks
+    result = solve_switching_times(system, ex.x0, ex.target, ex.guess, max_time=3.5)
+    assert (result.success, result.status, result.simulations) == (False, "time_limit", 3)
+    assert "max_time=3.5 s after 3 simulations" in result.message
+    monkeypatch.undo()
+    reached = [
+        np.linalg.norm(resimulate(system, ex.x0, s) - ex.target)
+        for s in (
+            ex.guess,
+            result.schedule,
+        )
+    ]
+    assert reached[1] < reached[0]  # the best of the three, better than the guess
+    np.testing.assert_allclose(
+        result.terminal_error, resimulate(system, ex.x0, result.schedule) - ex.target, atol=1e-9
+    )
+
+
+def test_zero_time_budget_returns_the_guess_without_simulating():
+    ex = thesis.example("2.1b")
+    result = solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, max_time=0.0)
+    assert (result.status, result.simulations, result.iterations) == ("time_limit", 0, 0)
+    np.testing.assert_array_equal(result.schedule.to_vector(), ex.guess.to_vector())
+    assert np.all(np.isinf(result.terminal_error))
+
+
+@pytest.mark.parametrize("budget", [-1.0, np.nan, np.inf])
+def test_time_budget_must_be_a_finite_duration(budget):
+    ex = thesis.example("2.1b")
+    with pytest.raises(InvalidInputError, match="max_time: must be a duration >= 0 s"):
+        solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, max_time=budget)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -16,6 +18,10 @@ Matrix = NDArray[np.float64]
 
 #: Tolerance factor of state-only simulations (see :meth:`SwitchingTimeProblem.residual`).
 STATE_ONLY_TIGHTENING = 1e-2
+
+
+class OutOfTime(Exception):
+    """Raised by :class:`SwitchingTimeProblem` instead of a simulation past its deadline."""
 
 
 @dataclass
@@ -33,8 +39,13 @@ class SwitchingTimeProblem:
         Schedule whose signs and switch counts are kept; its times are the guess.
     weights : ndarray, shape (n,)
         Residual scaling: the residual is ``weights * (X(t_f) - X_d)``.
-    simulations : int
-        Number of simulations run so far (a cost counter).
+    deadline : float
+        :func:`time.perf_counter` value after which every simulation raises
+        :class:`OutOfTime` instead of running (default: none).
+    simulations, jacobians : int
+        Simulations run so far (a cost counter), and those with sensitivities.
+    best : tuple of (T, residual) or None
+        The evaluated T with the smallest terminal error so far.
     """
 
     system: ControlAffineSystem
@@ -45,7 +56,10 @@ class SwitchingTimeProblem:
     min_final_time: float = 1e-9
     rtol: float = DEFAULT_RTOL
     atol: float = DEFAULT_ATOL
+    deadline: float = math.inf
     simulations: int = field(default=0, init=False)
+    jacobians: int = field(default=0, init=False)
+    best: tuple[Vector, Vector] | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
         thesis = self.template.constraint_matrix()
@@ -68,22 +82,32 @@ class SwitchingTimeProblem:
         line search reject good steps near the solution; so this integrates at
         :data:`STATE_ONLY_TIGHTENING` times the tolerances.
         """
-        self.simulations += 1
+        self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
         try:
             sim = simulate(self.system, self.x0, self.schedule(T), False, rtol, atol)
         except FloatingPointError:  # a trial step into diverging dynamics: reject it
             return np.full(self.target.size, np.inf)
-        return self.weights * (sim.terminal_state - self.target)
+        return self._record(T, self.weights * (sim.terminal_state - self.target))
 
     def residual_and_jacobian(self, T: Vector) -> tuple[Vector, Matrix]:
         """Weighted terminal error (n,) and its Jacobian with respect to T (n, p)."""
-        self.simulations += 1
+        self._count()
+        self.jacobians += 1
         sim = simulate(self.system, self.x0, self.schedule(T), True, self.rtol, self.atol)
         assert sim.jacobian is not None
-        return self.weights * (sim.terminal_state - self.target), self.weights[
-            :, None
-        ] * sim.jacobian
+        r = self._record(T, self.weights * (sim.terminal_state - self.target))
+        return r, self.weights[:, None] * sim.jacobian
+
+    def _count(self) -> None:
+        if time.perf_counter() > self.deadline:
+            raise OutOfTime
+        self.simulations += 1
+
+    def _record(self, T: Vector, r: Vector) -> Vector:
+        if self.best is None or float(r @ r) < float(self.best[1] @ self.best[1]):
+            self.best = (np.array(T, dtype=float), r)
+        return r
 
     def cost(self, T: Vector) -> float:
         """:math:`C(T)` of eq. (2.11)."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -15,7 +16,7 @@ from ..schedule import Schedule
 from ..simulate import check_schedule
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from ._gauss_newton import solve_gauss_newton
-from ._problem import SwitchingTimeProblem
+from ._problem import Outcome, OutOfTime, SwitchingTimeProblem
 from ._rosen import solve_rosen
 
 Vector = NDArray[np.float64]
@@ -36,7 +37,8 @@ class SwitchingTimeResult:
         True only when the terminal error is below ``tol``.
     status : str
         ``"converged"``, ``"stationary"`` (a constrained stationary point that
-        misses the target), ``"stalled"`` or ``"iteration_limit"``.
+        misses the target), ``"stalled"``, ``"iteration_limit"`` or
+        ``"time_limit"`` (``max_time`` spent).
     message : str
         Human-readable reason, with what to change when it failed.
     cost : float
@@ -82,6 +84,7 @@ def solve_switching_times(
     active_tol: float = 1e-10,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
+    max_time: float | None = None,
 ) -> SwitchingTimeResult:
     r"""Drive the terminal error to zero by adjusting the switch times and :math:`t_f`.
 
@@ -118,6 +121,10 @@ def solve_switching_times(
         Slack [s] below which a constraint counts as active.
     rtol, atol
         Integrator tolerances.
+    max_time
+        Wall-time budget [s], checked before every simulation (one simulation
+        in progress is finished): when it is spent the solve stops with status
+        ``"time_limit"`` and the best schedule evaluated. Default: no budget.
 
     Returns
     -------
@@ -140,20 +147,39 @@ def solve_switching_times(
     for name, value in (("tol", tol), ("gtol", gtol), ("active_tol", active_tol)):
         if not (np.isfinite(value) and value > 0.0):
             raise InvalidInputError(name, f"must be a positive number, got {value!r}")
-    problem = SwitchingTimeProblem(system, x0v, target_v, guess, w, rtol=rtol, atol=atol)
+    if max_time is not None and not (np.isfinite(max_time) and max_time >= 0.0):
+        raise InvalidInputError("max_time", f"must be a duration >= 0 s or None, got {max_time!r}")
     start = time.perf_counter()
+    deadline = math.inf if max_time is None else start + float(max_time)
+    problem = SwitchingTimeProblem(
+        system, x0v, target_v, guess, w, rtol=rtol, atol=atol, deadline=deadline
+    )
     T0 = guess.to_vector()
-    if method == "gauss-newton":
-        outcome = solve_gauss_newton(problem, T0, tol, gtol, 100 if maxiter is None else maxiter)
-    else:
-        outcome = solve_rosen(
-            problem,
-            T0,
-            method == "seed",
-            tol,
-            gtol,
-            2000 if maxiter is None else maxiter,
-            active_tol,
+    try:
+        if method == "gauss-newton":
+            outcome = solve_gauss_newton(
+                problem, T0, tol, gtol, 100 if maxiter is None else maxiter
+            )
+        else:
+            outcome = solve_rosen(
+                problem,
+                T0,
+                method == "seed",
+                tol,
+                gtol,
+                2000 if maxiter is None else maxiter,
+                active_tol,
+            )
+    except OutOfTime:
+        T, r = problem.best or (T0, np.full(target_v.size, np.inf))
+        outcome = Outcome(
+            T,
+            r,
+            "time_limit",
+            f"stopped at the time budget max_time={max_time} s after {problem.simulations} "
+            "simulations: raise it, or start nearer the target",
+            max(problem.jacobians - 1, 0),  # one Jacobian per iteration, plus the start's
+            [T0, T],
         )
     elapsed = time.perf_counter() - start
     return SwitchingTimeResult(
