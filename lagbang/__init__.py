@@ -16,13 +16,14 @@ from .exceptions import (
     MeshcatServerError,
     RobotModelError,
 )
+from .linear import LinearSystem
 from .minimum_time import MinimumTimeResult, minimum_time
 from .optimize import SwitchingTimeResult, solve_switching_times
 from .planning import LimitViolation, Plan, plan
 from .robot import Robot
 from .schedule import Schedule
 from .simulate import Simulation, sample_states, simulate
-from .system import ControlAffineSystem, LinearSystem
+from .system import ControlAffineSystem
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 

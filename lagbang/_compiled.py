@@ -7,6 +7,8 @@ step controller with the tolerances of SciPy's DOP853 (``atol + rtol |y|`` on
 every component of the state and of :math:`\\Phi`), started with DOP853's
 initial-step guess, so results agree with the Python DOP853 path of
 :class:`lagbang.ControlAffineSystem` to about ``rtol``.
+:class:`lagbang.LinearSystem` holds ``lagbang._equations.LinearFlow``, the same
+calls by the matrix exponential (exact; the tolerances are unused).
 """
 
 from __future__ import annotations

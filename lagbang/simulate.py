@@ -69,20 +69,30 @@ class Arcs:
     @classmethod
     def of(cls, schedule: Schedule) -> Arcs:
         """Split ``schedule`` into arcs."""
-        times = (
-            np.concatenate(schedule.switch_times) if sum(schedule.switch_counts) else np.zeros(0)
-        )
-        controls = np.concatenate(
-            [np.full(n, j, dtype=np.int64) for j, n in enumerate(schedule.switch_counts)]
-        )
+        controls = np.repeat(np.arange(schedule.n_controls), schedule.switch_counts)
+        return cls.of_vector(schedule.initial, controls, schedule.to_vector())
+
+    @classmethod
+    def of_vector(cls, initial: NDArray[np.int64], controls: NDArray[np.int64], T: Vector) -> Arcs:
+        """The arcs of the T vector (eq. 3.1) of a valid schedule, unchecked.
+
+        Parameters
+        ----------
+        initial : ndarray of int, shape (m,)
+            Initial signs.
+        controls : ndarray of int, shape (sum(ns),)
+            The (0-based) control of each switch entry of ``T``.
+        T : ndarray, shape (sum(ns) + 1,)
+            Switch times grouped by control (each group ascending), then t_f.
+        """
+        times = T[:-1]
         order = np.argsort(times, kind="stable")
-        nodes = np.concatenate([[0.0], times[order], [schedule.final_time]])
-        signs = np.empty((nodes.size - 1, schedule.n_controls), dtype=np.int64)
-        current = schedule.initial.copy()
-        signs[0] = current
-        for k, j in enumerate(controls[order]):
-            current[j] = -current[j]
-            signs[k + 1] = current
+        nodes = np.empty(T.size + 1)
+        nodes[0], nodes[1:-1], nodes[-1] = 0.0, times[order], T[-1]
+        # the sign of control j on arc k flips with every switch of j before node k
+        flips = np.zeros((T.size, initial.size), dtype=np.int64)
+        flips[np.arange(1, T.size), controls[order]] = 1
+        signs = initial * (1 - 2 * (np.cumsum(flips, axis=0) & 1))
         switch_node = np.empty(times.size, dtype=np.int64)
         switch_node[order] = np.arange(1, times.size + 1)
         return cls(nodes, signs, switch_node, controls)
@@ -143,10 +153,22 @@ def simulate(
     """
     x = as_vector(x0, "x0", system.n_states)
     check_schedule(system, schedule)
-    arcs = Arcs.of(schedule)
+    return simulate_arcs(system, x, Arcs.of(schedule), sensitivities, rtol, atol)
+
+
+def simulate_arcs(
+    system: ControlAffineSystem,
+    x0: Vector,
+    arcs: Arcs,
+    sensitivities: bool,
+    rtol: float,
+    atol: float,
+) -> Simulation:
+    """:func:`simulate` of arcs already split, without checking the arguments (the
+    optimisers' inner loop)."""
     controls = system.control(arcs.signs)
     node_states, transitions = system.propagate_arcs(
-        x, controls, np.diff(arcs.nodes), sensitivities, rtol, atol
+        x0, controls, np.diff(arcs.nodes), sensitivities, rtol, atol
     )
     return _simulation(system, arcs, controls, node_states, transitions)
 

@@ -4,13 +4,12 @@ This is the system class of the thesis (eq. 1.1). The switching-time engine only
 uses four methods of a system: :meth:`ControlAffineSystem.dynamics`,
 :meth:`~ControlAffineSystem.state_jacobian`,
 :meth:`~ControlAffineSystem.input_matrix` and
-:meth:`~ControlAffineSystem.propagate`; subclasses (:class:`LinearSystem`,
+:meth:`~ControlAffineSystem.propagate`; subclasses (:class:`lagbang.LinearSystem`,
 :class:`lagbang.Robot`) override them with faster or exact versions.
 """
 
 from __future__ import annotations
 
-import functools
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -19,9 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.differentiate import jacobian as _richardson_jacobian
 from scipy.integrate import ode
-from scipy.linalg import expm
 
-from ._validation import as_matrix, as_vector, check_bounds
+from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError
 
 Vector = NDArray[np.float64]
@@ -395,109 +393,3 @@ class ControlAffineSystem:
                 "the dynamics diverge or are singular on this arc"
             )
         return y
-
-
-class LinearSystem(ControlAffineSystem):
-    r"""A linear system :math:`\dot X = A X + B U` with box-bounded ``U``.
-
-    Intervals are propagated exactly with the matrix exponential
-    (:func:`scipy.linalg.expm`), not with an ODE integrator.
-
-    Parameters
-    ----------
-    A : array_like, shape (n, n)
-    B : array_like, shape (n, m)
-    lower, upper : array_like, shape (m,)
-    state_names, control_names
-        Optional labels.
-    """
-
-    def __init__(
-        self,
-        A: ArrayLike,
-        B: ArrayLike,
-        lower: ArrayLike,
-        upper: ArrayLike,
-        state_names: Sequence[str] | None = None,
-        control_names: Sequence[str] | None = None,
-    ) -> None:
-        self.A = as_matrix(A, "A", (None, None))
-        n = self.A.shape[0]
-        if self.A.shape != (n, n):
-            raise InvalidInputError("A", f"must be square, got shape {self.A.shape}")
-        self.B = as_matrix(np.reshape(B, (n, -1)) if np.ndim(B) == 1 else B, "B", (n, None))
-        m = self.B.shape[1]
-        zeros = np.zeros((n, m, n))
-        super().__init__(
-            drift=lambda x: self.A @ x,
-            input_matrix=lambda x: self.B,
-            lower=as_vector(lower, "lower", m),
-            upper=as_vector(upper, "upper", m),
-            drift_jacobian=lambda x: self.A,
-            input_jacobian=lambda x: zeros,
-            state_names=state_names,
-            control_names=control_names,
-            state_dimension=n,
-        )
-
-    def dynamics(self, x: Vector, u: Vector) -> Vector:
-        return self.A @ x + self.B @ u
-
-    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
-        return self.A
-
-    def input_matrices(self, states: Matrix) -> NDArray[np.float64]:
-        return np.broadcast_to(self.B, (len(states),) + self.B.shape)
-
-    def velocities(self, states: Matrix, controls: Matrix) -> Matrix:
-        return np.asarray(states) @ self.A.T + np.asarray(controls) @ self.B.T
-
-    def propagate(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix | None]:
-        r"""Exact propagation: :math:`x(t) = \Phi x_0 + \Gamma u` from
-        ``expm([[A, B], [0, 0]] * duration) = [[Phi, Gamma], [0, I]]``.
-
-        The matrix exponential is cached per duration (dense sampling uses
-        many equal sub-intervals).
-        """
-        n = self.n_states
-        if duration <= 0.0:
-            return x.copy(), (np.eye(n) if transition else None)
-        phi, gamma = self._flow(float(duration))
-        return phi @ x + gamma @ u, (phi.copy() if transition else None)
-
-    def sample_arc(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        samples: int,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
-        """Exactly ``samples`` equal sub-intervals, each one cached matrix exponential."""
-        phi, gamma = self._flow(float(duration) / samples)
-        states = np.empty((samples + 1, self.n_states))
-        transitions = np.empty((samples + 1, self.n_states, self.n_states))
-        states[0], transitions[0] = x, np.eye(self.n_states)
-        drive = gamma @ u
-        for k in range(samples):
-            states[k + 1] = phi @ states[k] + drive
-            transitions[k + 1] = phi @ transitions[k]
-        return np.linspace(0.0, duration, samples + 1), states, transitions
-
-    @functools.lru_cache(maxsize=512)  # noqa: B019 - bounded, per instance key
-    def _flow(self, duration: float) -> tuple[Matrix, Matrix]:
-        n, m = self.B.shape
-        augmented = np.zeros((n + m, n + m))
-        augmented[:n, :n] = self.A
-        augmented[:n, n:] = self.B
-        flow = expm(augmented * duration)
-        return flow[:n, :n], flow[:n, n:]

@@ -19,8 +19,9 @@ from numpy.typing import ArrayLike, NDArray
 from . import _equations
 from ._compiled import CompiledArcs
 from .exceptions import RobotModelError
+from .linear import LinearSystem
 from .schedule import Schedule
-from .system import ControlAffineSystem, LinearSystem
+from .system import ControlAffineSystem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

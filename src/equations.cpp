@@ -6,6 +6,10 @@
 // ControlAffineSystem subclasses; their arcs are integrated by src/arc_integrator.hpp, so a
 // whole arc is one call with no Python right-hand side.
 //
+// LinearFlow propagates the linear systems (eqs. 2.1, 5.1) exactly instead: the matrix
+// exponential of Eigen's MatrixFunctions (Pade scaling and squaring, the algorithm family
+// of SciPy's expm) per arc, all of a schedule's arcs in one call.
+//
 // An equation type E has static constexpr n (states) and m (controls) and
 //   void dynamics(const double *x, const double *u, double *xdot, double *jacobian) const
 //     (jacobian row-major n x n, or nullptr when not wanted),
@@ -19,12 +23,15 @@
 #include <utility>
 #include <vector>
 
+#include <unsupported/Eigen/MatrixFunctions>
+
 #include "arc_integrator.hpp"
 
 namespace py = pybind11;
 
 namespace {
 
+using lagbang::RowMatrix;
 using lagbang::State;
 using lagbang::Vector;
 
@@ -258,6 +265,97 @@ class EquationFlow : public lagbang::ArcIntegrator<EquationFlow<E>> {
   E equations_;
 };
 
+/// x' = A x + B u, propagated exactly: expm([[A, B], [0, 0]] t) = [[Phi, Gamma], [0, I]].
+class LinearFlow {
+ public:
+  LinearFlow(const RowMatrix &A, const RowMatrix &B) : n_(A.rows()), m_(B.cols()) {
+    if (A.cols() != n_ || B.rows() != n_)
+      throw std::invalid_argument("A must be (n, n) and B (n, m)");
+    augmented_ = Eigen::MatrixXd::Zero(n_ + m_, n_ + m_);
+    augmented_.topLeftCorner(n_, n_) = A;
+    augmented_.topRightCorner(n_, m_) = B;
+  }
+
+  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u (tolerances unused).
+  py::tuple propagate(const Vector &x, const Vector &u, double duration, bool transition,
+                      double, double) const {
+    check(x.size(), u.size());
+    const Eigen::MatrixXd flow = exponential(duration);
+    const Vector x_end = flow.topLeftCorner(n_, n_) * x + flow.topRightCorner(n_, m_) * u;
+    if (!transition) return py::make_tuple(x_end, py::none());
+    return py::make_tuple(x_end, RowMatrix(flow.topLeftCorner(n_, n_)));
+  }
+
+  /// (node states (K + 1, n), transitions (K, n, n) or None): row k of `controls` (K, m)
+  /// held for durations[k] [s] (tolerances unused).
+  py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
+                           bool transition, double, double) const {
+    const long arcs = durations.size();
+    if (controls.rows() != arcs) throw std::invalid_argument("controls need one row per duration");
+    py::array_t<double> nodes(std::vector<py::ssize_t>{arcs + 1, n_});
+    py::array_t<double> phis(std::vector<py::ssize_t>{transition ? arcs : 0, n_, n_});
+    Eigen::Map<RowMatrix> node(nodes.mutable_data(), arcs + 1, n_);
+    Vector u;
+    check(x.size(), controls.cols());
+    node.row(0) = x.transpose();
+    for (long k = 0; k < arcs; ++k) {
+      u = controls.row(k).transpose();
+      const Eigen::MatrixXd flow = exponential(durations[k]);
+      node.row(k + 1) = (flow.topLeftCorner(n_, n_) * node.row(k).transpose() +
+                         flow.topRightCorner(n_, m_) * u)
+                            .transpose();
+      if (transition)
+        Eigen::Map<RowMatrix>(phis.mutable_data() + k * n_ * n_, n_, n_) =
+            flow.topLeftCorner(n_, n_);
+    }
+    if (!transition) return py::make_tuple(nodes, py::none());
+    return py::make_tuple(nodes, phis);
+  }
+
+  /// (times (samples + 1,), states, transitions from the arc's start) at `samples` equal
+  /// sub-intervals of one arc: one exponential, repeated.
+  py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples, double,
+                       double) const {
+    check(x.size(), u.size());
+    if (!(duration > 0.0) || samples < 1)
+      throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
+    const Eigen::MatrixXd flow = exponential(duration / static_cast<double>(samples));
+    const Eigen::MatrixXd phi = flow.topLeftCorner(n_, n_);
+    const Vector drive = flow.topRightCorner(n_, m_) * u;
+    py::array_t<double> times(samples + 1);
+    py::array_t<double> states(std::vector<py::ssize_t>{samples + 1, n_});
+    py::array_t<double> transitions(std::vector<py::ssize_t>{samples + 1, n_, n_});
+    Eigen::Map<RowMatrix> state(states.mutable_data(), samples + 1, n_);
+    state.row(0) = x.transpose();
+    Eigen::Map<RowMatrix>(transitions.mutable_data(), n_, n_).setIdentity();
+    for (long k = 0; k < samples; ++k) {
+      times.mutable_data()[k] = duration * static_cast<double>(k) / static_cast<double>(samples);
+      state.row(k + 1) = (phi * state.row(k).transpose() + drive).transpose();
+      const Eigen::Map<const RowMatrix> before(transitions.data() + k * n_ * n_, n_, n_);
+      Eigen::Map<RowMatrix>(transitions.mutable_data() + (k + 1) * n_ * n_, n_, n_) =
+          phi * before;
+    }
+    times.mutable_data()[samples] = duration;
+    return py::make_tuple(times, states, transitions);
+  }
+
+ private:
+  void check(long x_size, long u_size) const {
+    if (x_size != n_ || u_size != m_)
+      throw std::invalid_argument("x needs n = " + std::to_string(n_) + " entries and u m = " +
+                                  std::to_string(m_));
+  }
+
+  Eigen::MatrixXd exponential(double duration) const {
+    if (!std::isfinite(duration) || duration < 0.0)
+      throw std::invalid_argument("arc durations must be finite and >= 0");
+    return (augmented_ * duration).exp();
+  }
+
+  long n_, m_;
+  Eigen::MatrixXd augmented_;
+};
+
 template <class E>
 py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *doc) {
   using F = EquationFlow<E>;
@@ -293,6 +391,21 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
 
 PYBIND11_MODULE(_equations, m) {
   m.doc() = "The thesis's closed-form systems (eqs. 5.4-5.6), compiled, with their arcs";
+  py::class_<LinearFlow>(m, "LinearFlow",
+                         "x' = A x + B u, arcs by the matrix exponential (exact up to round-off).")
+      .def(py::init<const RowMatrix &, const RowMatrix &>(), py::arg("A"), py::arg("B"))
+      .def("propagate", &LinearFlow::propagate, py::arg("x"), py::arg("u"), py::arg("duration"),
+           py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           "(x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u; the "
+           "tolerances are accepted and unused.")
+      .def("propagate_arcs", &LinearFlow::propagate_arcs, py::arg("x"), py::arg("controls"),
+           py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
+           "controls (K, m) held for durations (K,) [s].")
+      .def("sample_arc", &LinearFlow::sample_arc, py::arg("x"), py::arg("u"),
+           py::arg("duration"), py::arg("samples"), py::arg("rtol"), py::arg("atol"),
+           "(times (samples + 1,), states, transitions from the arc's start) at `samples` "
+           "equal sub-intervals.");
   bind<RTheta>(m, "RTheta", "Eq. (5.4), the r-theta manipulator.").def(py::init([] {
     return EquationFlow<RTheta>(RTheta{});
   }));

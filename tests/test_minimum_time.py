@@ -288,16 +288,18 @@ def test_time_budget_is_kept_inside_a_stage(monkeypatch):
         return clock["now"]
 
     started_at = []
-    real = mt.simulate
     import lagbang.optimize._problem as problem_module
 
-    def timed(*args, **kwargs):
-        started_at.append(clock["now"])
-        return real(*args, **kwargs)
+    def timed(real):
+        def wrapper(*args, **kwargs):
+            started_at.append(clock["now"])
+            return real(*args, **kwargs)
+
+        return wrapper
 
     monkeypatch.setattr(time, "perf_counter", tick)
-    monkeypatch.setattr(mt, "simulate", timed)
-    monkeypatch.setattr(problem_module, "simulate", timed)
+    monkeypatch.setattr(mt, "simulate", timed(mt.simulate))
+    monkeypatch.setattr(problem_module, "simulate_arcs", timed(problem_module.simulate_arcs))
     result = minimum_time(system, [0.0, 0.0], [0.5, 1.0], max_time=5.0)
     monkeypatch.undo()
     assert started_at and max(started_at) <= 1.0 + 5.0  # the first reading is the start

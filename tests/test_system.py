@@ -123,3 +123,43 @@ def test_batched_model_functions_of_linear_and_generic_systems_agree(factory):
             rtol=1e-15,
             atol=1e-15,
         )
+
+
+def test_linear_arcs_in_one_call_and_samples_match_the_double_integrator_closed_form():
+    """x1'' = u: x(t) = [x1 + x2 t + u t^2 / 2, x2 + u t], Phi = [[1, t], [0, 1]]."""
+    system = thesis.double_integrator()
+
+    def exact(x, u, t):
+        return np.array([x[0] + x[1] * t + 0.5 * u * t * t, x[1] + u * t])
+
+    x0 = np.array([1.5, -0.5])
+    controls = np.array([[1.0], [-1.0], [-1.0], [1.0]])
+    durations = np.array([0.7, 0.0, 1.3, 2.1])
+    nodes, phis = system.propagate_arcs(x0, controls, durations, True)
+    x = x0
+    for k, (u, t) in enumerate(zip(controls[:, 0], durations)):
+        x = exact(x, u, t)
+        np.testing.assert_allclose(nodes[k + 1], x, rtol=1e-14, atol=1e-14)
+        np.testing.assert_allclose(phis[k], [[1.0, t], [0.0, 1.0]], rtol=1e-14, atol=1e-14)
+    state_only, none = system.propagate_arcs(x0, controls, durations)
+    assert none is None
+    np.testing.assert_array_equal(state_only, nodes)
+    times, states, transitions = system.sample_arc(x0, np.array([-1.0]), 2.0, 8)
+    np.testing.assert_allclose(times, np.linspace(0.0, 2.0, 9), rtol=0, atol=1e-15)
+    for t, state, phi in zip(times, states, transitions):
+        np.testing.assert_allclose(state, exact(x0, -1.0, t), rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(phi, [[1.0, t], [0.0, 1.0]], rtol=1e-13, atol=1e-13)
+
+
+def test_linear_arcs_refuse_bad_arguments():
+    system = thesis.double_integrator()
+    with pytest.raises(ValueError, match="x needs n = 2 entries and u m = 1"):
+        system.propagate_arcs(np.zeros(3), np.zeros((1, 1)), np.ones(1))
+    with pytest.raises(ValueError, match="one row per duration"):
+        system.propagate_arcs(np.zeros(2), np.zeros((2, 1)), np.ones(1))
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        system.propagate(np.zeros(2), np.zeros(1), -0.1)
+    with pytest.raises(ValueError, match="duration > 0 and samples >= 1"):
+        system.sample_arc(np.zeros(2), np.zeros(1), 1.0, 0)
+    nodes, phis = system.propagate_arcs(np.ones(2), np.zeros((0, 1)), np.zeros(0), True)
+    assert nodes.shape == (1, 2) and phis.shape == (0, 2, 2)

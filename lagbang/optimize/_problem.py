@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..schedule import Schedule
-from ..simulate import simulate
+from ..simulate import Arcs, simulate_arcs
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 Vector = NDArray[np.float64]
@@ -68,6 +68,9 @@ class SwitchingTimeProblem:
         self.normals = np.vstack([thesis, positive])
         self.offsets = np.zeros(self.normals.shape[0])
         self.offsets[-1] = -self.min_final_time
+        self._controls = np.repeat(
+            np.arange(self.template.n_controls), self.template.switch_counts
+        )
 
     def schedule(self, T: Vector) -> Schedule:
         """The schedule of ``T``, after removing round-off violations of the constraints."""
@@ -85,7 +88,7 @@ class SwitchingTimeProblem:
         self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
         try:
-            sim = simulate(self.system, self.x0, self.schedule(T), False, rtol, atol)
+            sim = simulate_arcs(self.system, self.x0, self._arcs(T), False, rtol, atol)
         except FloatingPointError:  # a trial step into diverging dynamics: reject it
             return np.full(self.target.size, np.inf)
         return self._record(T, self.weights * (sim.terminal_state - self.target))
@@ -94,10 +97,15 @@ class SwitchingTimeProblem:
         """Weighted terminal error (n,) and its Jacobian with respect to T (n, p)."""
         self._count()
         self.jacobians += 1
-        sim = simulate(self.system, self.x0, self.schedule(T), True, self.rtol, self.atol)
+        sim = simulate_arcs(self.system, self.x0, self._arcs(T), True, self.rtol, self.atol)
         assert sim.jacobian is not None
         r = self._record(T, self.weights * (sim.terminal_state - self.target))
         return r, self.weights[:, None] * sim.jacobian
+
+    def _arcs(self, T: Vector) -> Arcs:
+        """The arcs of :meth:`schedule` ``(T)``, without building the schedule."""
+        T = feasible(self.template, T, self.min_final_time)
+        return Arcs.of_vector(self.template.initial, self._controls, T)
 
     def _count(self) -> None:
         if time.perf_counter() > self.deadline:
