@@ -17,8 +17,10 @@ the minimum-norm Gauss-Newton step when there are more unknowns than states
 backtracking until the cost decreases sufficiently (Armijo); only when no
 shortening helps is :math:`\mu` raised, Levenberg-Marquardt style. The active
 set is found by the subproblem in one go, and near a solution convergence is
-quadratic. One iteration costs one simulation with sensitivities plus
-(usually zero) state-only simulations for backtracking.
+quadratic. One iteration costs one simulation with sensitivities, of the full
+step (whose Jacobian the next iteration needs when the step is taken, as it
+usually is), plus state-only simulations for backtracking and, when a shorter
+step is taken, one more with sensitivities there.
 """
 
 from __future__ import annotations
@@ -134,9 +136,16 @@ def solve_gauss_newton(
             if predicted <= NEGLIGIBLE_DECREASE * cost:
                 return Outcome(T, r, "stationary", STATIONARY, iteration, history)
             alpha = 1.0
-            for _ in range(HALVINGS):
+            for halving in range(HALVINGS):
                 trial = feasible(problem.template, T + alpha * d, problem.min_final_time)
-                r_trial = problem.residual(trial)
+                J_trial = None
+                if halving == 0:  # the full step is usually taken: simulate it with its Jacobian
+                    try:
+                        r_trial, J_trial = problem.residual_and_jacobian(trial)
+                    except FloatingPointError:  # diverging dynamics: reject the step
+                        r_trial = np.full(problem.target.size, np.inf)
+                else:
+                    r_trial = problem.residual(trial)
                 if 0.5 * float(r_trial @ r_trial) <= cost - ARMIJO * alpha * predicted:
                     step = trial
                     break
@@ -148,6 +157,9 @@ def solve_gauss_newton(
             )
         T = step
         history.append(T.copy())
+        if J_trial is not None:
+            r, J = r_trial, J_trial
+            continue
         try:
             r, J = problem.residual_and_jacobian(T)
         except FloatingPointError as error:  # its state was finite, its sensitivities are not
