@@ -9,8 +9,10 @@ structure (initial signs and number of switches per control) itself:
    pulse at :math:`t = 0` favours (and each one-control flip of that),
    with :math:`\lceil (n-1)/m \rceil` evenly spaced switches (an extremal
    generically has :math:`n - 1` switches in all) or more, over horizons of a
-   geometric sweep; more switches at a short horizon are tried before a long
-   horizon, and within a horizon the start nearest the target goes first.
+   geometric sweep (from the system's time scale when it has one: a robot's
+   double-integrator estimate; else from 0.25 s); more switches at a short
+   horizon are tried before a long horizon, and within a horizon the start
+   nearest the target goes first.
 2. **Reach the target** with :func:`lagbang.solve_switching_times` (default
    constrained Gauss-Newton).
 3. **Minimise** :math:`t_f` subject to :math:`X(t_f) = X_d` and the ordering
@@ -69,9 +71,17 @@ logger = logging.getLogger(__name__)
 
 Vector = NDArray[np.float64]
 
-#: Horizons [s] tried, in order, when no guess is given (shortest first: the
-#: thesis notes chatter is rarer when the guess of t_f is below the optimum).
+#: Horizons [s] tried, in order, when no guess is given and the system has no
+#: time scale (shortest first: the thesis notes chatter is rarer when the guess
+#: of t_f is below the optimum).
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+#: Horizons in units of the system's time scale (``system.time_scale``; a robot's
+#: double-integrator estimate), when it has one. Measured: on the light
+#: double pendulum of example-robot-data (optimum 0.05-0.1 s) the absolute
+#: horizons reached no target in 60 s; these certify in 0.02-0.14 s. On the UR5
+#: the scaled horizons also find faster schedules (benchmark); starting at half
+#: the scale was slower on both UR5 motions (1.1 and 2.6 s against 0.5 and 1.0 s).
+HORIZON_FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0)
 #: Generated starts have ceil((n-1)/m) switches per control and at most this
 #: many more (every thesis problem and the UR5 motions start from the first two
 #: counts; more switches come from the certificate's repairs, up to max_switches).
@@ -458,10 +468,13 @@ def _generated_guesses(
 ) -> Iterator[Schedule]:
     """Schedules to start from (step 1): ceil((n-1)/m) to ceil((n-1)/m) +
     :data:`EXTRA_SWITCHES` switches per control (at most ``limit``), over every
-    horizon of :data:`HORIZONS`, the pairs in diagonal order (below); none after
+    horizon (:data:`HORIZON_FACTORS` times the system's time scale, or
+    :data:`HORIZONS`), the pairs in diagonal order (below); none after
     ``deadline``."""
     first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
     middle = 0.5 * (system.lower + system.upper)
+    scale = system.time_scale(x0, target)
+    horizons = HORIZONS if scale is None else tuple(scale * f for f in HORIZON_FACTORS)
     pulses: dict[float, Vector | None] = {}
 
     def pulse(horizon: float) -> Vector | None:
@@ -483,13 +496,13 @@ def _generated_guesses(
     # (on a UR5 a 4-32 s horizon spins the wrists at thousands of rad/s: each such
     # start cost seconds, and a motion whose short starts fail swept them for 3 min).
     pairs = sorted(
-        itertools.product(range(len(levels)), range(len(HORIZONS))),
+        itertools.product(range(len(levels)), range(len(horizons))),
         key=lambda pair: (pair[0] + pair[1], pair[0]),
     )
     for level, index in pairs:
         if time.perf_counter() > deadline:
             return
-        per_control, horizon = levels[level], HORIZONS[index]
+        per_control, horizon = levels[level], horizons[index]
         sensitivity = pulse(horizon)
         if sensitivity is None:
             continue

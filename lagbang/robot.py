@@ -471,6 +471,37 @@ class Robot(CompiledArcs, ControlAffineSystem):
         r""":math:`F(X) = [0;\ M^{-1} S]` (eq. 4.7), shape (2 nv, m)."""
         return self.input_matrices(np.asarray(x, dtype=float)[None, :])[0]
 
+    def time_scale(self, x0: Vector, target: Vector) -> float | None:
+        r"""Double-integrator estimate of the move's duration [s], for the structure search.
+
+        Each joint is taken alone as a double integrator with the acceleration
+        its own torque's full range gives it at ``x0``'s configuration,
+        :math:`a_j = |(M^{-1})_{jj}| (u^+_j - u^-_j)/2` (an unactuated joint:
+        the sum over every actuated torque; gravity and the other torques
+        ignored), moving rest to rest over :math:`|\Delta q_j|` in
+        :math:`2 \sqrt{|\Delta q_j| / a_j}`, plus :math:`|\Delta v_j| / a_j` for
+        the change of velocity; the slowest joint sets the scale. Measured
+        choices: :math:`1/M_{jj}` instead of :math:`(M^{-1})_{jj}` is 5x too long
+        on the light double pendulum of example-robot-data (5 N·m), and the sum
+        over all torques for every joint made the UR5 shoulder motion's search
+        take 6.6 s instead of 0.65 s.
+
+        Returns
+        -------
+        float or None
+            None when no joint has to move.
+        """
+        n = self._nv
+        coupling = np.abs(self.input_matrix(x0)[n:]) * (0.5 * (self.upper - self.lower))
+        acceleration = coupling.sum(axis=1)  # an unactuated joint: from every torque
+        acceleration[self._actuated] = coupling[self._actuated, np.arange(self.n_controls)]
+        dq, dv = np.abs(target[:n] - x0[:n]), np.abs(target[n:] - x0[n:])
+        moving = (dq + dv > 0.0) & (acceleration > 0.0)
+        if not np.any(moving):
+            return None
+        a = acceleration[moving]
+        return float(np.max(2.0 * np.sqrt(dq[moving] / a) + dv[moving] / a))
+
     def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
         r""":math:`\dot X` and :math:`\partial \dot X/\partial X` from one ABA-derivatives call.
 

@@ -216,6 +216,16 @@ class ControlAffineSystem:
         """
         return self.dynamics(x, u), self.state_jacobian(x, u)
 
+    def time_scale(self, x0: Vector, target: Vector) -> float | None:
+        """A rough duration [s] of the move from ``x0`` to ``target``, or None.
+
+        :func:`lagbang.minimum_time` scales its generated horizons by it when
+        there is no guess. None (here) means the system has no natural time
+        scale: the horizons are absolute seconds. :class:`lagbang.Robot`
+        estimates one from its joints' accelerations.
+        """
+        return None
+
     # -- controls ----------------------------------------------------------
     def control(self, signs: ArrayLike) -> Vector:
         """Control values for bang-bang ``signs`` (+1 upper bound, -1 lower bound).

@@ -115,7 +115,8 @@ def test_ur5_rest_to_rest_certified_from_no_guess():
     assert sum(result.schedule.switch_counts) >= 11  # n - 1 switches at least
     final = resimulate(robot, x0, result.schedule)
     np.testing.assert_allclose(final, target, atol=1e-7)
-    assert result.final_time == pytest.approx(0.2014018, abs=1e-6)
+    # horizons from the robot's time scale; the absolute ones (0.25 s, ...) ended at 0.2014018
+    assert result.final_time == pytest.approx(0.1995354, abs=1e-6)
 
 
 @pytest.mark.slow
@@ -305,3 +306,31 @@ def test_time_budget_is_kept_inside_a_stage(monkeypatch):
     assert started_at and max(started_at) <= 1.0 + 5.0  # the first reading is the start
     assert (result.success, result.status) == (False, "unreachable")
     assert "stopped at the time budget max_time=5.0 s" in result.message
+
+
+def test_light_coupled_pendulum_is_certified_from_no_guess():
+    """example-robot-data's double pendulum at 5 N·m moves in 0.05-0.1 s: from horizons of
+    0.25 s and more (no time scale) no start reached the target in 60 s; horizons from
+    the robot's time scale certify it."""
+    robot = Robot.from_example_robot_data("double_pendulum_continuous", torque_limits=5.0)
+    x0, target = np.zeros(4), np.array([1.5, 1.0, 0.0, 0.0])
+    assert robot.time_scale(x0, target) < 0.25
+    result = minimum_time(robot, x0, target, max_time=30)
+    assert result.success, result.message
+    assert 0.05 < result.final_time < 0.25
+    np.testing.assert_allclose(resimulate(robot, x0, result.schedule), target, atol=1e-7)
+
+
+def test_generated_horizons_follow_the_time_scale():
+    """A robot's generated starts span HORIZON_FACTORS times its time scale; a system
+    without one (the thesis's equations) keeps the absolute HORIZONS."""
+    ex = thesis.example("5.4a-1-urdf")
+    robot = ex.system()
+    x0, target = np.asarray(ex.x0, float), np.asarray(ex.target, float)
+    scale = robot.time_scale(x0, target)
+    horizons = {c.final_time for c in _generated_guesses(robot, x0, target, 8)}
+    np.testing.assert_allclose(sorted(horizons), [scale * f for f in mt.HORIZON_FACTORS])
+    equations = thesis.example("5.4a-1").system()
+    assert equations.time_scale(x0, target) is None
+    horizons = {c.final_time for c in _generated_guesses(equations, x0, target, 8)}
+    np.testing.assert_allclose(sorted(horizons), mt.HORIZONS)

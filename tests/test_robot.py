@@ -306,3 +306,21 @@ def test_unresolved_meshes_give_no_visual_model(tmp_path: Path) -> None:
     robot = Robot.from_urdf(write(tmp_path, text.replace("</inertial>", "</inertial>" + mesh)))
     assert robot.visual_model is None
     assert robot.n_joints == 1
+
+
+def test_time_scale_is_the_slowest_joints_double_integrator_time():
+    """One joint moving: 2 sqrt(|dq| / a) with a = (M^-1)_jj (u+ - u-)/2, M from CRBA; a
+    velocity change adds |dv| / a; a system that need not move has none."""
+    robot = Robot.from_example_robot_data("ur5")
+    q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
+    x0 = np.concatenate([q0, np.zeros(6)])
+    mass = pin.crba(robot.model, robot.model.createData(), robot.configuration(q0))
+    minv = np.linalg.inv(np.triu(mass) + np.triu(mass, 1).T)
+    a = np.diag(minv) * 0.5 * (robot.upper - robot.lower)
+    target = x0.copy()
+    target[2] += 0.4  # the elbow
+    assert robot.time_scale(x0, target) == pytest.approx(2 * np.sqrt(0.4 / a[2]), rel=1e-9)
+    target[6 + 4] = 1.5  # and wrist 2 ends at 1.5 rad/s
+    expected = max(2 * np.sqrt(0.4 / a[2]), 1.5 / a[4])
+    assert robot.time_scale(x0, target) == pytest.approx(expected, rel=1e-9)
+    assert robot.time_scale(x0, x0) is None
