@@ -302,13 +302,14 @@ def minimum_time(
             system,
             x0v,
             target_v,
-            nearest,
+            None if nearest is None else nearest.schedule,
             None,
             "unreachable",
             "no switching structure tried reaches the target: check that the target is "
             "reachable with these control bounds, or pass a guess with more switches" + budget,
             iterations,
             [],
+            None if nearest is None else nearest.terminal_error,
         )
     schedule, certificate, structures = best
     return _result(
@@ -413,25 +414,25 @@ def _result(
     system: ControlAffineSystem,
     x0: Vector,
     target: Vector,
-    schedule: Schedule | SwitchingTimeResult | None,
+    schedule: Schedule | None,
     certificate: Certificate | None,
     status: str,
     message: str,
     iterations: int,
     structures: list[Structure],
+    error: Vector | None = None,
 ) -> MinimumTimeResult:
-    """The result of ``schedule``; an unreachable target comes with the nearest start
-    (a :class:`SwitchingTimeResult`) or, when none was simulated, a placeholder."""
-    if isinstance(schedule, SwitchingTimeResult):
-        schedule, error = schedule.schedule, schedule.terminal_error
-    elif schedule is None:
+    """The result of ``schedule`` with its certificate, whose simulation gives the
+    terminal error; an unreachable target comes with the nearest start and its
+    ``error`` or, when no start was simulated, a placeholder schedule."""
+    if schedule is None:
         schedule = Schedule(
             np.ones(system.n_controls, dtype=int), [[] for _ in range(system.n_controls)], 1.0
         )
-        error = np.full(system.n_states, np.inf)
-    else:
-        assert certificate is not None and certificate.terminal_error is not None
+    if error is None and certificate is not None and certificate.terminal_error is not None:
         error = certificate.terminal_error  # the certificate simulated this schedule
+    if error is None:
+        error = np.full(system.n_states, np.inf)
     if status == "certified":
         message = f"certified minimum time t_f = {schedule.final_time:.9g} s"
     elif status == "not_certified":
