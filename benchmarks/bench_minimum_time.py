@@ -122,9 +122,13 @@ def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, A
     """Median wall and CPU time [s] of ``run(progress=...)`` (a ``minimum_time`` call).
 
     The first run happens in a forked process that is stopped after
-    ``timeout`` [s] (its last progress line is kept); if it finishes, more
-    runs follow in this process while fewer than :data:`REPEATS` have run and
-    the next one is expected to end within :data:`ROW_BUDGET`.
+    ``timeout`` [s] (its last progress line is kept); if it finishes, it is
+    not timed (a warm-up, as IPOPT's NLP build is not timed: its wall time is
+    kept as ``first_run_wall_s``), nor is one more run in this process (the
+    first after a fork pays for copy-on-write page faults: 9 ms against 2.4 ms
+    on Ex. 2.1a, measured), and the timed runs follow while fewer than
+    :data:`REPEATS` have run and the next one is expected to end within
+    :data:`ROW_BUDGET`.
     """
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
@@ -145,9 +149,13 @@ def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, A
     if done is None:
         why = f"stopped after {timeout:.0f} s" if alive else f"exit code {process.exitcode}"
         return {"skipped": why, "timeout_s": timeout, "progress": progress}
-    out, wall, cpu = done
-    walls, cpus = [wall], [cpu]
-    while len(walls) < REPEATS and sum(walls) + statistics.median(walls) <= ROW_BUDGET:
+    out, first_wall, _ = done
+    run()  # warm-up after the fork
+    walls: list[float] = []
+    cpus: list[float] = []
+    while len(walls) < REPEATS and (
+        not walls or sum(walls) + statistics.median(walls) <= ROW_BUDGET
+    ):
         start_wall, start_cpu = time.perf_counter(), time.process_time()
         run()
         walls.append(time.perf_counter() - start_wall)
@@ -158,6 +166,7 @@ def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, A
         "median_wall_s": statistics.median(walls),
         "median_cpu_s": statistics.median(cpus),
         "wall_s": walls,
+        "first_run_wall_s": first_wall,
         "progress": progress,
     }
 
@@ -192,12 +201,13 @@ def casadi_runs(
     states: np.ndarray | None = None,
     controls: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """Median IPOPT solve time of the transcription, with its t_f and status."""
+    """Median IPOPT solve time of the transcription, with its t_f and status; the
+    first solve is a warm-up, not timed (as lagbang's, :func:`timed_runs`)."""
     tf = ex.guess.final_time
+    first = transcription.solve(ex.x0, ex.target, tf, states, controls)
     results = [transcription.solve(ex.x0, ex.target, tf, states, controls)]
     while len(results) < REPEATS and sum(r.wall_time for r in results) <= ROW_BUDGET:
         results.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
-    first = results[0]
     return {
         "final_time": first.final_time,
         "status": first.status,
