@@ -560,23 +560,31 @@ def _shortest(
     ``options`` are the solver options of the search (SLSQP, repairs) and of
     the final polish: the schedule returned reaches the target at the latter.
     Past ``deadline`` the search stops; the polish still runs.
+
+    A structure with no more unknowns (switch times and t_f) than states is not
+    minimised: where it reaches the target with a full-rank terminal Jacobian
+    the reached point is isolated, and SLSQP could only confirm it (on Ex. 2.1,
+    5.2-5.4 the optimum has exactly n - 1 switches). The certificate still
+    judges it.
     """
     search, final = options
     iterations = 0
     while True:
-        problem = SwitchingTimeProblem(
-            system,
-            x0,
-            target,
-            schedule,
-            np.ones(x0.size),
-            rtol=search["rtol"],
-            atol=search["atol"],
-            deadline=deadline,
-        )
-        T, its = _slsqp(problem, schedule.to_vector(), maxiter)
-        iterations += its
-        T = feasible(schedule, T, problem.min_final_time)
+        T = schedule.to_vector()
+        if T.size > x0.size:  # else no more unknowns than terminal conditions: nothing to move
+            problem = SwitchingTimeProblem(
+                system,
+                x0,
+                target,
+                schedule,
+                np.ones(x0.size),
+                rtol=search["rtol"],
+                atol=search["atol"],
+                deadline=deadline,
+            )
+            T, its = _slsqp(problem, T, maxiter)
+            iterations += its
+            T = feasible(schedule, T, problem.min_final_time)
         simplified, removed = schedule.with_vector(T).without_void_switches(merge_tol)
         if removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(
