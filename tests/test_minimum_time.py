@@ -334,3 +334,21 @@ def test_generated_horizons_follow_the_time_scale():
     assert equations.time_scale(x0, target) is None
     horizons = {c.final_time for c in _generated_guesses(equations, x0, target, 8)}
     np.testing.assert_allclose(sorted(horizons), mt.HORIZONS)
+
+
+def test_a_budget_spent_before_any_simulation_says_so(monkeypatch):
+    """Nothing simulated: the status is unreachable with the budget named, and the
+    placeholder schedule's terminal error is infinite, not a made-up number."""
+    clock = {"now": 0.0}
+
+    def tick() -> float:
+        clock["now"] += 1.0
+        return clock["now"]
+
+    system = thesis.double_integrator()
+    monkeypatch.setattr(time, "perf_counter", tick)
+    result = minimum_time(system, [1.0, 1.0], [0.0, 0.0], max_time=0.5)
+    monkeypatch.undo()
+    assert (result.success, result.status, result.iterations) == (False, "unreachable", 0)
+    assert "stopped at the time budget max_time=0.5 s" in result.message
+    assert np.all(np.isinf(result.terminal_error))

@@ -193,3 +193,33 @@ def test_time_budget_must_be_a_finite_duration(budget):
     ex = thesis.example("2.1b")
     with pytest.raises(InvalidInputError, match="max_time: must be a duration >= 0 s"):
         solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, max_time=budget)
+
+
+def test_a_full_step_into_a_blow_up_is_rejected_and_shortened():
+    """x' = x^2 + u, u = +1 from x = 0 is tan(t), which escapes at pi/2: reaching x = 20
+    takes atan(20) s. From t_f = 0.2 Gauss-Newton doubles t_f per step (MAX_STEP) until a
+    full step lands past the escape time (0.8 -> 1.6 s); that trial diverges, is
+    rejected, and a shorter step is taken."""
+    system = ControlAffineSystem(
+        lambda x: np.array([x[0] ** 2]),
+        lambda x: np.array([[1.0]]),
+        [-1.0],
+        [1.0],
+        drift_jacobian=lambda x: np.array([[2.0 * x[0]]]),
+        input_jacobian=lambda x: np.zeros((1, 1, 1)),
+    )
+    diverged = []
+    propagate_arcs = system.propagate_arcs
+
+    def recording(*args, **kwargs):
+        try:
+            return propagate_arcs(*args, **kwargs)
+        except FloatingPointError:
+            diverged.append(args[2].sum())  # the trial's t_f
+            raise
+
+    system.propagate_arcs = recording
+    result = solve_switching_times(system, [0.0], [20.0], Schedule([1], [[]], 0.2))
+    assert result.success, result.message
+    assert diverged and min(diverged) > np.pi / 2
+    assert result.schedule.final_time == pytest.approx(np.arctan(20.0), abs=1e-9)

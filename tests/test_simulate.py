@@ -118,3 +118,20 @@ def test_bad_input():
         simulate(thesis.r_theta(), [1, 0, 0, 0], schedule)
     with pytest.raises(InvalidInputError, match="lie in"):
         sample_states(system, [1, 1], schedule, [0.5, 3.0])
+
+
+def test_arcs_of_two_controls_with_coincident_and_boundary_switches():
+    """Nodes in time order, each control's sign flipped at its own switches only (a
+    switch at 0 and two coincident ones give zero-length arcs), and every T entry
+    mapped to the node where it switches."""
+    from lagbang.simulate import Arcs
+
+    schedule = Schedule([1, -1], [[0.0, 0.5, 0.5], [0.3, 0.5]], 1.0)
+    arcs = Arcs.of(schedule)
+    np.testing.assert_array_equal(arcs.nodes, [0.0, 0.0, 0.3, 0.5, 0.5, 0.5, 1.0])
+    np.testing.assert_array_equal(
+        arcs.signs, [[1, -1], [-1, -1], [-1, 1], [1, 1], [-1, 1], [-1, -1]]
+    )
+    # T = [0.0, 0.5, 0.5 | 0.3, 0.5 | 1.0]: stable time order 0.0, 0.3, 0.5 (u1), 0.5, 0.5 (u2)
+    np.testing.assert_array_equal(arcs.switch_node, [1, 3, 4, 2, 5])
+    np.testing.assert_array_equal(arcs.switch_control, [0, 0, 0, 1, 1])
