@@ -120,21 +120,19 @@ def test_ur5_rest_to_rest_certified_from_no_guess():
 
 
 @pytest.mark.slow
-def test_ur5_motion_of_every_joint_reaches_the_target_and_says_whether_it_is_certified():
-    """The benchmark's hard motion (every joint 0.3-0.7 rad, a short wrist-1 pulse):
-    whatever the certificate says, the schedule reaches the target and the result
-    says so; not certified comes with the failing check, never as success."""
+def test_ur5_motion_of_every_joint_is_certified_from_no_guess():
+    """The benchmark's hard motion (every joint 0.3-0.7 rad, 15 switches, a short
+    wrist-1 pulse across which sigma stays below 1e-3 of its scale but changes sign
+    at both switches): certified, and the schedule reaches the target."""
     robot = Robot.from_example_robot_data("ur5")
     q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
     dq = np.array([0.5, -0.4, 0.6, 0.3, -0.5, 0.7])
     x0 = np.concatenate([q0, np.zeros(6)])
     target = np.concatenate([q0 + dq, np.zeros(6)])
     result = minimum_time(robot, x0, target, max_time=120)
-    assert result.status in ("certified", "not_certified"), result.message
-    assert result.success == result.certificate.ok == (result.status == "certified")
-    if not result.success:
-        assert "not certified" in result.message.lower()
-        assert result.certificate.failed_checks
+    assert result.success and result.certificate.ok, result.message
+    assert result.final_time == pytest.approx(0.1742836, abs=1e-6)
+    assert sum(result.schedule.switch_counts) == 15
     np.testing.assert_allclose(resimulate(robot, x0, result.schedule), target, atol=1e-7)
 
 
