@@ -475,6 +475,10 @@ def _generated_guesses(
     first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
     middle = 0.5 * (system.lower + system.upper)
     scale = system.time_scale(x0, target)
+    if scale is not None and not (np.isfinite(scale) and scale > 0.0):
+        raise InvalidInputError(
+            "system", f"time_scale(x0, target) must be a duration > 0 s or None, got {scale!r}"
+        )
     horizons = HORIZONS if scale is None else tuple(scale * f for f in HORIZON_FACTORS)
     pulses: dict[float, Vector | None] = {}
 

@@ -489,14 +489,16 @@ class Robot(CompiledArcs, ControlAffineSystem):
         Returns
         -------
         float or None
-            None when no joint has to move.
+            None when no joint has to move, or none has a finite acceleration
+            (a singular mass matrix at ``x0``).
         """
         n = self._nv
         coupling = np.abs(self.input_matrix(x0)[n:]) * (0.5 * (self.upper - self.lower))
         acceleration = coupling.sum(axis=1)  # an unactuated joint: from every torque
         acceleration[self._actuated] = coupling[self._actuated, np.arange(self.n_controls)]
         dq, dv = np.abs(target[:n] - x0[:n]), np.abs(target[n:] - x0[n:])
-        moving = (dq + dv > 0.0) & (acceleration > 0.0)
+        with np.errstate(invalid="ignore"):  # a singular mass matrix gives inf and nan
+            moving = (dq + dv > 0.0) & np.isfinite(acceleration) & (acceleration > 0.0)
         if not np.any(moving):
             return None
         a = acceleration[moving]

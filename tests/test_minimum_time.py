@@ -350,3 +350,11 @@ def test_a_budget_spent_before_any_simulation_says_so(monkeypatch):
     assert (result.success, result.status, result.iterations) == (False, "unreachable", 0)
     assert "stopped at the time budget max_time=0.5 s" in result.message
     assert np.all(np.isinf(result.terminal_error))
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0, np.nan, np.inf])
+def test_a_time_scale_that_is_not_a_duration_is_refused(scale):
+    system = thesis.double_integrator()
+    system.time_scale = lambda x0, target: scale
+    with pytest.raises(InvalidInputError, match="time_scale"):
+        minimum_time(system, [1.0, 1.0], [0.0, 0.0])

@@ -324,3 +324,11 @@ def test_time_scale_is_the_slowest_joints_double_integrator_time():
     expected = max(2 * np.sqrt(0.4 / a[2]), 1.5 / a[4])
     assert robot.time_scale(x0, target) == pytest.approx(expected, rel=1e-9)
     assert robot.time_scale(x0, x0) is None
+
+
+def test_time_scale_is_none_where_the_mass_matrix_is_singular(r_theta: Robot) -> None:
+    """r = 0 on the r-theta arm: the rotation's inertia vanishes and M^-1 is not finite."""
+    x0 = np.zeros(4)  # theta = 0, r = 0
+    target = np.array([1.0, 0.5, 0.0, 0.0])
+    assert not np.all(np.isfinite(r_theta.input_matrix(x0)))
+    assert r_theta.time_scale(x0, target) is None
