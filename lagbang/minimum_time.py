@@ -52,6 +52,7 @@ import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import Any, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -71,16 +72,26 @@ logger = logging.getLogger(__name__)
 
 Vector = NDArray[np.float64]
 
+
+class _Tolerances(TypedDict):
+    """Terminal-error and integrator tolerances of one solve."""
+
+    tol: float
+    rtol: float
+    atol: float
+
+
 #: Horizons [s] tried, in order, when no guess is given and the system has no
 #: time scale (shortest first: the thesis notes chatter is rarer when the guess
 #: of t_f is below the optimum).
 HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 #: Horizons in units of the system's time scale (``system.time_scale``; a robot's
-#: double-integrator estimate), when it has one. Measured: on the light
-#: double pendulum of example-robot-data (optimum 0.05-0.1 s) the absolute
-#: horizons reached no target in 60 s; these certify in 0.02-0.14 s. On the UR5
-#: the scaled horizons also find faster schedules (benchmark); starting at half
-#: the scale was slower on both UR5 motions (1.1 and 2.6 s against 0.5 and 1.0 s).
+#: double-integrator estimate), when it has one. Measured in
+#: ``benchmarks/bench_structure_search.py``: 11 of 11 robot motions certified
+#: from no guess, against 8 of 11 with :data:`HORIZONS` (example-robot-data's
+#: light double pendulum, optima 0.05-0.1 s, is not reached at all). Factors
+#: from 0.5 were slower on both UR5 motions of ``bench_minimum_time.py`` (1.1
+#: and 2.6 s against 0.5 and 1.0 s when measured).
 HORIZON_FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0)
 #: Generated starts have ceil((n-1)/m) switches per control and at most this
 #: many more (every thesis problem and the UR5 motions start from the first two
@@ -239,8 +250,8 @@ def minimum_time(
             raise InvalidInputError(name, f"must be at least 1, got {count!r}")
     limit = 2 * system.n_states if max_switches is None else int(max_switches)
     options = dict(certificate_options or {})
-    solve_options = {"tol": tol, "rtol": rtol, "atol": atol}
-    search_options = {
+    solve_options: _Tolerances = {"tol": tol, "rtol": rtol, "atol": atol}
+    search_options: _Tolerances = {
         "tol": max(tol, SEARCH_TOL),
         "rtol": max(rtol, SEARCH_RTOL),
         "atol": max(atol, SEARCH_ATOL),
@@ -300,8 +311,6 @@ def minimum_time(
         return _result(
             start,
             system,
-            x0v,
-            target_v,
             None if nearest is None else nearest.schedule,
             None,
             "unreachable",
@@ -315,8 +324,6 @@ def minimum_time(
     return _result(
         start,
         system,
-        x0v,
-        target_v,
         schedule,
         certificate,
         "certified" if certificate.ok else "not_certified",
@@ -345,8 +352,8 @@ def _rounds(
     limit: int,
     maxiter: int,
     merge_tol: float,
-    options: tuple[dict[str, float], dict[str, float]],
-    certificate_options: dict[str, float],
+    options: tuple[_Tolerances, _Tolerances],
+    certificate_options: dict[str, Any],
     notify: Callable[[str], None],
     deadline: float,
 ) -> tuple[Schedule, Certificate, list[Structure], int]:
@@ -412,8 +419,6 @@ def _rounds(
 def _result(
     start: float,
     system: ControlAffineSystem,
-    x0: Vector,
-    target: Vector,
     schedule: Schedule | None,
     certificate: Certificate | None,
     status: str,
@@ -556,7 +561,7 @@ def _shortest(
     schedule: Schedule,
     maxiter: int,
     merge_tol: float,
-    options: tuple[dict[str, float], dict[str, float]],
+    options: tuple[_Tolerances, _Tolerances],
     deadline: float = math.inf,
 ) -> tuple[Schedule, int]:
     """Steps 3-4: minimise t_f on this structure, simplify, repeat while it shrinks.
