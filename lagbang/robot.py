@@ -181,9 +181,9 @@ def _torque_bounds(
     """Lower and upper torque bounds [N·m or N] of the actuated joints, shape (m,) each."""
     m = len(names)
     if torque_limits is None:
-        bad = [i for i in range(m) if not (np.isfinite(effort[i]) and effort[i] > 0.0)]
-        if bad:
-            listing = ", ".join(f"{names[i]!r} (effort={effort[i]})" for i in bad)
+        unusable = [i for i in range(m) if not (np.isfinite(effort[i]) and effort[i] > 0.0)]
+        if unusable:
+            listing = ", ".join(f"{names[i]!r} (effort={effort[i]})" for i in unusable)
             raise RobotModelError(
                 f"joint(s) {listing} have no usable effort limit in the URDF; give a "
                 "positive <limit effort=...> or pass torque_limits= (a number, one per "
