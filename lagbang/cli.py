@@ -44,6 +44,10 @@ _VALUE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad
 _NEGATIVE = re.compile(r"^-\.?\d")
 #: Frames of the progress indicator.
 _SPINNER = "|/-\\"
+#: Default wall-time budget of ``lagbang plan`` [s]: a motion that no generated start
+#: reaches otherwise sweeps for many minutes (a UR10 lift with its weak wrists ran
+#: 12 min without a result); the library's own default is no budget.
+DEFAULT_MAX_TIME = 60.0
 
 
 class _UsageError(Exception):
@@ -134,8 +138,10 @@ def build_parser() -> argparse.ArgumentParser:
     planner.add_argument(
         "--max-time",
         type=float,
+        default=DEFAULT_MAX_TIME,
         metavar="S",
-        help="wall-time budget of the solve [s]; the best plan so far is reported",
+        help=f"wall-time budget of the solve [s] (default {DEFAULT_MAX_TIME:g}); when it "
+        "is spent the best plan so far is reported, with a status that says so",
     )
     planner.add_argument(
         "--strict-limits",

@@ -283,3 +283,25 @@ def test_progress_is_shown_only_on_a_terminal(tty):
 def test_help_returns_zero(capsys):
     assert main(["plan", "--help"]) == 0
     assert "--goal Q [Q ...]" in capsys.readouterr().out
+
+
+def test_plan_has_a_default_time_budget():
+    """Without --max-time a motion no start reaches would sweep for many minutes."""
+    args = build_parser().parse_args(["plan", "ur5", "--start", "0", "--goal", "0"])
+    assert args.max_time == 60.0
+
+
+def test_a_time_budget_that_is_not_a_duration_is_a_clean_error():
+    result = run(
+        "plan",
+        str(DOUBLE_PENDULUM_URDF),
+        "--start",
+        "0",
+        "0",
+        "--goal",
+        "0.1",
+        "0.1",
+        "--max-time",
+        "0",
+    )
+    assert_clean_failure(result, "max_time", "must be a duration > 0 s")
