@@ -238,12 +238,27 @@ def summary(plan: Plan) -> str:
     robot = plan.robot
     units = dict(zip(robot.joint_names, joint_units(robot)))
     width = max(len(name) for name in robot.joint_names)
+    reached = plan.certificate is not None
+    attempted = bool(np.all(np.isfinite(plan.terminal_error)))  # else nothing was simulated
+    nearest = "" if reached else " of the nearest attempt, which misses the goal"
+    solver = (
+        f"solver: {plan.solver_status} after {plan.iterations} iterations, "
+        f"{plan.wall_time:.2f} s; terminal error {np.linalg.norm(plan.terminal_error):.3g}"
+    )
+    if not attempted:
+        return "\n".join(
+            [
+                f"robot: {robot.name} ({robot.urdf_path})",
+                "final time: none (no start was simulated)",
+                solver,
+                f"status: {plan.status}",
+            ]
+        )
     lines = [
         f"robot: {robot.name} ({robot.urdf_path})",
-        f"final time: {plan.final_time:.9g} s",
-        f"solver: {plan.solver_status} after {plan.iterations} iterations, "
-        f"{plan.wall_time:.2f} s; terminal error {np.linalg.norm(plan.terminal_error):.3g}",
-        "torques (bang-bang):",
+        f"final time{nearest}: {plan.final_time:.9g} s",
+        solver,
+        f"torques (bang-bang){nearest}:",
     ]
     for name, torque in plan.initial_torque.items():
         unit = "N" if units[name] == "m" else "N·m"
@@ -252,7 +267,7 @@ def summary(plan: Plan) -> str:
             f"{_format_times(plan.switch_times[name])} s"
         )
     certificate = plan.certificate
-    if certificate is None:
+    if not reached:
         lines.append("certificate: none (no schedule reached the goal)")
     else:
         verdict = "ok" if certificate.ok else "NOT satisfied"

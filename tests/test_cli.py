@@ -305,3 +305,32 @@ def test_a_time_budget_that_is_not_a_duration_is_a_clean_error():
         "0",
     )
     assert_clean_failure(result, "max_time", "must be a duration > 0 s")
+
+
+def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
+    """A budget spent before any start reaches the goal (a clock ticking 1 s per
+    reading): the schedule shown is the nearest attempt and says so; with nothing
+    simulated at all there is no schedule to show."""
+    import time as time_module
+
+    from lagbang import Robot, plan
+    from lagbang.cli import summary
+
+    robot = Robot.from_urdf(DOUBLE_PENDULUM_URDF)
+    clock = {"now": 0.0}
+
+    def tick() -> float:
+        clock["now"] += 1.0
+        return clock["now"]
+
+    monkeypatch.setattr(time_module, "perf_counter", tick)
+    missed = plan(robot, [0, 0], [-1.0, 2.0], max_time=6.5)
+    nothing = plan(robot, [0, 0], [-1.0, 2.0], max_time=0.5)
+    monkeypatch.undo()
+    assert missed.status == nothing.status == "unreachable"
+    text = summary(missed)
+    assert "final time of the nearest attempt, which misses the goal" in text
+    assert "torques (bang-bang) of the nearest attempt" in text
+    assert "certificate: none" in text and "status: unreachable" in text
+    text = summary(nothing)
+    assert "final time: none (no start was simulated)" in text and "torques" not in text
