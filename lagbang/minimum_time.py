@@ -236,6 +236,15 @@ def minimum_time(
     start = time.perf_counter()
     x0v = as_vector(x0, "x0", system.n_states)
     target_v = as_vector(target, "target", system.n_states)
+    with np.errstate(all="ignore"):
+        start_rates = system.dynamics(x0v, 0.5 * (system.lower + system.upper))
+        start_inputs = system.input_matrix(x0v)
+    if not (np.all(np.isfinite(start_rates)) and np.all(np.isfinite(start_inputs))):
+        raise InvalidInputError(
+            "x0",
+            f"the dynamics are not finite at x0 = {x0v} (a singular mass matrix there?): "
+            "choose another start",
+        )
     if guess is not None:
         if not isinstance(guess, Schedule):
             raise InvalidInputError("guess", "must be a lagbang.Schedule or None")

@@ -358,3 +358,9 @@ def test_a_time_scale_that_is_not_a_duration_is_refused(scale):
     system.time_scale = lambda x0, target: scale
     with pytest.raises(InvalidInputError, match="time_scale"):
         minimum_time(system, [1.0, 1.0], [0.0, 0.0])
+
+
+def test_a_start_where_the_dynamics_are_not_finite_is_refused():
+    """r = 0 on the r-theta arm (eq. 5.4 divides by r): a clear error, not 'unreachable'."""
+    with pytest.raises(InvalidInputError, match="dynamics are not finite at x0"):
+        minimum_time(thesis.r_theta(), [0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.5, 0.0])
