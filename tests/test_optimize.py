@@ -112,16 +112,21 @@ def test_bad_input():
         solve_switching_times(system, [np.nan, 0], ex.target, ex.guess)
 
 
-def test_a_start_whose_simulation_diverges_is_a_status_not_an_exception():
-    """x' = x^2 + u blows up before t = 1.5 from x = 1: no simulation, a clear failure."""
-    system = ControlAffineSystem(
+def finite_escape(bound: float) -> ControlAffineSystem:
+    """x' = x^2 + u, |u| <= bound: solutions escape to infinity in finite time."""
+    return ControlAffineSystem(
         lambda x: np.array([x[0] ** 2]),
         lambda x: np.array([[1.0]]),
-        [-0.1],
-        [0.1],
+        [-bound],
+        [bound],
         drift_jacobian=lambda x: np.array([[2.0 * x[0]]]),
         input_jacobian=lambda x: np.zeros((1, 1, 1)),
     )
+
+
+def test_a_start_whose_simulation_diverges_is_a_status_not_an_exception():
+    """x' = x^2 + u blows up before t = 1.5 from x = 1: no simulation, a clear failure."""
+    system = finite_escape(0.1)
     result = solve_switching_times(system, [1.0], [0.0], Schedule([1], [[1.0]], 1.5))
     assert not result.success
     assert result.status == "stalled"
@@ -200,14 +205,7 @@ def test_a_full_step_into_a_blow_up_is_rejected_and_shortened():
     takes atan(20) s. From t_f = 0.2 Gauss-Newton doubles t_f per step (MAX_STEP) until a
     full step lands past the escape time (0.8 -> 1.6 s); that trial diverges, is
     rejected, and a shorter step is taken."""
-    system = ControlAffineSystem(
-        lambda x: np.array([x[0] ** 2]),
-        lambda x: np.array([[1.0]]),
-        [-1.0],
-        [1.0],
-        drift_jacobian=lambda x: np.array([[2.0 * x[0]]]),
-        input_jacobian=lambda x: np.zeros((1, 1, 1)),
-    )
+    system = finite_escape(1.0)
     diverged = []
     propagate_arcs = system.propagate_arcs
 
