@@ -120,9 +120,10 @@ class ArcIntegrator {
     RowMatrix out(states.rows(), n);
     State y(static_cast<std::size_t>(n)), dy(static_cast<std::size_t>(n));
     Vector u;
+    if (states.rows() > 0)  // one size check: every row has the same sizes
+      self().check_arc(states.row(0).transpose(), inputs.row(0).transpose());
     for (long k = 0; k < states.rows(); ++k) {
       u = inputs.row(k).transpose();
-      self().check_arc(states.row(k).transpose(), u);
       std::copy(states.row(k).data(), states.row(k).data() + n, y.begin());
       self().rhs(y, dy, u);
       std::copy(dy.begin(), dy.end(), out.row(k).data());

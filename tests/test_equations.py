@@ -131,6 +131,11 @@ def test_batched_input_matrices_and_velocities_match_one_state_at_a_time(factory
         system.n_states,
         system.n_controls,
     )
+    no_controls = np.empty((0, system.n_controls))
+    assert system.velocities(np.empty((0, system.n_states)), no_controls).shape == (
+        0,
+        system.n_states,
+    )
 
 
 def test_batched_calls_refuse_wrong_shapes_with_the_expected_sizes():

@@ -44,7 +44,7 @@ class SwitchingTimeProblem:
         :class:`OutOfTime` instead of running (default: none).
     simulations, jacobians : int
         Simulations run so far (a cost counter), and those with sensitivities.
-    best : tuple of (T, residual) or None
+    best : tuple of (T, residual, cost) or None
         The evaluated T with the smallest terminal error so far.
     """
 
@@ -59,7 +59,7 @@ class SwitchingTimeProblem:
     deadline: float = math.inf
     simulations: int = field(default=0, init=False)
     jacobians: int = field(default=0, init=False)
-    best: tuple[Vector, Vector] | None = field(default=None, init=False)
+    best: tuple[Vector, Vector, float] | None = field(default=None, init=False)
 
     def __post_init__(self) -> None:
         thesis = self.template.constraint_matrix()
@@ -113,8 +113,9 @@ class SwitchingTimeProblem:
         self.simulations += 1
 
     def _record(self, T: Vector, r: Vector) -> Vector:
-        if self.best is None or float(r @ r) < float(self.best[1] @ self.best[1]):
-            self.best = (np.array(T, dtype=float), r)
+        cost = 0.5 * float(r @ r)
+        if self.best is None or cost < self.best[2]:
+            self.best = (np.array(T, dtype=float), r, cost)
         return r
 
     def cost(self, T: Vector) -> float:

@@ -171,7 +171,7 @@ def solve_switching_times(
                 active_tol,
             )
     except OutOfTime:
-        T, r = problem.best or (T0, np.full(target_v.size, np.inf))
+        T, r = problem.best[:2] if problem.best else (T0, np.full(target_v.size, np.inf))
         outcome = Outcome(
             T,
             r,
