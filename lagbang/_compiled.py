@@ -53,6 +53,24 @@ class CompiledArcs:
             states, self._compiled_controls(np.asarray(controls, dtype=float))
         )
 
+    def terminal_jacobian(
+        self,
+        node_states: Matrix,
+        transitions: NDArray[np.float64],
+        controls: Matrix,
+        switch_node: NDArray[np.int64],
+    ) -> Matrix:
+        """:math:`\\partial X(t_f)/\\partial T` of integrated arcs in one compiled call.
+
+        The contract of :meth:`lagbang.ControlAffineSystem.terminal_jacobian`.
+        """
+        return self._flow.terminal_jacobian(
+            node_states,
+            transitions,
+            self._compiled_controls(np.asarray(controls, dtype=float)),
+            switch_node,
+        )
+
     def propagate(
         self,
         x: Vector,

@@ -237,19 +237,8 @@ def terminal_jacobian(
         When the products overflow: the trajectory diverges so fast that its
         sensitivities leave floating point (a hopeless trial schedule).
     """
-    k_arcs, n = transitions.shape[0], node_states.shape[1]
-    to_final = np.empty((k_arcs + 1, n, n))  # Phi(t_f, t_k)
-    to_final[k_arcs] = np.eye(n)
-    nodes, switching = arcs.switch_node, arcs.switch_control
-    columns = np.empty((n, nodes.size + 1))
     with np.errstate(over="ignore", invalid="ignore"):
-        for k in range(k_arcs - 1, -1, -1):
-            to_final[k] = to_final[k + 1] @ transitions[k]
-        # column i: Phi(t_f, t_i) F_j(x(t_i)) (u_j before - u_j after), j the switching control
-        jump = controls[nodes - 1, switching] - controls[nodes, switching]
-        drive = system.input_matrices(node_states[nodes])[np.arange(nodes.size), :, switching]
-        columns[:, :-1] = np.einsum("sij,sj->is", to_final[nodes], drive * jump[:, None])
-    columns[:, -1] = system.dynamics(node_states[-1], controls[-1])
+        columns = system.terminal_jacobian(node_states, transitions, controls, arcs.switch_node)
     if not np.all(np.isfinite(columns)):
         raise FloatingPointError(
             "the terminal Jacobian overflows: the trajectory diverges so fast that its "

@@ -171,6 +171,47 @@ class ControlAffineSystem:
             out[k] = self.dynamics(x, u)
         return out
 
+    def terminal_jacobian(
+        self,
+        node_states: Matrix,
+        transitions: NDArray[np.float64],
+        controls: Matrix,
+        switch_node: NDArray[np.int64],
+    ) -> Matrix:
+        r""":math:`\partial X(t_f)/\partial T` of integrated arcs (eqs. 2.14-2.16).
+
+        Subclasses with a compiled model assemble it in one call;
+        :func:`lagbang.simulate.terminal_jacobian` adds the overflow check.
+
+        Parameters
+        ----------
+        node_states : ndarray, shape (K + 1, n)
+            The state at every arc boundary.
+        transitions : ndarray, shape (K, n, n)
+            Each arc's state-transition matrix.
+        controls : ndarray, shape (K, m)
+            Each arc's control.
+        switch_node : ndarray of int, shape (S,)
+            The node (1 to K - 1) of each switch of the T vector.
+
+        Returns
+        -------
+        ndarray, shape (n, S + 1)
+            Column i is :math:`\Phi(t_f, t_k) F(x_k) (u_{k-1} - u_k)` at node
+            ``k = switch_node[i]``; the last column is :math:`\dot X(t_f)`.
+        """
+        k_arcs, n = transitions.shape[0], node_states.shape[1]
+        to_final = np.empty((k_arcs + 1, n, n))  # Phi(t_f, t_k)
+        to_final[k_arcs] = np.eye(n)
+        for k in range(k_arcs - 1, -1, -1):
+            to_final[k] = to_final[k + 1] @ transitions[k]
+        jump = controls[switch_node - 1] - controls[switch_node]
+        drive = np.einsum("snm,sm->sn", self.input_matrices(node_states[switch_node]), jump)
+        columns = np.empty((n, switch_node.size + 1))
+        columns[:, :-1] = np.einsum("sij,sj->is", to_final[switch_node], drive)
+        columns[:, -1] = self.dynamics(node_states[-1], controls[-1])
+        return columns
+
     def drift_jacobian(self, x: Vector) -> Matrix:
         r""":math:`\partial G/\partial x`, shape ``(n, n)``."""
         if self._drift_jacobian is None:

@@ -60,6 +60,50 @@ inline bool all_finite(const State &y) {
   return true;
 }
 
+using Transitions = py::array_t<double, py::array::c_style | py::array::forcecast>;
+using Indices = py::array_t<long long, py::array::c_style | py::array::forcecast>;
+
+/// dX(t_f)/dT (n, S + 1) of integrated arcs (eqs. 2.14-2.16): column i is
+/// Phi(t_f, t_k) F(x_k) (u_{k-1} - u_k) at node k = switch_node[i] (1 <= k <= K - 1), the
+/// last column x'(t_f) = f(x_K, u_{K-1}). `nodes` (K + 1, n), `transitions` (K, n, n),
+/// `inputs` (K, m). fill(x, F) fills the nonzero entries of the zeroed row-major F (n, m);
+/// velocity(x, u, f) writes f(x, u) (n,).
+template <class Fill, class Velocity>
+RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitions,
+                            const RowMatrix &inputs, const Indices &switch_node, long m,
+                            Fill fill, Velocity velocity) {
+  const long arcs = inputs.rows(), n = nodes.cols(), switches = switch_node.size();
+  if (arcs < 1 || nodes.rows() != arcs + 1 || inputs.cols() != m || transitions.ndim() != 3 ||
+      transitions.shape(0) != arcs || transitions.shape(1) != n || transitions.shape(2) != n)
+    throw std::invalid_argument("terminal_jacobian needs nodes (K + 1, n), transitions "
+                                "(K, n, n) and inputs (K, m = " + std::to_string(m) + ")");
+  const long long *node_of = switch_node.data();
+  for (long i = 0; i < switches; ++i)
+    if (node_of[i] < 1 || node_of[i] > arcs - 1)
+      throw std::invalid_argument("switch nodes must lie in [1, K - 1]");
+  // to_final[k] = Phi(t_f, t_k) = Phi_{K-1} ... Phi_k, for the interior nodes k.
+  std::vector<RowMatrix> to_final(static_cast<std::size_t>(std::max(arcs, 1L)));
+  RowMatrix product = RowMatrix::Identity(n, n);
+  for (long k = arcs - 1; k >= 1; --k) {
+    const Eigen::Map<const RowMatrix> phi(transitions.data(k, 0, 0), n, n);
+    product = (product * phi).eval();
+    to_final[static_cast<std::size_t>(k)] = product;
+  }
+  RowMatrix out(n, switches + 1);
+  RowMatrix F(n, m);
+  for (long i = 0; i < switches; ++i) {
+    const long k = static_cast<long>(node_of[i]);
+    F.setZero();
+    fill(nodes.row(k).data(), F.data());
+    const Vector jump = (inputs.row(k - 1) - inputs.row(k)).transpose();
+    out.col(i) = to_final[static_cast<std::size_t>(k)] * (F * jump);
+  }
+  Vector rate(n);
+  velocity(nodes.row(arcs).data(), Vector(inputs.row(arcs - 1).transpose()), rate.data());
+  out.col(switches) = rate;
+  return out;
+}
+
 /// CRTP base: Derived has `long states() const`, `void check_arc(const Vector &x,
 /// const Vector &u) const` and `void rhs(const State &y, State &dy, const Vector &u)`, where
 /// y holds x alone (size n) or x and Phi (size n + n*n); for input_matrices also
@@ -142,6 +186,24 @@ class ArcIntegrator {
     std::fill(F, F + count * n * m, 0.0);
     for (long k = 0; k < count; ++k) self().fill_input_matrix(states.row(k).data(), F + k * n * m);
     return out;
+  }
+
+  /// dX(t_f)/dT (n, S + 1) of arcs integrated by propagate_arcs; see lagbang::terminal_jacobian.
+  RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitions,
+                              const RowMatrix &inputs, const Indices &switch_node) {
+    const long n = self().states();
+    if (nodes.cols() != n)
+      throw std::invalid_argument("terminal_jacobian needs nodes of shape (K + 1, " +
+                                  std::to_string(n) + ")");
+    State y(static_cast<std::size_t>(n)), dy(static_cast<std::size_t>(n));
+    return lagbang::terminal_jacobian(
+        nodes, transitions, inputs, switch_node, self().inputs(),
+        [this](const double *x, double *F) { self().fill_input_matrix(x, F); },
+        [this, &y, &dy, n](const double *x, const Vector &u, double *f) {
+          std::copy(x, x + n, y.begin());
+          self().rhs(y, dy, u);
+          std::copy(dy.begin(), dy.end(), f);
+        });
   }
 
   /// (times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted step,

@@ -286,6 +286,23 @@ class LinearFlow {
     return py::make_tuple(x_end, RowMatrix(flow.topLeftCorner(n_, n_)));
   }
 
+  /// dX(t_f)/dT (n, S + 1) of arcs from propagate_arcs; see lagbang::terminal_jacobian.
+  RowMatrix terminal_jacobian(const RowMatrix &nodes, const lagbang::Transitions &transitions,
+                              const RowMatrix &controls,
+                              const lagbang::Indices &switch_node) const {
+    if (nodes.cols() != n_)
+      throw std::invalid_argument("terminal_jacobian needs nodes of shape (K + 1, " +
+                                  std::to_string(n_) + ")");
+    const auto A = augmented_.topLeftCorner(n_, n_);
+    const auto B = augmented_.topRightCorner(n_, m_);
+    return lagbang::terminal_jacobian(
+        nodes, transitions, controls, switch_node, m_,
+        [&](const double *, double *F) { Eigen::Map<RowMatrix>(F, n_, m_) = B; },
+        [&](const double *x, const Vector &u, double *f) {
+          Eigen::Map<Vector>(f, n_) = A * Eigen::Map<const Vector>(x, n_) + B * u;
+        });
+  }
+
   /// (node states (K + 1, n), transitions (K, n, n) or None): row k of `controls` (K, m)
   /// held for durations[k] [s] (tolerances unused).
   py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
@@ -381,6 +398,11 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
            "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
            "controls (K, m) held for durations (K,) [s]; each arc starts with the step "
            "the previous one would have taken next.")
+      .def("terminal_jacobian", &F::terminal_jacobian, py::arg("nodes"),
+           py::arg("transitions"), py::arg("controls"), py::arg("switch_node"),
+           "dX(t_f)/dT (n, S + 1) of arcs from propagate_arcs: column i is "
+           "Phi(t_f, t_k) F(x_k) (u_{k-1} - u_k) at node k = switch_node[i], the last "
+           "x'(t_f).")
       .def("sample_arc", &F::sample_arc, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            "(times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted "
@@ -402,6 +424,10 @@ PYBIND11_MODULE(_equations, m) {
            py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
            "controls (K, m) held for durations (K,) [s].")
+      .def("terminal_jacobian", &LinearFlow::terminal_jacobian, py::arg("nodes"),
+           py::arg("transitions"), py::arg("controls"), py::arg("switch_node"),
+           "dX(t_f)/dT (n, S + 1) of arcs from propagate_arcs: column i is "
+           "Phi(t_f, t_k) B (u_{k-1} - u_k) at node k = switch_node[i], the last x'(t_f).")
       .def("sample_arc", &LinearFlow::sample_arc, py::arg("x"), py::arg("u"),
            py::arg("duration"), py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            "(times (samples + 1,), states, transitions from the arc's start) at `samples` "

@@ -288,6 +288,11 @@ the step the previous one would have taken next.
       .def("velocities", &ArcFlow::velocities, py::arg("states"), py::arg("torques"),
            "x' = [v; aba(q, v, tau)] (K, 2 nv) at the rows of `states` (K, 2 nv) and "
            "`torques` (K, nv).")
+      .def("terminal_jacobian", &ArcFlow::terminal_jacobian, py::arg("nodes"),
+           py::arg("transitions"), py::arg("torques"), py::arg("switch_node"), R"doc(
+dX(t_f)/dT (2 nv, S + 1) of arcs from propagate_arcs: column i is
+Phi(t_f, t_k) [0; M^-1(q_k)] (tau_{k-1} - tau_k) at node k = switch_node[i], the last x'(t_f).
+)doc")
       .def("sample_arc", &ArcFlow::sample_arc, py::arg("x"), py::arg("tau"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"), R"doc(
 (times (N,), states (N, 2 nv), transitions (N, 2 nv, 2 nv)) at t = 0 and every accepted

@@ -1,9 +1,20 @@
 """Simulation: terminal Jacobian vs finite differences, step-size convergence, eq. (2.16)."""
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from lagbang import InvalidInputError, Schedule, sample_states, simulate, thesis
+from lagbang import (
+    ControlAffineSystem,
+    InvalidInputError,
+    Robot,
+    Schedule,
+    sample_states,
+    simulate,
+    thesis,
+)
+from lagbang.simulate import Arcs
 
 # Interior schedules (no switch at 0 or t_f, none coincident) so that central
 # differences stay admissible.
@@ -135,3 +146,46 @@ def test_arcs_of_two_controls_with_coincident_and_boundary_switches():
     # T = [0.0, 0.5, 0.5 | 0.3, 0.5 | 1.0]: stable time order 0.0, 0.3, 0.5 (u1), 0.5, 0.5 (u2)
     np.testing.assert_array_equal(arcs.switch_node, [1, 3, 4, 2, 5])
     np.testing.assert_array_equal(arcs.switch_control, [0, 0, 0, 1, 1])
+
+
+def _compiled_cases():
+    """(id, system, x0, schedule): every compiled kind, an under-actuated robot and
+    coincident switches (a zero-length arc between them)."""
+    robots = Path(__file__).resolve().parents[1] / "robots"
+    joint2 = Robot.from_urdf(robots / "double_pendulum.urdf", actuated=["joint2"])
+    for key in ("2.1a", "5.1b-1", "5.3a", "5.2-urdf"):
+        ex = next(e for e in thesis.EXAMPLES + thesis.URDF_EXAMPLES if e.key == key)
+        yield key, ex.system(), ex.x0, ex.guess
+    yield "joint2", joint2, np.array([0.1, -0.2, 0.3, 0.0]), Schedule([1], [[0.2, 0.5]], 0.8)
+    yield (
+        "coincident",
+        thesis.r_theta(),
+        np.array([1.0, 0.0, 0.0, 0.0]),
+        Schedule([1, -1], [[0.4], [0.4, 0.9]], 1.2),
+    )
+
+
+@pytest.mark.parametrize("case", list(_compiled_cases()), ids=lambda case: case[0])
+def test_compiled_terminal_jacobian_is_the_base_class_assembly(case):
+    """The one-call C++ assembly against the base class's numpy loop on the same arcs."""
+    _, system, x0, schedule = case
+    arcs = Arcs.of(schedule)
+    controls = system.control(arcs.signs)
+    nodes, phis = system.propagate_arcs(x0, controls, np.diff(arcs.nodes), True, 1e-9, 1e-11)
+    compiled = system.terminal_jacobian(nodes, phis, controls, arcs.switch_node)
+    loop = ControlAffineSystem.terminal_jacobian(system, nodes, phis, controls, arcs.switch_node)
+    assert compiled.shape == (system.n_states, schedule.to_vector().size)
+    np.testing.assert_allclose(compiled, loop, rtol=1e-13, atol=1e-13 * np.abs(loop).max())
+
+
+def test_compiled_terminal_jacobian_refuses_inconsistent_arcs():
+    system = thesis.r_theta()
+    nodes, phis = system.propagate_arcs(
+        np.array([1.0, 0.0, 0.0, 0.0]), np.ones((2, 2)), np.array([0.1, 0.2]), True
+    )
+    with pytest.raises(ValueError, match=r"nodes \(K \+ 1, n\), transitions \(K, n, n\)"):
+        system.terminal_jacobian(nodes, phis[:1], np.ones((2, 2)), np.array([1]))
+    with pytest.raises(ValueError, match=r"switch nodes must lie in \[1, K - 1\]"):
+        system.terminal_jacobian(nodes, phis, np.ones((2, 2)), np.array([2]))
+    with pytest.raises(ValueError, match=r"nodes of shape \(K \+ 1, 4\)"):
+        system.terminal_jacobian(nodes[:, :3], phis, np.ones((2, 2)), np.array([1]))
