@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from scipy.optimize import minimize
 
 from lagbang import (
     ControlAffineSystem,
@@ -11,6 +12,7 @@ from lagbang import (
     solve_switching_times,
     thesis,
 )
+from lagbang.optimize._gauss_newton import constrained_least_squares
 from lagbang.simulate import Arcs, terminal_jacobian
 from tests.resimulate import resimulate
 
@@ -221,3 +223,31 @@ def test_a_full_step_into_a_blow_up_is_rejected_and_shortened():
     assert result.success, result.message
     assert diverged and min(diverged) > np.pi / 2
     assert result.schedule.final_time == pytest.approx(np.arctan(20.0), abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_gauss_newton_subproblem_is_the_constrained_least_squares_minimum(seed):
+    """min |E d - f| s.t. G d >= h against scipy.optimize.minimize (SLSQP), with the
+    constraints loose (the unconstrained minimiser) and binding (the reduction)."""
+    rng = np.random.default_rng(seed)
+    E, f = rng.standard_normal((6, 3)), rng.standard_normal(6)
+    G = rng.standard_normal((4, 3))
+    free = np.linalg.lstsq(E, f, rcond=None)[0]
+    # even seeds: every constraint slack at the free minimiser; odd: two of them violated
+    h = G @ free - (1.0 if seed % 2 == 0 else np.array([1.0, -0.5, 1.0, -0.3]))
+    d = constrained_least_squares(E, f, G, h)
+    reference = minimize(
+        lambda x: 0.5 * np.sum((E @ x - f) ** 2),
+        np.zeros(3),
+        jac=lambda x: E.T @ (E @ x - f),
+        constraints=[{"type": "ineq", "fun": lambda x: G @ x - h, "jac": lambda x: G}],
+        method="SLSQP",
+        options={"ftol": 1e-14, "maxiter": 500},
+    )
+    assert reference.success
+    assert np.all(G @ d >= h - 1e-10)
+    np.testing.assert_allclose(d, reference.x, atol=1e-7)
+    if seed % 2 == 0:
+        np.testing.assert_allclose(d, free, atol=1e-12)
+    else:
+        assert np.min(G @ d - h) < 1e-9  # a constraint binds

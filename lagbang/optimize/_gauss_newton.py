@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgels
 from scipy.optimize import nnls
 
 from ._problem import Outcome, SwitchingTimeProblem, feasible
@@ -63,6 +64,12 @@ def constrained_least_squares(E: Matrix, f: Vector, G: Matrix, h: Vector) -> Vec
 
     Returns ``None`` when the constraints are infeasible.
     """
+    # The unconstrained minimiser (LAPACK's QR least squares, no Python wrapper)
+    # solves the problem when it is admissible, as it usually is: the reduction
+    # below gives the same point (h_hat <= 0) at ten times the cost.
+    _, solution, info = dgels(E, f)
+    if info == 0 and np.all(G @ solution[: E.shape[1]] >= h):
+        return solution[: E.shape[1]]
     Q, R = np.linalg.qr(E)
     Rinv = np.linalg.solve(R, np.eye(R.shape[0]))
     q = Q.T @ f
