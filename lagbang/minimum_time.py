@@ -63,7 +63,7 @@ from ._validation import as_vector
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError
 from .optimize import SwitchingTimeResult, solve_switching_times
-from .optimize._problem import OutOfTime, SwitchingTimeProblem, feasible
+from .optimize._problem import OutOfTime, SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, simulate
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
@@ -602,7 +602,7 @@ def _shortest(
             )
             T, its = _slsqp(problem, T, maxiter)
             iterations += its
-            T = feasible(schedule, T, problem.min_final_time)
+            T = problem.feasible(T)
         simplified, removed = schedule.with_vector(T).without_void_switches(merge_tol)
         if removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(

@@ -13,6 +13,7 @@ from lagbang import (
     thesis,
 )
 from lagbang.optimize._gauss_newton import constrained_least_squares
+from lagbang.optimize._problem import SwitchingTimeProblem
 from lagbang.simulate import Arcs, terminal_jacobian
 from tests.resimulate import resimulate
 
@@ -251,3 +252,21 @@ def test_gauss_newton_subproblem_is_the_constrained_least_squares_minimum(seed):
         np.testing.assert_allclose(d, free, atol=1e-12)
     else:
         assert np.min(G @ d - h) < 1e-9  # a constraint binds
+
+
+def test_problem_clips_round_off_and_keeps_arcs_per_switch_order():
+    """feasible() clips each control's times into [0, t_f] and orders them, leaving a
+    feasible T bit-identical; the arcs reused for a known switch order equal fresh ones."""
+    system = thesis.r_theta()
+    template = Schedule([1, -1], [[0.2, 0.5, 0.9], [0.3, 0.6]], 1.0)
+    problem = SwitchingTimeProblem(system, np.ones(4), np.zeros(4), template, np.ones(4))
+    T = np.array([-1e-17, 0.5, 0.5 - 1e-16, 0.3, 1.0 + 1e-16, 1.0])
+    np.testing.assert_array_equal(problem.feasible(T), [0.0, 0.5, 0.5, 0.3, 1.0, 1.0])
+    inside = template.to_vector()
+    assert problem.feasible(inside).tobytes() == inside.tobytes()
+    for T in (inside, inside + [0.15, 0, 0, 0, 0, 0], [0.4, 0.45, 0.7, 0.1, 0.8, 1.0], inside):
+        T = np.asarray(T, dtype=float)
+        arcs, fresh = problem._arcs(T), Arcs.of_vector(template.initial, problem._controls, T)
+        for name in ("nodes", "signs", "switch_node", "switch_control"):
+            np.testing.assert_array_equal(getattr(arcs, name), getattr(fresh, name))
+    assert len(problem._orders) == 3

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from scipy.linalg.lapack import dgels
 from scipy.optimize import nnls
 
-from ._problem import Outcome, SwitchingTimeProblem, feasible
+from ._problem import Outcome, SwitchingTimeProblem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -144,7 +144,7 @@ def solve_gauss_newton(
                 return Outcome(T, r, "stationary", STATIONARY, iteration, history)
             alpha = 1.0
             for halving in range(HALVINGS):
-                trial = feasible(problem.template, T + alpha * d, problem.min_final_time)
+                trial = problem.feasible(T + alpha * d)
                 J_trial = None
                 if halving == 0:  # the full step is usually taken: simulate it with its Jacobian
                     try:

@@ -68,13 +68,17 @@ class SwitchingTimeProblem:
         self.normals = np.vstack([thesis, positive])
         self.offsets = np.zeros(self.normals.shape[0])
         self.offsets[-1] = -self.min_final_time
-        self._controls = np.repeat(
-            np.arange(self.template.n_controls), self.template.switch_counts
-        )
+        counts = self.template.switch_counts
+        self._controls = np.repeat(np.arange(self.template.n_controls), counts)
+        ends = np.cumsum(counts)
+        #: the slices of T holding the switch times of one control, where there are two or more
+        self._blocks = [slice(e - c, e) for c, e in zip(counts, ends) if c > 1]
+        #: the arcs' signs and switch nodes by the order of the switch times (a permutation)
+        self._orders: dict[bytes, Arcs] = {}
 
     def schedule(self, T: Vector) -> Schedule:
         """The schedule of ``T``, after removing round-off violations of the constraints."""
-        return self.template.with_vector(feasible(self.template, T, self.min_final_time))
+        return self.template.with_vector(self.feasible(T))
 
     def residual(self, T: Vector) -> Vector:
         """Weighted terminal error, shape (n,), as accurate as :meth:`residual_and_jacobian`'s.
@@ -102,10 +106,38 @@ class SwitchingTimeProblem:
         r = self._record(T, self.weights * (sim.terminal_state - self.target))
         return r, self.weights[:, None] * sim.jacobian
 
+    def feasible(self, T: Vector) -> Vector:
+        """``T`` clipped onto the admissible set when it is outside by round-off only.
+
+        Each control's switch times are clipped to ``[0, t_f]`` and made
+        non-decreasing, and :math:`t_f` is at least ``min_final_time``; the
+        optimisers never step further out than round-off.
+        """
+        T = np.array(T, dtype=float)
+        final_time = T[-1] = max(T[-1], self.min_final_time)
+        times = T[:-1]
+        np.minimum(np.maximum(times, 0.0, out=times), final_time, out=times)
+        for block in self._blocks:
+            np.maximum.accumulate(times[block], out=times[block])
+        return T
+
     def _arcs(self, T: Vector) -> Arcs:
-        """The arcs of :meth:`schedule` ``(T)``, without building the schedule."""
-        T = feasible(self.template, T, self.min_final_time)
-        return Arcs.of_vector(self.template.initial, self._controls, T)
+        """The arcs of :meth:`schedule` ``(T)``, without building the schedule.
+
+        The signs and switch nodes depend only on the order of the switch
+        times, which rarely changes between evaluations: they are kept per order.
+        """
+        T = self.feasible(T)
+        order = np.argsort(T[:-1], kind="stable")
+        known = self._orders.get(order.tobytes())
+        if known is None:
+            known = self._orders[order.tobytes()] = Arcs.of_vector(
+                self.template.initial, self._controls, T
+            )
+            return known
+        nodes = np.empty(T.size + 1)
+        nodes[0], nodes[1:-1], nodes[-1] = 0.0, T[:-1][order], T[-1]
+        return Arcs(nodes, known.signs, known.switch_node, known.switch_control)
 
     def _count(self) -> None:
         if time.perf_counter() > self.deadline:
@@ -122,22 +154,6 @@ class SwitchingTimeProblem:
         """:math:`C(T)` of eq. (2.11)."""
         r = self.residual(T)
         return 0.5 * float(r @ r)
-
-
-def feasible(template: Schedule, T: Vector, min_final_time: float) -> Vector:
-    """Clip ``T`` onto the admissible set when it is outside by round-off only.
-
-    Each control's switch times are clipped to ``[0, t_f]`` and made
-    non-decreasing; the optimisers never step further out than round-off.
-    """
-    T = np.array(T, dtype=float)
-    T[-1] = max(T[-1], min_final_time)
-    start = 0
-    for count in template.switch_counts:
-        block = np.clip(T[start : start + count], 0.0, T[-1])
-        T[start : start + count] = np.maximum.accumulate(block) if count else block
-        start += count
-    return T
 
 
 @dataclass

@@ -20,7 +20,7 @@ from ._active_set import (
     projection,
     step_limit,
 )
-from ._problem import Outcome, SwitchingTimeProblem, feasible
+from ._problem import Outcome, SwitchingTimeProblem
 
 Vector = NDArray[np.float64]
 
@@ -106,7 +106,7 @@ def solve_rosen(
             )
         if delta <= 0.0:
             return Outcome(T, r, "stalled", "line search found no decrease", iteration, history)
-        T = feasible(problem.template, T + delta * direction, problem.min_final_time)
+        T = problem.feasible(T + delta * direction)
         history.append(T.copy())
         r, J = problem.residual_and_jacobian(T)
         g, cost = J.T @ r, 0.5 * float(r @ r)
@@ -127,7 +127,7 @@ def _cost_along(
 
     def phi(step: float) -> float:
         return problem.cost(
-            feasible(problem.template, T + step * direction, problem.min_final_time)
+            problem.feasible(T + step * direction)
         )
 
     return phi
@@ -152,7 +152,7 @@ def _line_search(
     if np.isfinite(delta_max):
         at_max = phi(delta_max)
         if at_max < cost:
-            T_max = feasible(problem.template, T + delta_max * direction, problem.min_final_time)
+            T_max = problem.feasible(T + delta_max * direction)
             r, J = problem.residual_and_jacobian(T_max)
             if direction @ (J.T @ r) <= 0.0:
                 return delta_max, True
