@@ -15,7 +15,9 @@ Measures, in one run:
    guess schedule, its bang-bang controls, its t_f) -- the information lagbang
    gets; with no guess, from the straight line between the boundary states,
    zero controls and the guess's t_f. Times are IPOPT solve times only (the
-   NLP is built once per model, not counted). IPOPT's controls are replayed
+   NLP is built once per model, not counted), each solve right after one of
+   lagbang's timed runs, so that both see the same state of the machine.
+   IPOPT's controls are replayed
    through lagbang's accurate integrator to report the terminal error they
    really reach.
 3. UR5 rest-to-rest motions with gravity (:data:`UR5_MOTIONS`), from a
@@ -84,7 +86,7 @@ RESULTS = HERE / "results" / "minimum_time.json"
 ROBOTS_DIR = HERE.parent / "robots"
 
 #: Most runs per measurement, and the wall time [s] after which no more are started.
-REPEATS, ROW_BUDGET = 5, 5.0
+REPEATS, ROW_BUDGET = 7, 5.0
 #: A single lagbang run longer than this [s] is stopped and reported as skipped.
 TIMEOUT = 45.0
 #: Limit [s] on the UR5 run from a guess (half of it from no guess, and for Panda).
@@ -118,7 +120,11 @@ def _child(run: Callable[..., Any], queue: Any) -> None:
     queue.put(("done", (out, time.perf_counter() - wall, time.process_time() - cpu)))
 
 
-def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, Any]:
+def timed_runs(
+    run: Callable[..., Any],
+    timeout: float = TIMEOUT,
+    companion: Callable[[], object] | None = None,
+) -> dict[str, Any]:
     """Median wall and CPU time [s] of ``run(progress=...)`` (a ``minimum_time`` call).
 
     The first run happens in a forked process that is stopped after
@@ -129,6 +135,15 @@ def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, A
     on Ex. 2.1a, measured), and the timed runs follow while fewer than
     :data:`REPEATS` have run and the next one is expected to end within
     :data:`ROW_BUDGET`.
+
+    ``companion`` (the direct transcription's solves, which time themselves)
+    is called after every timed run: the two methods take turns, so a slow
+    spell of the machine falls on both (this 2-core machine's speed drifted
+    by 2x within minutes between runs of this script). Each turn starts with
+    an untimed run: right after an IPOPT solve a lagbang run on Ex. 2.1a took
+    3.2 ms against 2.0 ms for the next one (medians of 20, measured: IPOPT's
+    working set evicts lagbang's from the caches), so both are timed warm, as
+    in back-to-back repeats.
     """
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
@@ -156,10 +171,14 @@ def timed_runs(run: Callable[..., Any], timeout: float = TIMEOUT) -> dict[str, A
     while len(walls) < REPEATS and (
         not walls or sum(walls) + statistics.median(walls) <= ROW_BUDGET
     ):
+        if companion is not None and walls:
+            run()  # warm again after the companion's turn
         start_wall, start_cpu = time.perf_counter(), time.process_time()
         run()
         walls.append(time.perf_counter() - start_wall)
         cpus.append(time.process_time() - start_cpu)
+        if companion is not None:
+            companion()
     return {
         **out,
         "runs": len(walls),
@@ -194,31 +213,44 @@ def replay_error(system: Any, x0: np.ndarray, target: np.ndarray, result: Any) -
     return float(np.linalg.norm(x - target))
 
 
-def casadi_runs(
+def paired_runs(
+    run: Callable[..., Any],
     transcription: DirectTranscription,
     system: Any,
     ex: ThesisExample,
     states: np.ndarray | None = None,
     controls: np.ndarray | None = None,
-) -> dict[str, Any]:
-    """Median IPOPT solve time of the transcription, with its t_f and status; the
-    first solve is a warm-up, not timed (as lagbang's, :func:`timed_runs`)."""
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """:func:`timed_runs` of lagbang's ``run`` taking turns with the transcription's
+    IPOPT solves (alone when lagbang's run is skipped): median IPOPT solve time,
+    t_f and status. Each turn is an untimed solve, then a timed one."""
     tf = ex.guess.final_time
     first = transcription.solve(ex.x0, ex.target, tf, states, controls)
-    results = [transcription.solve(ex.x0, ex.target, tf, states, controls)]
-    while len(results) < REPEATS and sum(r.wall_time for r in results) <= ROW_BUDGET:
-        results.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
-    return {
+    timed: list[Any] = []
+
+    def turn() -> None:
+        transcription.solve(ex.x0, ex.target, tf, states, controls)  # warm after lagbang's turn
+        timed.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
+
+    lag = timed_runs(run, companion=turn)
+    while not timed or (  # lagbang skipped: IPOPT's timed solves alone
+        "skipped" in lag
+        and len(timed) < REPEATS
+        and sum(r.wall_time for r in timed) <= ROW_BUDGET
+    ):
+        timed.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
+    direct = {
         "final_time": first.final_time,
         "status": first.status,
         "success": first.success,
         "iterations": first.iterations,
         "replay_terminal_error": replay_error(system, ex.x0, ex.target, first),
-        "runs": len(results),
-        "median_wall_s": statistics.median(r.wall_time for r in results),
-        "median_cpu_s": statistics.median(r.cpu_time for r in results),
+        "runs": len(timed),
+        "median_wall_s": statistics.median(r.wall_time for r in timed),
+        "median_cpu_s": statistics.median(r.cpu_time for r in timed),
         "build_s": transcription.build_time,
     }
+    return lag, direct
 
 
 def guess_trajectory(system: Any, ex: ThesisExample) -> tuple[np.ndarray, np.ndarray]:
@@ -255,11 +287,15 @@ def thesis_rows() -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
         transcription = transcriptions[kind]
         mismatch = model_check(model, system, ex)
         print(f"{ex.key}: from the guess ...", flush=True)
-        lag = timed_runs(
-            lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, e.guess, **kw)
-        )
         states, controls = guess_trajectory(system, ex)
-        direct = casadi_runs(transcription, system, ex, states, controls)
+        lag, direct = paired_runs(
+            lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, e.guess, **kw),
+            transcription,
+            system,
+            ex,
+            states,
+            controls,
+        )
         with_guess.append(row(ex, lag, direct, mismatch))
 
         problem = (kind, ex.x0.tobytes(), ex.target.tobytes())
@@ -267,8 +303,12 @@ def thesis_rows() -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
             continue
         seen.add(problem)
         print(f"{ex.key}: from no guess ...", flush=True)
-        lag = timed_runs(lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, **kw))
-        direct = casadi_runs(transcription, system, ex)
+        lag, direct = paired_runs(
+            lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, **kw),
+            transcription,
+            system,
+            ex,
+        )
         without_guess.append(row(ex, lag, direct, mismatch))
     return with_guess, without_guess
 
