@@ -197,6 +197,8 @@ class Schedule:
                 else:
                     out.append(float(t))
             kept.append(out)
+        if not removed:  # nothing void: this (immutable) schedule itself
+            return self, 0
         return Schedule(initial, kept, self.final_time), removed
 
     # -- sampling ----------------------------------------------------------

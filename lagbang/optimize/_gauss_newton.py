@@ -25,6 +25,8 @@ step is taken, one more with sensitivities there.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg.lapack import dgels
@@ -104,11 +106,14 @@ def solve_gauss_newton(
         r, J = problem.residual_and_jacobian(T)
     except FloatingPointError as error:
         return Outcome(T, np.full(problem.target.size, np.inf), "stalled", str(error), 0, history)
-    p = T.size
+    n, p = r.size, T.size
+    # the subproblem's matrix [J; sqrt(mu) I] and right-hand side [-r; 0], filled in place
+    E, f = np.zeros((n + p, p)), np.zeros(n + p)
+    diagonal, G = (np.arange(n, n + p), np.arange(p)), -N
     costs: list[float] = []
     for iteration in range(maxiter):
         cost = 0.5 * float(r @ r)
-        if np.linalg.norm(r) <= tol:
+        if math.sqrt(2.0 * cost) <= tol:
             return Outcome(T, r, "converged", "terminal error below tolerance", iteration, history)
         costs.append(cost)
         if len(costs) > CREEP_ITERATIONS and cost > CREEP_FACTOR * costs[-1 - CREEP_ITERATIONS]:
@@ -127,13 +132,13 @@ def solve_gauss_newton(
             mu = BASE_DAMPING * max(float(np.max(np.sum(J * J, axis=0))), 1e-12)
         step = None
         while step is None and mu < 1e20:
-            E = np.vstack([J, np.sqrt(mu) * np.eye(p)])
-            d = constrained_least_squares(E, np.concatenate([-r, np.zeros(p)]), -N, N @ T - b)
+            E[:n], E[diagonal], f[:n] = J, math.sqrt(mu), -r
+            d = constrained_least_squares(E, f, G, N @ T - b)
             if d is None:
                 return Outcome(
                     T, r, "stalled", "linearised constraints became infeasible", iteration, history
                 )
-            if np.linalg.norm(d) <= gtol * (np.linalg.norm(T) + gtol):
+            if math.sqrt(float(d @ d)) <= gtol * (math.sqrt(float(T @ T)) + gtol):
                 return Outcome(T, r, "stationary", STATIONARY, iteration, history)
             longest = float(np.max(np.abs(d)))
             if longest > MAX_STEP * T[-1]:  # a near-singular J: stay where it is valid

@@ -126,9 +126,7 @@ def _cost_along(
     """The cost as a function of the step length along ``direction`` from ``T``."""
 
     def phi(step: float) -> float:
-        return problem.cost(
-            problem.feasible(T + step * direction)
-        )
+        return problem.cost(problem.feasible(T + step * direction))
 
     return phi
 
