@@ -136,6 +136,17 @@ def test_a_start_whose_simulation_diverges_is_a_status_not_an_exception():
     assert "diverge" in result.message
 
 
+def test_a_state_only_trial_that_diverges_has_an_infinite_residual():
+    """Backtracking's state-only trials into a blow-up are rejected, not raised."""
+    problem = SwitchingTimeProblem(
+        finite_escape(0.1), np.ones(1), np.zeros(1), Schedule([1], [[1.0]], 1.2), np.ones(1)
+    )
+    assert np.all(np.isfinite(problem.residual(np.array([0.5, 0.9]))))
+    assert np.all(np.isinf(problem.residual(np.array([1.0, 1.5]))))
+    assert np.isinf(problem.cost(np.array([1.0, 1.5])))
+    assert problem.best is not None and np.isfinite(problem.best[2])  # the finite point
+
+
 def test_terminal_jacobian_overflow_is_reported():
     """Transition matrices whose product leaves floating point (a whirling trial)."""
     system = LinearSystem(np.eye(2), np.eye(2), [-1.0, -1.0], [1.0, 1.0])

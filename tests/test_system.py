@@ -105,7 +105,8 @@ def test_generic_integrator_agrees_with_exact_linear_flow():
 
 @pytest.mark.parametrize("factory", [thesis.double_integrator, thesis.harmonic_oscillator])
 def test_batched_model_functions_of_linear_and_generic_systems_agree(factory):
-    """LinearSystem's closed-form batches and the base class's loops give the same arrays."""
+    """LinearSystem's closed-form batches and state Jacobian and the base class's loops
+    and differences give the same arrays."""
     linear = factory()
     generic = ControlAffineSystem(
         lambda x: linear.A @ x, lambda x: linear.B, linear.lower, linear.upper
@@ -113,6 +114,9 @@ def test_batched_model_functions_of_linear_and_generic_systems_agree(factory):
     rng = np.random.default_rng(3)
     states = rng.normal(size=(5, linear.n_states))
     controls = rng.uniform(linear.lower, linear.upper, size=(5, linear.n_controls))
+    for x, u in zip(states, controls):  # the generic one by finite differences
+        np.testing.assert_array_equal(linear.state_jacobian(x, u), linear.A)
+        np.testing.assert_allclose(generic.state_jacobian(x, u), linear.A, atol=1e-7)
     for system in (linear, generic):
         F = system.input_matrices(states)
         assert F.shape == (5, linear.n_states, linear.n_controls)
