@@ -86,7 +86,7 @@ RESULTS = HERE / "results" / "minimum_time.json"
 ROBOTS_DIR = HERE.parent / "robots"
 
 #: Most runs per measurement, and the wall time [s] after which no more are started.
-REPEATS, ROW_BUDGET = 7, 5.0
+REPEATS, ROW_BUDGET = 11, 5.0
 #: A single lagbang run longer than this [s] is stopped and reported as skipped.
 TIMEOUT = 45.0
 #: Limit [s] on the UR5 run from a guess (half of it from no guess, and for Panda).
