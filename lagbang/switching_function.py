@@ -138,9 +138,9 @@ def check_switching_function(
     zeros: list[float] = []
     missing: list[float] = []
     significant = np.flatnonzero(np.abs(values) > switch_tol)
-    for a, b in zip(significant[:-1], significant[1:]):
-        if np.sign(values[a]) == np.sign(values[b]):
-            continue
+    signs = np.sign(values[significant])
+    changes = np.flatnonzero(signs[:-1] != signs[1:])  # consecutive significant samples
+    for a, b in zip(significant[changes].tolist(), significant[changes + 1].tolist()):
         inside = (switch_times >= t[a] - slack) & (switch_times <= t[b] + slack)
         crossed |= inside
         if b == a + 1 and t[b] > t[a]:
