@@ -589,6 +589,7 @@ def _shortest(
     iterations = 0
     while True:
         T = schedule.to_vector()
+        minimised = schedule  # the SLSQP point, when SLSQP runs
         if T.size > x0.size:  # else no more unknowns than terminal conditions: nothing to move
             problem = SwitchingTimeProblem(
                 system,
@@ -602,8 +603,8 @@ def _shortest(
             )
             T, its = _slsqp(problem, T, maxiter)
             iterations += its
-            T = problem.feasible(T)
-        simplified, removed = schedule.with_vector(T).without_void_switches(merge_tol)
+            minimised = schedule.with_vector(problem.feasible(T))
+        simplified, removed = minimised.without_void_switches(merge_tol)
         if removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(
                 system, x0, target, simplified, max_time=_left(deadline), **search
@@ -613,7 +614,7 @@ def _shortest(
                 schedule = repaired.schedule
                 continue
             logger.debug("the smaller structure does not reach the target; keeping this one")
-        polished = solve_switching_times(system, x0, target, schedule.with_vector(T), **final)
+        polished = solve_switching_times(system, x0, target, minimised, **final)
         iterations += polished.iterations
         if polished.success:
             return polished.schedule, iterations
