@@ -18,7 +18,9 @@ from the per-interval matrices. We chose this form over integrating one
 sensitivity vector per switch (eq. 2.15 as printed) because it costs one
 :math:`n \times n` variational integration per run, whatever the number of
 switches, and the same :math:`\Phi` products give the costate of the Pontryagin
-certificate.
+certificate. The system assembles the Jacobian
+(:meth:`lagbang.ControlAffineSystem.terminal_jacobian`): in numpy, or in one
+C++ call for compiled systems.
 
 .. note::
    The thesis prints eq. (2.16) as :math:`\partial X/\partial t_f = -F U`. The

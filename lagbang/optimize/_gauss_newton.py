@@ -8,8 +8,10 @@ set as the thesis (eq. 3.3):
     \min_d \tfrac12 |r + J d|^2 + \tfrac12 \mu |d|^2
     \quad \text{s.t.} \quad N (T + d) \le b ,
 
-a least-squares problem with linear inequality constraints (LSI). It is
-reduced to a least-distance problem and solved by non-negative least squares
+a least-squares problem with linear inequality constraints (LSI). When the
+unconstrained minimiser (LAPACK's QR least squares, ``dgels``) is admissible,
+as it usually is, it is the solution; otherwise the problem is reduced to a
+least-distance problem and solved by non-negative least squares
 (:func:`scipy.optimize.nnls`), following Lawson & Hanson, *Solving Least
 Squares Problems* (1974), ch. 23. The tiny damping :math:`\mu` makes the step
 the minimum-norm Gauss-Newton step when there are more unknowns than states
