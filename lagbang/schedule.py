@@ -68,12 +68,12 @@ class Schedule:
             )
         times = []
         for j, values in enumerate(switch_times):
-            t = np.atleast_1d(np.asarray(values, dtype=float)).ravel()
-            if not np.all(np.isfinite(t)):
+            t = np.asarray(values, dtype=float).reshape(-1)
+            if not np.isfinite(t).all():
                 raise InvalidScheduleError(
                     "switch_times", f"control {j} has NaN or infinite times {t}"
                 )
-            if np.any(np.diff(t) < 0.0):
+            if (t[1:] < t[:-1]).any():
                 raise InvalidScheduleError(
                     "switch_times", f"control {j}: switch times must be sorted ascending, got {t}"
                 )
