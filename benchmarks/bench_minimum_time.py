@@ -234,9 +234,7 @@ def paired_runs(
 
     lag = timed_runs(run, companion=turn)
     while not timed or (  # lagbang skipped: IPOPT's timed solves alone
-        "skipped" in lag
-        and len(timed) < REPEATS
-        and sum(r.wall_time for r in timed) <= ROW_BUDGET
+        "skipped" in lag and len(timed) < REPEATS and sum(r.wall_time for r in timed) <= ROW_BUDGET
     ):
         timed.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
     direct = {
