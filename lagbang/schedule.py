@@ -7,6 +7,7 @@ its upper bound and ``-1`` at its lower bound, and every switch flips it.
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -141,8 +142,11 @@ class Schedule:
     def with_vector(self, T: ArrayLike) -> Schedule:
         """A schedule with this one's signs and counts and the times of vector ``T``."""
         T = np.asarray(T, dtype=float)
-        splits = np.cumsum(self.switch_counts)
-        return Schedule(self.initial, np.split(T[:-1], splits[:-1]), float(T[-1]))
+        times, start = [], 0
+        for count in self.switch_counts:
+            times.append(T[start : start + count])
+            start += count
+        return Schedule(self.initial, times, float(T[-1]))
 
     def constraint_matrix(self) -> NDArray[np.float64]:
         r"""The normalised constraint matrix :math:`B^T` of eq. (3.3), with :math:`B^T T \le 0`.
@@ -156,22 +160,9 @@ class Schedule:
         -------
         ndarray, shape (n_constraints, sum(ns) + 1)
         """
-        p = sum(self.switch_counts) + 1
-        rows: list[Vector] = []
-        offset = 0
-        for count in self.switch_counts:
-            chain = [*range(offset, offset + count), p - 1]
-            first = np.zeros(p)
-            first[chain[0]] = -1.0
-            rows.append(first)
-            for a, b in zip(chain[:-1], chain[1:]):
-                row = np.zeros(p)
-                row[a], row[b] = 1.0, -1.0
-                rows.append(row / np.sqrt(2.0))
-            offset += count
-        unique = {tuple(row): row for row in rows}  # several switch-free controls: one -t_f row
-        return np.array(list(unique.values()))
+        return _constraint_matrix(self.switch_counts).copy()
 
+    # -- simplification ----------------------------------------------------
     def without_void_switches(self, tol: float) -> tuple[Schedule, int]:
         """This schedule without switches that change nothing, and how many were removed.
 
@@ -265,3 +256,25 @@ class Schedule:
             f"Schedule(initial={self.initial.tolist()}, switch_times=[{times}], "
             f"final_time={self.final_time:.9g})"
         )
+
+
+@functools.cache
+def _constraint_matrix(switch_counts: tuple[int, ...]) -> NDArray[np.float64]:
+    """:meth:`Schedule.constraint_matrix` of a structure (read-only: built once per counts)."""
+    p = sum(switch_counts) + 1
+    rows: list[Vector] = []
+    offset = 0
+    for count in switch_counts:
+        chain = [*range(offset, offset + count), p - 1]
+        first = np.zeros(p)
+        first[chain[0]] = -1.0
+        rows.append(first)
+        for a, b in zip(chain[:-1], chain[1:]):
+            row = np.zeros(p)
+            row[a], row[b] = 1.0, -1.0
+            rows.append(row / np.sqrt(2.0))
+        offset += count
+    unique = {tuple(row): row for row in rows}  # several switch-free controls: one -t_f row
+    matrix = np.array(list(unique.values()))
+    matrix.setflags(write=False)
+    return matrix
