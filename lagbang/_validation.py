@@ -28,7 +28,7 @@ def as_vector(value: Any, name: str, size: int | None = None) -> NDArray[np.floa
         raise InvalidInputError(name, f"expected a 1-D vector, got shape {array.shape}")
     if size is not None and array.shape[0] != size:
         raise InvalidInputError(name, f"expected {size} values, got {array.shape[0]}")
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InvalidInputError(name, f"contains NaN or infinity: {array}")
     return array
 
@@ -49,7 +49,7 @@ def as_matrix(value: Any, name: str, shape: tuple[int | None, int | None]) -> ND
         raise InvalidInputError(
             name, f"expected a matrix of shape {want_text}, got shape {array.shape}"
         )
-    if not np.all(np.isfinite(array)):
+    if not np.isfinite(array).all():
         raise InvalidInputError(name, "contains NaN or infinity")
     return array
 
