@@ -168,9 +168,7 @@ class ArcIntegrator {
       self().check_arc(states.row(0).transpose(), inputs.row(0).transpose());
     for (long k = 0; k < states.rows(); ++k) {
       u = inputs.row(k).transpose();
-      std::copy(states.row(k).data(), states.row(k).data() + n, y.begin());
-      self().rhs(y, dy, u);
-      std::copy(dy.begin(), dy.end(), out.row(k).data());
+      velocity(states.row(k).data(), u, out.row(k).data(), y, dy);
     }
     return out;
   }
@@ -199,10 +197,8 @@ class ArcIntegrator {
     return lagbang::terminal_jacobian(
         nodes, transitions, inputs, switch_node, self().inputs(),
         [this](const double *x, double *F) { self().fill_input_matrix(x, F); },
-        [this, &y, &dy, n](const double *x, const Vector &u, double *f) {
-          std::copy(x, x + n, y.begin());
-          self().rhs(y, dy, u);
-          std::copy(dy.begin(), dy.end(), f);
+        [this, &y, &dy](const double *x, const Vector &u, double *f) {
+          velocity(x, u, f, y, dy);
         });
   }
 
@@ -248,6 +244,13 @@ class ArcIntegrator {
   static constexpr int kOrder = 8;               // order used by the initial-step guess
 
   Derived &self() { return static_cast<Derived &>(*this); }
+
+  /// f(x, u) (n,) into f, through rhs on the state-only buffers y and dy (size n).
+  void velocity(const double *x, const Vector &u, double *f, State &y, State &dy) {
+    std::copy(x, x + y.size(), y.begin());
+    self().rhs(y, dy, u);
+    std::copy(dy.begin(), dy.end(), f);
+  }
 
   State initial(const Vector &x, bool transition) {
     const long n = self().states();

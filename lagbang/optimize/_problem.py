@@ -129,11 +129,10 @@ class SwitchingTimeProblem:
         """
         T = self.feasible(T)
         order = np.argsort(T[:-1], kind="stable")
-        known = self._orders.get(order.tobytes())
+        key = order.tobytes()
+        known = self._orders.get(key)
         if known is None:
-            known = self._orders[order.tobytes()] = Arcs.of_vector(
-                self.template.initial, self._controls, T
-            )
+            known = self._orders[key] = Arcs.of_vector(self.template.initial, self._controls, T)
             return known
         nodes = np.empty(T.size + 1)
         nodes[0], nodes[1:-1], nodes[-1] = 0.0, T[:-1][order], T[-1]
