@@ -187,5 +187,7 @@ def test_compiled_terminal_jacobian_refuses_inconsistent_arcs():
         system.terminal_jacobian(nodes, phis[:1], np.ones((2, 2)), np.array([1]))
     with pytest.raises(ValueError, match=r"switch nodes must lie in \[1, K - 1\]"):
         system.terminal_jacobian(nodes, phis, np.ones((2, 2)), np.array([2]))
+    with pytest.raises(ValueError, match=r"nodes \(K \+ 1, n\), transitions \(K, n, n\)"):
+        system.terminal_jacobian(nodes[:1], phis[:0], np.ones((0, 2)), np.array([], dtype=int))
     with pytest.raises(ValueError, match=r"nodes of shape \(K \+ 1, 4\)"):
         system.terminal_jacobian(nodes[:, :3], phis, np.ones((2, 2)), np.array([1]))
