@@ -47,6 +47,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import importlib.util
 import json
+import math
 import multiprocessing
 import platform
 import statistics
@@ -86,7 +87,7 @@ RESULTS = HERE / "results" / "minimum_time.json"
 ROBOTS_DIR = HERE.parent / "robots"
 
 #: Most runs per measurement, and the wall time [s] after which no more are started.
-REPEATS, ROW_BUDGET = 11, 5.0
+REPEATS, ROW_BUDGET = 21, 5.0
 #: A single lagbang run longer than this [s] is stopped and reported as skipped.
 TIMEOUT = 45.0
 #: Limit [s] on the UR5 run from a guess (half of it from no guess, and for Panda).
@@ -244,6 +245,7 @@ def paired_runs(
         "iterations": first.iterations,
         "replay_terminal_error": replay_error(system, ex.x0, ex.target, first),
         "runs": len(timed),
+        "wall_s": [r.wall_time for r in timed],
         "median_wall_s": statistics.median(r.wall_time for r in timed),
         "median_cpu_s": statistics.median(r.cpu_time for r in timed),
         "build_s": transcription.build_time,
@@ -321,8 +323,23 @@ def row(ex: ThesisExample, lag: dict[str, Any], direct: dict[str, Any], mismatch
     }
     if "median_wall_s" in lag:
         out["ratio_casadi_over_lagbang"] = direct["median_wall_s"] / lag["median_wall_s"]
+        out["paired_ratio_casadi_over_lagbang"] = paired_ratio(lag["wall_s"], direct["wall_s"])
         out["lagbang_tf_not_larger"] = lag["final_time"] <= direct["final_time"] + TF_SLACK
     return out
+
+
+def paired_ratio(lagbang_walls: list[float], ipopt_walls: list[float]) -> float:
+    """Median over the turns of (IPOPT solve time / the lagbang run just after it).
+
+    In :func:`paired_runs` the timed IPOPT solve ``i`` follows lagbang's timed
+    run ``i`` and precedes its timed run ``i + 1``, with only lagbang's untimed
+    warm run between them: the two are milliseconds apart, so a slow spell of
+    the machine (they last from tens of milliseconds to minutes here) scales
+    both, and their ratio cancels it, where the ratio of the two medians keeps
+    whichever spell fell on one method's runs more than on the other's.
+    """
+    pairs = [ipopt / lag for ipopt, lag in zip(ipopt_walls, lagbang_walls[1:])]
+    return statistics.median(pairs) if pairs else math.nan
 
 
 UR5_Q0 = np.array([0.0, -1.2, 1.0, -0.5, 0.8, 0.3])
@@ -571,8 +588,8 @@ def _ms(seconds: float) -> str:
 def table(rows: list[dict[str, Any]]) -> list[str]:
     lines = [
         "| example | lagbang t_f [s] | certified | lagbang median wall [ms] | CasADi t_f [s] "
-        "| IPOPT status | CasADi median wall [ms] | ratio (wall) | t_f <= CasADi |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| IPOPT status | CasADi median wall [ms] | ratio (wall) | paired ratio | t_f <= CasADi |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lag, direct = r["lagbang"], r["casadi"]
@@ -581,7 +598,7 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
             f"(cpu {_ms(direct['median_cpu_s'])})"
         )
         if "skipped" in lag:
-            lines.append(f"| {r['key']} | skipped ({lag['skipped']}) | | | {casadi_part} | | |")
+            lines.append(f"| {r['key']} | skipped ({lag['skipped']}) | | | {casadi_part} | | | |")
             continue
         compared = "yes" if r["lagbang_tf_not_larger"] else "no"
         if not direct["success"]:
@@ -591,6 +608,7 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
             f"| {_ms(lag['median_wall_s'])} (cpu {_ms(lag['median_cpu_s'])}, {lag['runs']} runs) "
             f"| {casadi_part} "
             f"| {r['ratio_casadi_over_lagbang']:.2f} "
+            f"| {r['paired_ratio_casadi_over_lagbang']:.2f} "
             f"| {compared} |"
         )
     return lines
@@ -607,6 +625,9 @@ def targets(results: dict[str, Any]) -> dict[str, Any]:
         "rows_under_0.1_s_cpu": sum(r["lagbang"]["median_cpu_s"] < TARGET_MEDIAN for r in timed),
         "rows_10x_faster_wall": sum(
             r["ratio_casadi_over_lagbang"] >= TARGET_SPEEDUP for r in timed
+        ),
+        "rows_10x_faster_paired": sum(
+            r["paired_ratio_casadi_over_lagbang"] >= TARGET_SPEEDUP for r in timed
         ),
         "rows_10x_faster_cpu": sum(
             r["casadi"]["median_cpu_s"] >= TARGET_SPEEDUP * r["lagbang"]["median_cpu_s"]
