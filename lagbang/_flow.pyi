@@ -38,6 +38,24 @@ class ArcFlow:
         rtol: float,
         atol: float,
     ) -> tuple[_Array, _Array | None]: ...
+    def propagate_arcs(
+        self,
+        x: ArrayLike,
+        torques: ArrayLike,
+        durations: ArrayLike,
+        transition: bool,
+        rtol: float,
+        atol: float,
+    ) -> tuple[_Array, _Array | None]: ...
+    def input_matrices(self, states: ArrayLike) -> _Array: ...
+    def velocities(self, states: ArrayLike, torques: ArrayLike) -> _Array: ...
+    def terminal_jacobian(
+        self,
+        nodes: ArrayLike,
+        transitions: ArrayLike,
+        torques: ArrayLike,
+        switch_node: ArrayLike,
+    ) -> _Array: ...
     def sample_arc(
         self,
         x: ArrayLike,

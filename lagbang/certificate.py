@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -317,4 +318,4 @@ def _terminal_multipliers(jacobian: Matrix) -> tuple[Vector, Vector, int]:
     rhs = np.zeros(jacobian.shape[1])
     rhs[-1] = -1.0
     nu, _, rank, _ = np.linalg.lstsq(jacobian.T, rhs, rcond=None)
-    return nu, jacobian.T @ nu - rhs, int(rank)
+    return cast(Vector, nu), jacobian.T @ nu - rhs, int(rank)  # numpy's stubs: floating[Any]

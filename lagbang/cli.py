@@ -28,7 +28,7 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
-from typing import NoReturn, TextIO
+from typing import Any, NoReturn, TextIO
 
 import numpy as np
 import pinocchio as pin
@@ -107,10 +107,10 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="ROBOT",
         help=f"URDF file, or an example-robot-data name: {', '.join(sorted(EXAMPLE_ROBOTS))}",
     )
-    values = {"nargs": "+", "type": joint_value, "metavar": "Q"}
+    values: dict[str, Any] = {"nargs": "+", "type": joint_value, "metavar": "Q"}
     planner.add_argument("--start", required=True, help="start positions", **values)
     planner.add_argument("--goal", required=True, help="goal positions", **values)
-    rates = {"nargs": "+", "type": joint_value, "metavar": "V", "default": None}
+    rates: dict[str, Any] = {"nargs": "+", "type": joint_value, "metavar": "V", "default": None}
     planner.add_argument("--start-velocity", help="start velocities [rad/s, m/s]", **rates)
     planner.add_argument("--goal-velocity", help="goal velocities [rad/s, m/s]", **rates)
     planner.add_argument(

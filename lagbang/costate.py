@@ -24,6 +24,7 @@ certificate integrates the trajectory once), and it does not depend on
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -85,7 +86,8 @@ class SampledTrajectory:
         for k in range(transitions.shape[0] - 1, -1, -1):
             at_node[k] = transitions[k].T @ at_node[k + 1]
         start = at_node[self.arc][:, :, None]
-        return np.linalg.solve(self.from_arc_start.transpose(0, 2, 1), start)[:, :, 0]
+        costates = np.linalg.solve(self.from_arc_start.transpose(0, 2, 1), start)[:, :, 0]
+        return cast(Matrix, costates)  # numpy's stubs type solve() as floating[Any]
 
 
 def sample_trajectory(

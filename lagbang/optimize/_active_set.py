@@ -6,6 +6,8 @@ Constraints are rows of :math:`N T \le b`, each row a unit outward normal
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -46,7 +48,7 @@ def projection(normals: Matrix, active: list[int]) -> tuple[Matrix, Matrix]:
     if not active:
         return np.eye(p), np.zeros((0, 0))
     Ba = normals[active].T
-    gram_inv = np.linalg.inv(Ba.T @ Ba)
+    gram_inv = cast(Matrix, np.linalg.inv(Ba.T @ Ba))  # numpy's stubs: floating[Any]
     return np.eye(p) - Ba @ gram_inv @ Ba.T, gram_inv
 
 

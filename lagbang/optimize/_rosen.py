@@ -155,7 +155,7 @@ def _line_search(
             if direction @ (J.T @ r) <= 0.0:
                 return delta_max, True
         return _golden(phi, 0.0, delta_max, cost, at_max), False
-    scale = max(np.linalg.norm(T), 1.0) / max(np.linalg.norm(direction), 1e-300)
+    scale = max(float(np.linalg.norm(T)), 1.0) / max(float(np.linalg.norm(direction)), 1e-300)
     delta = 1e-3 * scale
     value = phi(delta)
     if value >= cost:

@@ -30,7 +30,7 @@ with warnings.catch_warnings():
 __all__ = ["ClientWindow", "MeshcatVisualizer", "connect", "meshcat"]
 
 
-class ClientWindow(meshcat.visualizer.ViewerWindow):  # type: ignore[misc]
+class ClientWindow(meshcat.visualizer.ViewerWindow):
     """ZeroMQ client of a meshcat server that someone else started.
 
     Parameters

@@ -67,7 +67,7 @@ class _LoopbackApplication(tornado.web.Application):
 
     bound_port: int = 0
 
-    def listen(  # type: ignore[override]
+    def listen(
         self, port: int, address: str | None = None, **kwargs: Any
     ) -> tornado.httpserver.HTTPServer:
         sockets = tornado.netutil.bind_sockets(port, address=LOOPBACK)
@@ -77,7 +77,7 @@ class _LoopbackApplication(tornado.web.Application):
         return server
 
 
-class _LoopbackBridge(ZMQWebSocketBridge):  # type: ignore[misc]
+class _LoopbackBridge(ZMQWebSocketBridge):
     """meshcat's ZeroMQ-to-websocket bridge, serving on the loopback interface only."""
 
     def make_app(self) -> _LoopbackApplication:

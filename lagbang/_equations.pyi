@@ -1,0 +1,79 @@
+"""Type stub of the compiled extension built from src/equations.cpp."""
+
+from typing import ClassVar
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+_Array = NDArray[np.float64]
+
+class _Arcs:
+    """The arc calls of src/arc_integrator.hpp (LinearFlow: exact, tolerances unused)."""
+
+    def propagate(
+        self,
+        x: ArrayLike,
+        u: ArrayLike,
+        duration: float,
+        transition: bool,
+        rtol: float,
+        atol: float,
+    ) -> tuple[_Array, _Array | None]: ...
+    def propagate_arcs(
+        self,
+        x: ArrayLike,
+        controls: ArrayLike,
+        durations: ArrayLike,
+        transition: bool,
+        rtol: float,
+        atol: float,
+    ) -> tuple[_Array, _Array | None]: ...
+    def terminal_jacobian(
+        self,
+        nodes: ArrayLike,
+        transitions: ArrayLike,
+        controls: ArrayLike,
+        switch_node: ArrayLike,
+    ) -> _Array: ...
+    def sample_arc(
+        self,
+        x: ArrayLike,
+        u: ArrayLike,
+        duration: float,
+        samples: int,
+        rtol: float,
+        atol: float,
+    ) -> tuple[_Array, _Array, _Array]: ...
+
+class LinearFlow(_Arcs):
+    def __init__(self, A: ArrayLike, B: ArrayLike) -> None: ...
+
+class _EquationFlow(_Arcs):
+    n_states: ClassVar[int]
+    n_controls: ClassVar[int]
+    def dynamics(self, x: ArrayLike, u: ArrayLike) -> _Array: ...
+    def dynamics_and_jacobian(self, x: ArrayLike, u: ArrayLike) -> tuple[_Array, _Array]: ...
+    def input_matrix(self, x: ArrayLike) -> _Array: ...
+    def input_matrices(self, states: ArrayLike) -> _Array: ...
+    def velocities(self, states: ArrayLike, controls: ArrayLike) -> _Array: ...
+    def input_jacobian(self, x: ArrayLike) -> _Array: ...
+
+class RTheta(_EquationFlow):
+    def __init__(self) -> None: ...
+
+class Satellite(_EquationFlow):
+    def __init__(self, inertia: ArrayLike, gain: ArrayLike) -> None: ...
+
+class DoublePendulum(_EquationFlow):
+    def __init__(
+        self,
+        l1: float,
+        l2: float,
+        m1: float,
+        m2: float,
+        I1: float,
+        I2: float,
+        gravity: float,
+    ) -> None: ...
+    def mass_and_bias(self, q: ArrayLike, v: ArrayLike) -> tuple[_Array, _Array]: ...
+    def partials(self, q: ArrayLike, v: ArrayLike) -> tuple[_Array, _Array]: ...
