@@ -23,6 +23,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -255,8 +256,12 @@ class DirectTranscription:
         X = ca.MX.sym("X", n, N + 1)
         U = ca.MX.sym("U", m, N)
         defects = X[:, 1:] - step.map(N)(X[:, :N], U, tf / N)
-        nlp = {"x": ca.vertcat(tf, ca.vec(X), ca.vec(U)), "f": tf, "g": ca.vec(defects)}
-        options = {
+        nlp: dict[str, Any] = {
+            "x": ca.vertcat(tf, ca.vec(X), ca.vec(U)),
+            "f": tf,
+            "g": ca.vec(defects),
+        }
+        options: dict[str, Any] = {
             "print_time": False,
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",

@@ -33,6 +33,7 @@ import time
 import types
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -189,7 +190,7 @@ def main() -> dict[str, object]:
     }
     rates = {name: throughput(robot) for name, robot in robots.items()}
     bare = 1e-6 * rates["ur5"]["bare_computeABADerivatives_microseconds"]
-    results: dict[str, object] = {
+    results: dict[str, Any] = {
         "python": platform.python_version(),
         "pinocchio": pin.__version__,
         "numpy": np.__version__,
@@ -201,7 +202,7 @@ def main() -> dict[str, object]:
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
 
     print(f"{'robot':<16}{'joints':>7}{'evals/s':>12}{'us/eval':>10}{'bare us':>10}{'ratio':>8}")
-    for name, row in results["throughput"].items():  # type: ignore[union-attr]
+    for name, row in results["throughput"].items():
         print(
             f"{name:<16}{row['joints']:>7}{row['evaluations_per_second']:>12.0f}"
             f"{row['microseconds_per_evaluation']:>10.2f}"
@@ -211,26 +212,26 @@ def main() -> dict[str, object]:
     prof = results["propagate_ur5"]
     print(
         f"\nUR5 Robot.propagate(transition=True) over {PROPAGATE_DURATION} s, compiled: "
-        f"{prof['compiled_cpu_time_s'] * 1e3:.2f} ms, "  # type: ignore[index]
-        f"{100 * prof['compiled_profiled_share_in_flow']:.1f} % inside lagbang._flow; "  # type: ignore[index]
-        f"the Python right-hand side is {prof['python_over_compiled']:.1f}x slower:"  # type: ignore[index]
+        f"{prof['compiled_cpu_time_s'] * 1e3:.2f} ms, "
+        f"{100 * prof['compiled_profiled_share_in_flow']:.1f} % inside lagbang._flow; "
+        f"the Python right-hand side is {prof['python_over_compiled']:.1f}x slower:"
     )
     print(
         f"UR5 DOP853 + Python right-hand side over {PROPAGATE_DURATION} s: "
-        f"{prof['cpu_time_unprofiled_s'] * 1e3:.1f} ms, "  # type: ignore[index]
-        f"{prof['dynamics_and_jacobian_calls']} rhs calls, "  # type: ignore[index]
-        f"{prof['cpu_microseconds_per_rhs_unprofiled']:.1f} us per rhs"  # type: ignore[index]
+        f"{prof['cpu_time_unprofiled_s'] * 1e3:.1f} ms, "
+        f"{prof['dynamics_and_jacobian_calls']} rhs calls, "
+        f"{prof['cpu_microseconds_per_rhs_unprofiled']:.1f} us per rhs"
     )
     print(
         "  unprofiled: Pinocchio "
-        f"{100 * prof['unprofiled_share_pinocchio']:.1f} %, "  # type: ignore[index]
-        f"variational matmul {100 * prof['unprofiled_share_variational_matmul']:.1f} %, "  # type: ignore[index]
-        f"together {100 * prof['unprofiled_share_compiled_estimate']:.1f} %"  # type: ignore[index]
+        f"{100 * prof['unprofiled_share_pinocchio']:.1f} %, "
+        f"variational matmul {100 * prof['unprofiled_share_variational_matmul']:.1f} %, "
+        f"together {100 * prof['unprofiled_share_compiled_estimate']:.1f} %"
     )
     print("  under cProfile (operators counted as Python, so compiled is a lower bound):")
-    for bucket, value in prof["profiled_share"].items():  # type: ignore[index]
+    for bucket, value in prof["profiled_share"].items():
         print(f"    {bucket:<15}{100 * value:6.1f} %")
-    print(f"    compiled total {100 * prof['profiled_share_compiled']:6.1f} %")  # type: ignore[index]
+    print(f"    compiled total {100 * prof['profiled_share_compiled']:6.1f} %")
     print(f"results written to {RESULTS}")
     return results
 

@@ -17,13 +17,14 @@ import platform
 import statistics
 import time
 from pathlib import Path
+from typing import Any
 
 from lagbang import solve_switching_times, thesis
 
 RESULTS = Path(__file__).parent / "results" / "examples.json"
 
 
-def timed(example: thesis.ThesisExample, method: str, repeat: int) -> dict[str, object]:
+def timed(example: thesis.ThesisExample, method: str, repeat: int) -> dict[str, Any]:
     """Median wall and CPU time of ``repeat`` solves of ``example`` with ``method``."""
     system = example.system()
     walls, cpus = [], []

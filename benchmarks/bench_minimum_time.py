@@ -45,6 +45,7 @@ import os
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
+import importlib.metadata
 import importlib.util
 import json
 import math
@@ -64,7 +65,6 @@ if importlib.util.find_spec("casadi") is None:
         'install it by `pip install -e ".[bench]"`'
     )
 
-import casadi
 import numpy as np
 import pinocchio as pin
 from _casadi_models import DirectTranscription, model_for
@@ -355,7 +355,9 @@ UR5_MOTIONS = {
 }
 
 
-def rest_to_rest(robot: Robot, q0: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, ...]:
+def rest_to_rest(
+    robot: Robot, q0: np.ndarray, dq: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, Schedule]:
     """Boundary states and a guess: per joint sign of ``dq``, one switch, t_f from
     double integrators with acceleration ``upper / M_jj`` at ``q0``."""
     n = robot.n_joints
@@ -422,7 +424,8 @@ def time_budget(robot: Robot, x0: np.ndarray, target: np.ndarray) -> dict[str, A
 
         return wrapper
 
-    minimum_time_module = sys.modules["lagbang.minimum_time"]
+    # The module, not lagbang.minimum_time (the package exports the function by that name).
+    minimum_time_module: Any = sys.modules["lagbang.minimum_time"]
     certify_original = minimum_time_module.certify
     for kind, method in originals.items():
         setattr(SwitchingTimeProblem, kind, counted(kind, method))
@@ -652,7 +655,7 @@ def main() -> dict[str, Any]:
     results: dict[str, Any] = {
         "python": platform.python_version(),
         "pinocchio": pin.__version__,
-        "casadi": casadi.__version__,
+        "casadi": importlib.metadata.version("casadi"),
         "numpy": np.__version__,
         "machine": platform.machine(),
         "settings": {

@@ -70,7 +70,7 @@ def search(robot: Robot, x0: np.ndarray, target: np.ndarray) -> dict[str, Any]:
 
 def main() -> dict[str, Any]:
     models = robots()
-    rows = []
+    rows: list[dict[str, Any]] = []
     for name, q0, dq in MOTIONS:
         robot = models[name]
         n = robot.n_joints

@@ -30,7 +30,7 @@ def test_ruff_format_is_clean() -> None:
 
 
 @pytest.mark.slow
-def test_mypy_passes_on_the_package() -> None:
-    """The package's type hints hold (``[tool.mypy]`` in pyproject.toml: ``lagbang``)."""
+def test_mypy_passes() -> None:
+    """The type hints hold (``[tool.mypy]`` in pyproject.toml: package, examples, benchmarks)."""
     result = run("mypy")
     assert result.returncode == 0, result.stdout + result.stderr
