@@ -132,8 +132,8 @@ def timed_runs(
     ``timeout`` [s] (its last progress line is kept); if it finishes, it is
     not timed (a warm-up, as IPOPT's NLP build is not timed: its wall time is
     kept as ``first_run_wall_s``), nor is one more run in this process (the
-    first after a fork pays for copy-on-write page faults: 9 ms against 2.4 ms
-    on Ex. 2.1a, measured), and the timed runs follow while fewer than
+    first after a fork pays for copy-on-write page faults: ``after_fork_wall_s``
+    in the JSON), and the timed runs follow while fewer than
     :data:`REPEATS` have run and the next one is expected to end within
     :data:`ROW_BUDGET`.
 
@@ -141,10 +141,10 @@ def timed_runs(
     is called after every timed run: the two methods take turns, so a slow
     spell of the machine falls on both (this 2-core machine's speed drifted
     by 2x within minutes between runs of this script). Each turn starts with
-    an untimed run: right after an IPOPT solve a lagbang run on Ex. 2.1a took
-    3.2 ms against 2.0 ms for the next one (medians of 20, measured: IPOPT's
-    working set evicts lagbang's from the caches), so both are timed warm, as
-    in back-to-back repeats.
+    an untimed run (``warm_run_wall_s`` in the JSON): right after an IPOPT
+    solve a lagbang run is slower than the next one (IPOPT's working set
+    evicts lagbang's from the caches), so both are timed warm, as in
+    back-to-back repeats.
     """
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
@@ -166,14 +166,19 @@ def timed_runs(
         why = f"stopped after {timeout:.0f} s" if alive else f"exit code {process.exitcode}"
         return {"skipped": why, "timeout_s": timeout, "progress": progress}
     out, first_wall, _ = done
+    after_fork = time.perf_counter()
     run()  # warm-up after the fork
+    after_fork = time.perf_counter() - after_fork
     walls: list[float] = []
     cpus: list[float] = []
+    warm: list[float] = []
     while len(walls) < REPEATS and (
         not walls or sum(walls) + statistics.median(walls) <= ROW_BUDGET
     ):
         if companion is not None and walls:
+            start_wall = time.perf_counter()
             run()  # warm again after the companion's turn
+            warm.append(time.perf_counter() - start_wall)
         start_wall, start_cpu = time.perf_counter(), time.process_time()
         run()
         walls.append(time.perf_counter() - start_wall)
@@ -187,6 +192,8 @@ def timed_runs(
         "median_cpu_s": statistics.median(cpus),
         "wall_s": walls,
         "first_run_wall_s": first_wall,
+        "after_fork_wall_s": after_fork,
+        "warm_run_wall_s": warm,
         "progress": progress,
     }
 
@@ -228,9 +235,11 @@ def paired_runs(
     tf = ex.guess.final_time
     first = transcription.solve(ex.x0, ex.target, tf, states, controls)
     timed: list[Any] = []
+    warm: list[float] = []
 
     def turn() -> None:
-        transcription.solve(ex.x0, ex.target, tf, states, controls)  # warm after lagbang's turn
+        # warm after lagbang's turn
+        warm.append(transcription.solve(ex.x0, ex.target, tf, states, controls).wall_time)
         timed.append(transcription.solve(ex.x0, ex.target, tf, states, controls))
 
     lag = timed_runs(run, companion=turn)
@@ -246,6 +255,7 @@ def paired_runs(
         "replay_terminal_error": replay_error(system, ex.x0, ex.target, first),
         "runs": len(timed),
         "wall_s": [r.wall_time for r in timed],
+        "warm_run_wall_s": warm,
         "median_wall_s": statistics.median(r.wall_time for r in timed),
         "median_cpu_s": statistics.median(r.cpu_time for r in timed),
         "build_s": transcription.build_time,
