@@ -10,14 +10,10 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ._flow import ArcFlow
+from ._flow import JOINT_KINDS, ArcFlow
 
 #: Joint models whose axis the C++ side needs; the others are fixed by their name.
-_UNALIGNED = {
-    "JointModelRevoluteUnaligned",
-    "JointModelPrismaticUnaligned",
-    "JointModelRevoluteUnboundedUnaligned",
-}
+_UNALIGNED = {kind for kind, (_, needs_axis) in JOINT_KINDS.items() if needs_axis}
 
 
 def arc_flow(model: pin.Model) -> ArcFlow:

@@ -7,6 +7,9 @@ from numpy.typing import ArrayLike, NDArray
 
 _Array = NDArray[np.float64]
 
+#: Joint kinds ArcFlow builds: Pinocchio shortname -> (family, needs an axis).
+JOINT_KINDS: dict[str, tuple[str, bool]]
+
 class ArcFlow:
     def __init__(
         self,

@@ -38,21 +38,19 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._arc_flow import arc_flow
 from ._compiled import CompiledArcs
+from ._flow import JOINT_KINDS
 from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError, RobotModelError
 from .system import ControlAffineSystem, Matrix, Vector
 
 logger = logging.getLogger(__name__)
 
-#: Pinocchio joint models with one degree of freedom that :class:`Robot` accepts.
-_REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
-_PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
-_CONTINUOUS = {
-    "JointModelRUBX",
-    "JointModelRUBY",
-    "JointModelRUBZ",
-    "JointModelRevoluteUnboundedUnaligned",
-}
+#: Pinocchio joint models with one degree of freedom that :class:`Robot` accepts, by family:
+#: those the compiled arcs build (``src/flow.cpp``'s table).
+_REVOLUTE, _PRISMATIC, _CONTINUOUS = (
+    {kind for kind, (family, _) in JOINT_KINDS.items() if family == name}
+    for name in ("revolute", "prismatic", "continuous")
+)
 _UNSUPPORTED_KINDS = {
     "JointModelFreeFlyer": "a floating base (free-flyer)",
     "JointModelSpherical": "a spherical",

@@ -34,7 +34,7 @@
 namespace lagbang {
 
 /// Pinocchio joint collection of the revolute, prismatic and continuous joints of
-/// lagbang/robot.py (_REVOLUTE, _PRISMATIC, _CONTINUOUS); same shape as
+/// kJointKinds below; same shape as
 /// pinocchio::JointCollectionDefaultTpl (pinocchio/src/multibody/joint/joint-collection.hxx).
 template <typename _Scalar, int _Options>
 struct JointCollectionLagbangTpl {
@@ -99,21 +99,48 @@ using JointModel = Model::JointModel;
 using Vector3 = Eigen::Vector3d;
 using Matrix3 = Eigen::Matrix3d;
 
-/// The joint model named by Pinocchio's shortname(); `axis` is used by the unaligned kinds.
+/// A joint kind lagbang.Robot accepts: Pinocchio's shortname(), its family ("revolute",
+/// "prismatic" or "continuous") and how to make it (`axis` is used by the unaligned kinds).
+/// Exported as _flow.JOINT_KINDS, from which lagbang/robot.py and _arc_flow.py take theirs.
+struct JointKind {
+  const char *name;
+  const char *family;
+  bool needs_axis;
+  JointModel (*make)(const Vector3 &axis);
+};
+
+template <class Joint>
+JointModel aligned(const Vector3 &) {
+  return Joint();
+}
+
+template <class Joint>
+JointModel unaligned(const Vector3 &axis) {
+  return Joint(axis);
+}
+
+const JointKind kJointKinds[] = {
+    {"JointModelRX", "revolute", false, aligned<pinocchio::JointModelRX>},
+    {"JointModelRY", "revolute", false, aligned<pinocchio::JointModelRY>},
+    {"JointModelRZ", "revolute", false, aligned<pinocchio::JointModelRZ>},
+    {"JointModelRevoluteUnaligned", "revolute", true,
+     unaligned<pinocchio::JointModelRevoluteUnaligned>},
+    {"JointModelPX", "prismatic", false, aligned<pinocchio::JointModelPX>},
+    {"JointModelPY", "prismatic", false, aligned<pinocchio::JointModelPY>},
+    {"JointModelPZ", "prismatic", false, aligned<pinocchio::JointModelPZ>},
+    {"JointModelPrismaticUnaligned", "prismatic", true,
+     unaligned<pinocchio::JointModelPrismaticUnaligned>},
+    {"JointModelRUBX", "continuous", false, aligned<pinocchio::JointModelRUBX>},
+    {"JointModelRUBY", "continuous", false, aligned<pinocchio::JointModelRUBY>},
+    {"JointModelRUBZ", "continuous", false, aligned<pinocchio::JointModelRUBZ>},
+    {"JointModelRevoluteUnboundedUnaligned", "continuous", true,
+     unaligned<pinocchio::JointModelRevoluteUnboundedUnaligned>},
+};
+
+/// The joint model named by Pinocchio's shortname().
 JointModel joint_model(const std::string &kind, const Vector3 &axis) {
-  if (kind == "JointModelRX") return pinocchio::JointModelRX();
-  if (kind == "JointModelRY") return pinocchio::JointModelRY();
-  if (kind == "JointModelRZ") return pinocchio::JointModelRZ();
-  if (kind == "JointModelRevoluteUnaligned") return pinocchio::JointModelRevoluteUnaligned(axis);
-  if (kind == "JointModelPX") return pinocchio::JointModelPX();
-  if (kind == "JointModelPY") return pinocchio::JointModelPY();
-  if (kind == "JointModelPZ") return pinocchio::JointModelPZ();
-  if (kind == "JointModelPrismaticUnaligned") return pinocchio::JointModelPrismaticUnaligned(axis);
-  if (kind == "JointModelRUBX") return pinocchio::JointModelRUBX();
-  if (kind == "JointModelRUBY") return pinocchio::JointModelRUBY();
-  if (kind == "JointModelRUBZ") return pinocchio::JointModelRUBZ();
-  if (kind == "JointModelRevoluteUnboundedUnaligned")
-    return pinocchio::JointModelRevoluteUnboundedUnaligned(axis);
+  for (const JointKind &known : kJointKinds)
+    if (kind == known.name) return known.make(axis);
   throw std::invalid_argument("unsupported joint kind " + kind +
                               "; expected a revolute, prismatic or continuous joint model");
 }
@@ -243,6 +270,10 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
 
 PYBIND11_MODULE(_flow, m) {
   m.doc() = "Compiled constant-torque arcs of a fixed-base robot (Pinocchio ABA + Odeint RKF78)";
+  py::dict kinds;
+  for (const JointKind &known : kJointKinds)
+    kinds[known.name] = py::make_tuple(known.family, known.needs_axis);
+  m.attr("JOINT_KINDS") = kinds;
   py::class_<ArcFlow>(m, "ArcFlow", R"doc(
 Integrator of x' = [v; aba(q, v, tau)] and its transition matrix, on a rebuilt Pinocchio model.
 

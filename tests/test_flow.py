@@ -10,6 +10,7 @@ import pytest
 
 from lagbang import Robot
 from lagbang._arc_flow import arc_flow
+from lagbang._flow import JOINT_KINDS
 from lagbang.system import ControlAffineSystem
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
@@ -301,3 +302,35 @@ def test_batched_input_matrices_and_velocities_match_pinocchio(
         np.testing.assert_allclose(robot.input_matrix(x), expected, rtol=1e-10, atol=1e-12)
         ddq = pin.aba(model, data, q_pin, x[n:], robot._torque(u).copy())
         np.testing.assert_allclose(xdot[k], np.concatenate([x[n:], ddq]), rtol=1e-12, atol=1e-12)
+
+
+#: URDF joint axis of each Pinocchio joint kind's last letter (RX, PY, RUBZ, ...).
+_AXES = {"X": "1 0 0", "Y": "0 1 0", "Z": "0 0 1"}
+
+
+@pytest.mark.parametrize("kind", sorted(JOINT_KINDS))
+def test_every_joint_kind_of_the_table_is_the_joint_pinocchio_builds(kind: str) -> None:
+    """src/flow.cpp's table (from which Robot takes the kinds it accepts) maps each name to
+    that joint: a two-joint chain of it has the accelerations Pinocchio's aba gives."""
+    family, needs_axis = JOINT_KINDS[kind]
+    axis = "0.6 0 0.8" if needs_axis else _AXES[kind[-1]]
+    limit = '<limit effort="10" velocity="10" lower="-1" upper="1"/>'
+    links = "".join(
+        f'<link name="l{i}"><inertial><origin xyz="0.1 0.05 -0.2"/><mass value="1.5"/>'
+        f'<inertia ixx="0.03" iyy="0.02" izz="0.04" ixy="0" ixz="0" iyz="0"/></inertial></link>'
+        for i in (1, 2)
+    )
+    joints = "".join(
+        f'<joint name="j{i}" type="{family}"><parent link="{parent}"/><child link="l{i}"/>'
+        f'<origin xyz="0 0.1 -0.4" rpy="0.1 -0.2 0.3"/><axis xyz="{axis}"/>{limit}</joint>'
+        for i, parent in ((1, "base"), (2, "l1"))
+    )
+    model = pin.buildModelFromXML(f'<robot name="r"><link name="base"/>{links}{joints}</robot>')
+    assert [joint.shortname() for joint in model.joints[1:]] == [kind, kind]
+    flow = arc_flow(model)
+    angles, v, tau = np.array([0.4, -0.7]), np.array([0.3, -0.5]), np.array([1.0, -2.0])
+    q = angles
+    if family == "continuous":
+        q = np.ravel(np.column_stack([np.cos(angles), np.sin(angles)]))
+    expected = pin.aba(model, model.createData(), q, v, tau)
+    np.testing.assert_allclose(flow.acceleration(angles, v, tau), expected, rtol=1e-12, atol=1e-12)
