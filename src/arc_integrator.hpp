@@ -82,7 +82,7 @@ RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitio
     if (node_of[i] < 1 || node_of[i] > arcs - 1)
       throw std::invalid_argument("switch nodes must lie in [1, K - 1]");
   // to_final[k] = Phi(t_f, t_k) = Phi_{K-1} ... Phi_k, for the interior nodes k.
-  std::vector<RowMatrix> to_final(static_cast<std::size_t>(std::max(arcs, 1L)));
+  std::vector<RowMatrix> to_final(static_cast<std::size_t>(arcs));
   RowMatrix product = RowMatrix::Identity(n, n);
   for (long k = arcs - 1; k >= 1; --k) {
     const Eigen::Map<const RowMatrix> phi(transitions.data(k, 0, 0), n, n);
@@ -91,12 +91,14 @@ RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitio
   }
   RowMatrix out(n, switches + 1);
   RowMatrix F(n, m);
+  Vector jump(m), drive(n);
   for (long i = 0; i < switches; ++i) {
     const long k = static_cast<long>(node_of[i]);
     F.setZero();
     fill(nodes.row(k).data(), F.data());
-    const Vector jump = (inputs.row(k - 1) - inputs.row(k)).transpose();
-    out.col(i) = to_final[static_cast<std::size_t>(k)] * (F * jump);
+    jump = (inputs.row(k - 1) - inputs.row(k)).transpose();
+    drive.noalias() = F * jump;
+    out.col(i).noalias() = to_final[static_cast<std::size_t>(k)] * drive;
   }
   Vector rate(n);
   velocity(nodes.row(arcs).data(), Vector(inputs.row(arcs - 1).transpose()), rate.data());
