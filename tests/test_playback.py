@@ -230,6 +230,28 @@ class Page:
             )
         )
 
+    def undrawable_parts(self, path: str) -> tuple[int, int]:
+        """(parts, parts without a material three.js can draw) of the meshes under ``path``.
+
+        A part is a mesh, or one group of a mesh with an array of materials; a group
+        whose material is itself an array (meshcat's merge of a multi-material DAE
+        geometry) draws nothing."""
+        parts, bad = self.evaluate(
+            f"""(() => {{
+                let node = viewer.scene_tree.find({json.dumps(path.strip("/").split("/"))});
+                let parts = 0, bad = 0;
+                node.object.traverse(o => {{
+                    if (!o.isMesh) return;
+                    const materials = Array.isArray(o.material)
+                        ? o.geometry.groups.map(g => o.material[g.materialIndex])
+                        : [o.material];
+                    for (const m of materials) {{ parts++; if (!(m && m.isMaterial)) bad++; }}
+                }});
+                return [parts, bad];
+            }})()"""
+        )
+        return int(parts), int(bad)
+
     def wait_for_meshes(self, path: str, count: int, timeout: float = 30.0) -> int:
         deadline = time.monotonic() + timeout
         found = -1
@@ -505,6 +527,16 @@ def test_exported_html_draws_and_moves_robot_offline(browser_pages, ur5):
         if not url.startswith(("file:", "data:", "blob:", "about:"))
     ]
     assert not foreign, f"the page fetched from the network: {foreign}"
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+def test_every_part_of_the_ur5_dae_meshes_has_a_drawable_material(browser_pages, ur5):
+    page = browser_pages["html"]
+    page.wait_for_meshes("/meshcat/robot", ur5[1].ngeoms)
+    # one part per triangle set of the DAE files (tests/test_collada.py splits them)
+    sets = sum(Path(g.meshPath).read_text().count("<triangles ") for g in ur5[1].geometryObjects)
+    assert page.undrawable_parts("/meshcat/robot") == (sets, 0)
 
 
 @pytest.mark.browser

@@ -26,8 +26,9 @@ with warnings.catch_warnings():
     import meshcat.animation
     import meshcat.visualizer
     from pinocchio.visualize import MeshcatVisualizer  # imports meshcat too
+    from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
 
-__all__ = ["ClientWindow", "MeshcatVisualizer", "connect", "meshcat"]
+__all__ = ["ClientWindow", "DaeMeshGeometry", "MeshcatVisualizer", "connect", "meshcat"]
 
 
 class ClientWindow(meshcat.visualizer.ViewerWindow):

@@ -8,8 +8,20 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from ._meshcat import MeshcatVisualizer, meshcat
+from ._collada import single_material_geometries
+from ._meshcat import DaeMeshGeometry, MeshcatVisualizer, meshcat
 from .motion import check_motion, resample
+
+
+class _Visualizer(MeshcatVisualizer):
+    """Pinocchio's visualizer, with DAE meshes split so that meshcat draws all their parts
+    (:mod:`lagbang.playback._collada`)."""
+
+    def loadMeshFromFile(self, geometry_object: pin.GeometryObject) -> object:  # noqa: N802
+        mesh = super().loadMeshFromFile(geometry_object)
+        if isinstance(mesh, DaeMeshGeometry):
+            mesh.dae_raw = single_material_geometries(mesh.dae_raw)
+        return mesh
 
 
 class RobotScene:
@@ -17,6 +29,8 @@ class RobotScene:
 
     Only Pinocchio's mesh loading and ``display`` are used: its camera helpers call
     methods that meshcat 0.3.2 lacks, so :meth:`set_camera` talks to meshcat directly.
+    DAE meshes whose geometries have several materials are split first, since meshcat
+    0.3.2 draws nothing of such a geometry (:mod:`lagbang.playback._collada`).
 
     Parameters
     ----------
@@ -44,7 +58,7 @@ class RobotScene:
         self.model = model
         self.visual_model = visual_model
         self.name = name
-        self._viz = MeshcatVisualizer(model, visual_model=visual_model)
+        self._viz = _Visualizer(model, visual_model=visual_model)
         self._viz.initViewer(viewer=visualizer)
         self._viz.loadViewerModel(rootNodeName=name)
         self._data = model.createData()
