@@ -579,6 +579,14 @@ def _shortest(
     the final polish: the schedule returned reaches the target at the latter.
     Past ``deadline`` the search stops; the polish still runs.
 
+    Where SLSQP converged, the simplified schedule is polished at once: void
+    switches change neither the trajectory nor the optimality conditions of the
+    other switch times (a switch at 0 or :math:`t_f`, or a coincident pair,
+    sits on an active constraint of its own), so the point is a KKT point of
+    the smaller structure too, where a new SLSQP would stop at its first
+    iterate (measured on Ex. 5.1a: one iteration, after a repair that also did
+    nothing).
+
     A structure with no more unknowns (switch times and t_f) than states is not
     minimised: where it reaches the target with a full-rank terminal Jacobian
     the reached point is isolated, and SLSQP could only confirm it (on Ex. 2.1,
@@ -590,6 +598,7 @@ def _shortest(
     while True:
         T = schedule.to_vector()
         minimised = schedule  # the SLSQP point, when SLSQP runs
+        converged = False
         if T.size > x0.size:  # else no more unknowns than terminal conditions: nothing to move
             problem = SwitchingTimeProblem(
                 system,
@@ -601,11 +610,13 @@ def _shortest(
                 atol=search["atol"],
                 deadline=deadline,
             )
-            T, its = _slsqp(problem, T, maxiter)
+            T, its, converged = _slsqp(problem, T, maxiter)
             iterations += its
             minimised = schedule.with_vector(problem.feasible(T))
         simplified, removed = minimised.without_void_switches(merge_tol)
-        if removed:  # a smaller structure: reach the target again and minimise anew
+        if removed and converged:  # the same KKT point, on the smaller structure
+            minimised = simplified
+        elif removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(
                 system, x0, target, simplified, max_time=_left(deadline), **search
             )
@@ -623,7 +634,7 @@ def _shortest(
         return start.schedule, iterations + start.iterations
 
 
-def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vector, int]:
+def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vector, int, bool]:
     """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
 
     Besides SLSQP's own tests, it stops at the first iterate that misses the
@@ -641,6 +652,8 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     T : ndarray
         The last iterate.
     iterations : int
+    converged : bool
+        Whether SLSQP ended at an optimum (its own test or the stall rule).
     """
     cache: dict[bytes, tuple[Vector, NDArray[np.float64]]] = {}
 
@@ -653,6 +666,7 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
 
     final_times: list[float] = []
     last = [T0]  # the latest iterate, kept if a trial point diverges
+    stalled: list[bool] = []
 
     def stop_early(T: Vector) -> None:
         last[0] = np.array(T)
@@ -663,6 +677,7 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
         if change <= STALL_TF * final_times[-1] and (
             float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
         ):
+            stalled.append(True)
             raise StopIteration  # SciPy ends SLSQP at this iterate
 
     unit = np.zeros(T0.size)
@@ -682,8 +697,8 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
             options={"maxiter": maxiter, "ftol": 1e-12},
         )
     except (FloatingPointError, OutOfTime):  # diverged, or out of time: the last iterate
-        return last[0], len(final_times)
-    return solution.x, int(solution.nit)
+        return last[0], len(final_times), False
+    return solution.x, int(solution.nit), bool(solution.success or stalled)
 
 
 def _costate_schedule(certificate: Certificate, limit: int) -> Schedule | None:

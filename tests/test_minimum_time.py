@@ -198,10 +198,33 @@ def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
 
     problem.residual_and_jacobian = diverging_after_two
     T0 = ex.guess.to_vector()
-    T, iterations = _slsqp(problem, T0, 50)
+    T, iterations, converged = _slsqp(problem, T0, 50)
     assert calls[0] == 3
     assert np.all(np.isfinite(T)) and T.shape == T0.shape
-    assert iterations <= 2
+    assert iterations <= 2 and not converged
+
+
+def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_slsqp(
+    monkeypatch,
+):
+    """Ex. 5.1a's second guess: SLSQP moves the first switch to 0 and converges; the
+    schedule without it (initial sign flipped) is the same KKT point, so it is polished
+    and certified without another SLSQP run, at the optimum t_f."""
+    runs = []
+    slsqp = mt._slsqp
+
+    def counted(problem, T0, maxiter):
+        out = slsqp(problem, T0, maxiter)
+        runs.append((problem.template.switch_counts, out[2]))
+        return out
+
+    monkeypatch.setattr(mt, "_slsqp", counted)
+    ex = thesis.example("5.1a-2")
+    result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+    assert runs == [((3,), True)]
+    assert result.success and result.schedule.switch_counts == (2,)
+    assert result.schedule.initial.tolist() == [-ex.guess.initial[0]]
+    np.testing.assert_allclose(result.final_time, 4.9924153778, atol=1e-9)
 
 
 def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
