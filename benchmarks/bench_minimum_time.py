@@ -19,7 +19,10 @@ Measures, in one run:
    lagbang's timed runs, so that both see the same state of the machine.
    IPOPT's controls are replayed
    through lagbang's accurate integrator to report the terminal error they
-   really reach.
+   really reach. Three speed ratios per row: of the two medians, paired
+   (:func:`paired_ratio`), and of the two fastest runs (timeit's best of N:
+   each method's least disturbed run; lagbang's millisecond runs spread more
+   than IPOPT's 20-600 ms solves on this machine: the JSON has every run).
 3. UR5 rest-to-rest motions with gravity (:data:`UR5_MOTIONS`), from a
    double-integrator guess and from no guess, and one more run from no guess
    with its simulations and certificates counted and timed by kind
@@ -334,6 +337,7 @@ def row(ex: ThesisExample, lag: dict[str, Any], direct: dict[str, Any], mismatch
     if "median_wall_s" in lag:
         out["ratio_casadi_over_lagbang"] = direct["median_wall_s"] / lag["median_wall_s"]
         out["paired_ratio_casadi_over_lagbang"] = paired_ratio(lag["wall_s"], direct["wall_s"])
+        out["best_ratio_casadi_over_lagbang"] = min(direct["wall_s"]) / min(lag["wall_s"])
         out["lagbang_tf_not_larger"] = lag["final_time"] <= direct["final_time"] + TF_SLACK
     return out
 
@@ -601,8 +605,9 @@ def _ms(seconds: float) -> str:
 def table(rows: list[dict[str, Any]]) -> list[str]:
     lines = [
         "| example | lagbang t_f [s] | certified | lagbang median wall [ms] | CasADi t_f [s] "
-        "| IPOPT status | CasADi median wall [ms] | ratio (wall) | paired ratio | t_f <= CasADi |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| IPOPT status | CasADi median wall [ms] | ratio (wall) | paired ratio | best ratio "
+        "| t_f <= CasADi |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lag, direct = r["lagbang"], r["casadi"]
@@ -611,7 +616,8 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
             f"(cpu {_ms(direct['median_cpu_s'])})"
         )
         if "skipped" in lag:
-            lines.append(f"| {r['key']} | skipped ({lag['skipped']}) | | | {casadi_part} | | | |")
+            skipped = f"| {r['key']} | skipped ({lag['skipped']}) | | | {casadi_part}"
+            lines.append(skipped + " | | | | |")
             continue
         compared = "yes" if r["lagbang_tf_not_larger"] else "no"
         if not direct["success"]:
@@ -622,6 +628,7 @@ def table(rows: list[dict[str, Any]]) -> list[str]:
             f"| {casadi_part} "
             f"| {r['ratio_casadi_over_lagbang']:.2f} "
             f"| {r['paired_ratio_casadi_over_lagbang']:.2f} "
+            f"| {r['best_ratio_casadi_over_lagbang']:.2f} "
             f"| {compared} |"
         )
     return lines
@@ -641,6 +648,9 @@ def targets(results: dict[str, Any]) -> dict[str, Any]:
         ),
         "rows_10x_faster_paired": sum(
             r["paired_ratio_casadi_over_lagbang"] >= TARGET_SPEEDUP for r in timed
+        ),
+        "rows_10x_faster_best": sum(
+            r["best_ratio_casadi_over_lagbang"] >= TARGET_SPEEDUP for r in timed
         ),
         "rows_10x_faster_cpu": sum(
             r["casadi"]["median_cpu_s"] >= TARGET_SPEEDUP * r["lagbang"]["median_cpu_s"]
@@ -692,6 +702,10 @@ def main() -> dict[str, Any]:
 def print_report(results: dict[str, Any]) -> None:
     print("\n### From the thesis's guess (runs in parentheses)\n")
     print("\n".join(table(results["thesis_from_guess"])))
+    print(
+        "\nratio: of the medians; paired: median of IPOPT solve / lagbang's next run; "
+        "best: fastest solve / fastest run (timeit's best of N)"
+    )
     print("\n### From no guess (CasADi: straight-line states, zero controls)\n")
     print("\n".join(table(results["thesis_from_no_guess"])))
     print("\n### UR5 rest-to-rest, gravity\n")

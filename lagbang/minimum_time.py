@@ -88,8 +88,9 @@ HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 #: Horizons in units of the system's time scale (``system.time_scale``; a robot's
 #: double-integrator estimate), when it has one. Measured in
 #: ``benchmarks/bench_structure_search.py``: 11 of 11 robot motions certified
-#: from no guess, against 8 of 11 with :data:`HORIZONS` (example-robot-data's
-#: light double pendulum, optima 0.05-0.1 s, is not reached at all). Factors
+#: from no guess, against 7 of 11 with :data:`HORIZONS` (example-robot-data's
+#: light double pendulum, optima 0.05-0.1 s, and a Panda shoulder motion are not
+#: reached at all, a UR5 wrist motion not certified within 30 s). Factors
 #: from 0.5 were slower on both UR5 motions of ``bench_minimum_time.py`` (1.1
 #: and 2.6 s against 0.5 and 1.0 s when measured).
 HORIZON_FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0)
