@@ -32,6 +32,7 @@ import pytest
 
 from lagbang.exceptions import InvalidInputError
 from lagbang.playback import MeshcatServer, MeshcatServerError, RobotScene, play, write_html
+from lagbang.playback.camera import FIELD_OF_VIEW_DEG, framing_camera
 from lagbang.playback.motion import check_motion, resample
 
 CHROMIUM = "/usr/bin/chromium"
@@ -324,6 +325,55 @@ def assert_robot_drawn_and_moving(page: Page, robot_path: str, geometry_count: i
 
 
 # --------------------------------------------------------------------------- motion
+
+
+def view_angles_deg(
+    model: pin.Model, visual_model: pin.GeometryModel, configurations: np.ndarray, camera
+) -> np.ndarray:
+    """Angle [deg] from the line of sight of a camera at ``camera`` aimed at the origin
+    to the far edge of every visual geometry's bounding sphere, at every configuration
+    (computed here from Pinocchio's geometry placements, not by lagbang)."""
+    data, geometry_data = model.createData(), visual_model.createData()
+    axis = -np.asarray(camera) / np.linalg.norm(camera)
+    angles = []
+    for q in configurations:
+        pin.forwardKinematics(model, data, q)
+        pin.updateGeometryPlacements(model, data, visual_model, geometry_data)
+        for geometry, placement in zip(visual_model.geometryObjects, geometry_data.oMg):
+            shape = geometry.geometry
+            shape.computeLocalAABB()
+            ray = placement.act(np.array(shape.aabb_center)) - camera
+            distance = np.linalg.norm(ray)
+            centre = np.arccos(min(1.0, ray @ axis / distance))
+            angles.append(np.degrees(centre + np.arcsin(min(1.0, shape.aabb_radius / distance))))
+    return np.array(angles)
+
+
+def test_framing_camera_holds_the_whole_ur5_motion_and_no_more(ur5, motion):
+    model, visual_model = ur5
+    camera = framing_camera(model, motion[1], visual_model, fill=0.8)
+    angles = view_angles_deg(model, visual_model, motion[1], camera)
+    # every mesh's bounding sphere within 80 % of half the field of view, the widest
+    # at it: not from afar (the motion's 21 configurations are all sampled)
+    np.testing.assert_allclose(angles.max(), 0.8 * FIELD_OF_VIEW_DEG / 2, atol=1e-6)
+
+
+def test_framing_camera_sees_a_planar_motion_square_on():
+    """The thesis's double pendulum moves in the plane normal to its joint axis: the
+    default camera (along +x) saw it edge-on, as a line; the framing camera looks
+    along the normal, tilted a quarter of the way to the three-quarter view."""
+    from lagbang import Robot
+
+    robot = Robot.from_urdf(Path(__file__).parents[1] / "robots" / "double_pendulum.urdf")
+    model = robot.model
+    q = np.array([[0.0, 0.0], [-1.0, 2.0], [0.5, -0.5]])
+    camera = framing_camera(model, q, robot.visual_model)
+    data = model.createData()
+    pin.computeJointJacobians(model, data, q[0])
+    normal = pin.getJointJacobian(model, data, 1, pin.WORLD)[3:, 0]  # joint 1's axis
+    tilt = np.degrees(np.arccos(abs(camera @ normal) / np.linalg.norm(camera)))
+    assert tilt < 25.0
+    assert view_angles_deg(model, robot.visual_model, q, camera).max() <= FIELD_OF_VIEW_DEG / 2
 
 
 def test_check_motion_rejects_wrong_shapes_and_order(ur5):

@@ -11,6 +11,7 @@ from numpy.typing import ArrayLike
 
 from .._files import atomic_write
 from ..exceptions import InvalidInputError
+from .camera import framing_camera
 from .motion import check_motion
 from .scene import RobotScene
 from .server import MeshcatServer
@@ -55,7 +56,8 @@ def write_html(
         Whether the animation repeats forever, rather than playing once.
     camera_position
         Camera position, shape (3,), world frame, in [m]; the camera looks at the world
-        origin. meshcat's default view if omitted.
+        origin. If omitted, the position that frames the whole motion
+        (:func:`lagbang.playback.camera.framing_camera`).
 
     Returns
     -------
@@ -75,8 +77,11 @@ def write_html(
     checked_times, checked_q = check_motion(model, times, configurations)
     with MeshcatServer() as server:
         scene = RobotScene(server.visualizer(), model, visual_model)
-        if camera_position is not None:
-            scene.set_camera(camera_position)
+        scene.set_camera(
+            framing_camera(model, checked_q, visual_model)
+            if camera_position is None
+            else camera_position
+        )
         scene.display(checked_q[0])
         scene.set_animation(checked_times, checked_q, fps=fps, play=True, loop=loop)
         page = scene.visualizer.static_html()

@@ -12,6 +12,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
+from .camera import framing_camera
 from .motion import check_motion, interpolate
 from .scene import RobotScene
 from .server import MeshcatServer
@@ -33,7 +34,9 @@ def play(
 ) -> None:
     """Play a motion in real time in a meshcat viewer, looping until Ctrl-C.
 
-    The robot is loaded with Pinocchio's ``MeshcatVisualizer``; the motion is also sent
+    The robot is loaded with Pinocchio's ``MeshcatVisualizer`` and the camera placed to
+    frame the whole motion (:func:`lagbang.playback.camera.framing_camera`; the user
+    can still orbit and zoom); the motion is also sent
     as one meshcat animation (not started), which the viewer's "Animations" panel can
     play or scrub; while this loop runs it moves the robot between scrubs.
 
@@ -100,6 +103,7 @@ def _play(
     on_ready: Callable[[str], None] | None,
 ) -> None:
     scene = RobotScene(server.visualizer(), model, visual_model)
+    scene.set_camera(framing_camera(model, configurations, visual_model))
     scene.display(configurations[0])
     scene.set_animation(times, configurations, fps=fps, play=False, loop=loop)
     logger.info("playing %.3f s of motion at %s", times[-1] - times[0], server.web_url)
