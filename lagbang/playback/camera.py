@@ -5,8 +5,8 @@ meshcat 0.3.2 aims its camera at the world origin (its orbit controls call
 default position, 3 m along +x, shows a small arm tiny and a planar robot
 moving in the x-z plane (the thesis's double pendulum) edge-on, as a line.
 :func:`framing_camera` looks from a three-quarter direction, or square onto the
-plane of a planar motion, from just far enough that every frame of the robot
-at every sampled configuration lies inside the view.
+plane of a planar motion, from just far enough that every frame and visual
+geometry of the robot, at every sampled configuration, lies inside the view.
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ import math
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
+
+from ..exceptions import InvalidInputError
 
 #: meshcat's default camera: a three.js PerspectiveCamera with a 75 deg vertical
 #: field of view.
@@ -97,7 +99,16 @@ def framing_camera(
     ndarray, shape (3,)
         Camera position in the world frame [m], for
         :meth:`lagbang.playback.RobotScene.set_camera`.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``fill`` is not in (0, 1] or ``min_distance`` is not positive.
     """
+    if not 0.0 < fill <= 1.0:
+        raise InvalidInputError("fill", f"must be a fraction in (0, 1], got {fill!r}")
+    if not (math.isfinite(min_distance) and min_distance > 0.0):
+        raise InvalidInputError("min_distance", f"must be a distance > 0 m, got {min_distance!r}")
     centres, radii = _motion_spheres(model, configurations, visual_model)
     direction = THREE_QUARTER
     _, spread, axes = np.linalg.svd(centres)
