@@ -86,6 +86,19 @@ def test_a_document_without_shared_geometries_is_returned_as_is():
     assert single_material_geometries(single) is single
 
 
+def test_a_document_without_a_namespace_is_split_and_stays_without_one():
+    bare = TWO_MATERIALS.replace(' xmlns="http://www.collada.org/2005/11/COLLADASchema"', "")
+    out = single_material_geometries(bare)
+    assert "xmlns" not in out
+    root = ET.fromstring(out)
+    assert [g.get("id") for g in root.iter("geometry")] == ["body", "body-part1", "cap"]
+    assert [i.get("url") for i in root.iter("instance_geometry")] == [
+        "#body",
+        "#body-part1",
+        "#cap",
+    ]
+
+
 def test_malformed_collada_raises():
     with pytest.raises(ET.ParseError):
         single_material_geometries("<COLLADA><library_geometries>")

@@ -376,10 +376,13 @@ def test_framing_camera_sees_a_planar_motion_square_on():
     assert view_angles_deg(model, robot.visual_model, q, camera).max() <= FIELD_OF_VIEW_DEG / 2
 
 
-def test_framing_camera_rejects_a_fill_outside_the_view(ur5, motion):
+def test_framing_camera_rejects_a_fill_outside_the_view_and_a_bad_distance(ur5, motion):
     for fill in (0.0, 1.5, float("nan")):
         with pytest.raises(InvalidInputError, match="fill"):
             framing_camera(ur5[0], motion[1], fill=fill)
+    for distance in (0.0, -1.0, float("inf")):
+        with pytest.raises(InvalidInputError, match="min_distance"):
+            framing_camera(ur5[0], motion[1], min_distance=distance)
 
 
 def test_check_motion_rejects_wrong_shapes_and_order(ur5):
