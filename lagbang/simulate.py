@@ -170,7 +170,7 @@ def simulate_arcs(
     optimisers' inner loop)."""
     controls = system.control(arcs.signs)
     node_states, transitions = system.propagate_arcs(
-        x0, controls, np.diff(arcs.nodes), sensitivities, rtol, atol
+        x0, controls, arcs.nodes[1:] - arcs.nodes[:-1], sensitivities, rtol, atol
     )
     return _simulation(system, arcs, controls, node_states, transitions)
 
@@ -239,9 +239,8 @@ def terminal_jacobian(
         When the products overflow: the trajectory diverges so fast that its
         sensitivities leave floating point (a hopeless trial schedule).
     """
-    with np.errstate(over="ignore", invalid="ignore"):
-        columns = system.terminal_jacobian(node_states, transitions, controls, arcs.switch_node)
-    if not np.all(np.isfinite(columns)):
+    columns = system.terminal_jacobian(node_states, transitions, controls, arcs.switch_node)
+    if not np.isfinite(columns).all():
         raise FloatingPointError(
             "the terminal Jacobian overflows: the trajectory diverges so fast that its "
             "sensitivities leave floating point; shorten t_f or change the switches"

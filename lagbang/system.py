@@ -203,13 +203,15 @@ class ControlAffineSystem:
         k_arcs, n = transitions.shape[0], node_states.shape[1]
         to_final = np.empty((k_arcs + 1, n, n))  # Phi(t_f, t_k)
         to_final[k_arcs] = np.eye(n)
-        for k in range(k_arcs - 1, -1, -1):
-            to_final[k] = to_final[k + 1] @ transitions[k]
-        jump = controls[switch_node - 1] - controls[switch_node]
-        drive = np.einsum("snm,sm->sn", self.input_matrices(node_states[switch_node]), jump)
         columns = np.empty((n, switch_node.size + 1))
-        columns[:, :-1] = np.einsum("sij,sj->is", to_final[switch_node], drive)
-        columns[:, -1] = self.dynamics(node_states[-1], controls[-1])
+        # products of a diverging trajectory overflow: the caller checks for inf and nan
+        with np.errstate(over="ignore", invalid="ignore"):
+            for k in range(k_arcs - 1, -1, -1):
+                to_final[k] = to_final[k + 1] @ transitions[k]
+            jump = controls[switch_node - 1] - controls[switch_node]
+            drive = np.einsum("snm,sm->sn", self.input_matrices(node_states[switch_node]), jump)
+            columns[:, :-1] = np.einsum("sij,sj->is", to_final[switch_node], drive)
+            columns[:, -1] = self.dynamics(node_states[-1], controls[-1])
         return columns
 
     def drift_jacobian(self, x: Vector) -> Matrix:

@@ -1,5 +1,7 @@
 """solve_switching_times on the thesis's examples (Ch. II, III, V)."""
 
+import warnings
+
 import numpy as np
 import pytest
 from scipy.optimize import minimize
@@ -147,14 +149,25 @@ def test_a_state_only_trial_that_diverges_has_an_infinite_residual():
     assert problem.best is not None and np.isfinite(problem.best[2])  # the finite point
 
 
-def test_terminal_jacobian_overflow_is_reported():
-    """Transition matrices whose product leaves floating point (a whirling trial)."""
-    system = LinearSystem(np.eye(2), np.eye(2), [-1.0, -1.0], [1.0, 1.0])
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_terminal_jacobian_overflow_is_reported(compiled):
+    """Transition matrices whose product leaves floating point (a whirling trial): an
+    error, not numpy's overflow warnings, on the compiled and on the numpy assembly."""
+    linear = LinearSystem(np.eye(2), np.eye(2), [-1.0, -1.0], [1.0, 1.0])
+    system = (
+        linear
+        if compiled
+        else ControlAffineSystem(lambda x: x, lambda x: np.eye(2), linear.lower, linear.upper)
+    )
     schedule = Schedule([1, 1], [[0.3, 0.6], []], 1.0)
     arcs = Arcs.of(schedule)
     transitions = np.stack([1e200 * np.eye(2)] * 3)
-    with pytest.raises(FloatingPointError, match="overflows"):
-        terminal_jacobian(system, arcs, np.zeros((4, 2)), transitions, system.control(arcs.signs))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(FloatingPointError, match="overflows"):
+            terminal_jacobian(
+                system, arcs, np.zeros((4, 2)), transitions, system.control(arcs.signs)
+            )
 
 
 class _Clock:
