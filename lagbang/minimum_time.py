@@ -31,7 +31,12 @@ structure (initial signs and number of switches per control) itself:
    inserted where a switching function demands the other bound (or crosses
    zero with no switch) -- it leaves the trajectory unchanged, so step 3
    starts feasible and can open the pair. The loop repeats until the
-   schedule is certified or ``max_rounds`` is spent.
+   schedule is certified or ``max_rounds`` is spent, or until the rounds
+   chatter (:data:`CHATTER_ROUNDS` rounds in a row add switches for a
+   negligible gain in :math:`t_f`): switches piling up mean the optimal
+   control switches infinitely often or has a singular arc, which no
+   bang-bang structure certifies, so the next start is tried and the
+   result's message says so.
 
 The search (steps 2-4) integrates at ``rtol >= 1e-6`` and stops the first
 reach at a terminal error of ``1e-6``; every schedule it keeps is polished,
@@ -100,6 +105,16 @@ HORIZON_FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0)
 EXTRA_SWITCHES = 2
 #: A switching structure after a round: initial signs, switch counts, t_f [s].
 Structure = tuple[tuple[int, ...], tuple[int, ...], float]
+
+#: The rounds chatter when, over CHATTER_ROUNDS consecutive rounds, t_f fell by less
+#: than CHATTER_GAIN (relative) in each while switches were added: switches pile up
+#: where the optimal control has infinitely many (a chattering, Fuller-type junction)
+#: or is singular, and no finite bang-bang structure certifies. Measured on a Panda
+#: motion of ``benchmarks/bench_minimum_time.py``: from its third round each round
+#: adds switches to joints 1 and 3 (up to 20 on joint 1 by round 12) for 2e-7 to
+#: 2e-5 relative in t_f, at ~10 s a round. On the UR5 motions that certify, one
+#: round of such a small gain precedes the certified one, never two.
+CHATTER_ROUNDS, CHATTER_GAIN = 3, 1e-4
 
 #: Gauss-Newton iterations allowed to reach the target from a start (guess or generated).
 START_ITERATIONS = 40
@@ -272,6 +287,7 @@ def minimum_time(
     generated = _generated_guesses(system, x0v, target_v, limit, deadline)
     starts = itertools.chain([guess] if guess is not None else [], generated)
     iterations, feasible_starts = 0, 0
+    chatter: str | None = None
     best: tuple[Schedule, Certificate, list[Structure]] | None = None
     nearest: SwitchingTimeResult | None = None  # of the starts that miss the target
     for candidate in starts:
@@ -292,7 +308,7 @@ def minimum_time(
                 nearest = reached
             continue
         feasible_starts += 1
-        schedule, certificate, structures, its = _rounds(
+        schedule, certificate, structures, its, chattered = _rounds(
             system,
             x0v,
             target_v,
@@ -307,6 +323,7 @@ def minimum_time(
             deadline,
         )
         iterations += its
+        chatter = chattered or chatter
         if best is None or _better(schedule, certificate, best[0], best[1]):
             best = (schedule, certificate, structures)
         if certificate.ok or feasible_starts >= max_starts:
@@ -331,13 +348,18 @@ def minimum_time(
             None if nearest is None else nearest.terminal_error,
         )
     schedule, certificate, structures = best
+    stopped = (
+        f"; the rounds of a start were stopped because {chatter}"
+        if chatter is not None and not certificate.ok
+        else ""
+    )
     return _result(
         start,
         system,
         schedule,
         certificate,
         "certified" if certificate.ok else "not_certified",
-        certificate.message + budget,
+        certificate.message + stopped + budget,
         iterations,
         structures,
     )
@@ -366,16 +388,19 @@ def _rounds(
     certificate_options: dict[str, Any],
     notify: Callable[[str], None],
     deadline: float,
-) -> tuple[Schedule, Certificate, list[Structure], int]:
+) -> tuple[Schedule, Certificate, list[Structure], int, str | None]:
     """Steps 3-5 from a schedule that reaches the target (until ``deadline``).
 
     Returns the best schedule that was certified-checked (certified first,
-    then the shortest), with its own certificate; a structure met again with
-    the same :math:`t_f` (a cycle of repairs) ends the rounds.
+    then the shortest), with its own certificate, the structures, the
+    iterations, and why the rounds chatter (:func:`_chattering`) when that
+    ended them; a structure met again with the same :math:`t_f` (a cycle of
+    repairs) also ends the rounds.
     """
     structures: list[Structure] = []
     iterations = 0
     best: tuple[Schedule, Certificate] | None = None
+    chatter: str | None = None
     for round_index in range(1, max_rounds + 1):
         if round_index > 1 and time.perf_counter() > deadline:
             break
@@ -403,6 +428,10 @@ def _rounds(
         )
         if certificate.ok:
             break
+        chatter = _chattering(structures)
+        if chatter is not None:
+            notify(f"stopped: {chatter}")
+            break
         implied = _costate_schedule(certificate, limit)
         if implied is not None:
             repaired = solve_switching_times(
@@ -423,7 +452,35 @@ def _rounds(
             break
         schedule = grown
     assert best is not None  # max_rounds >= 1 and the first round always runs
-    return best[0], best[1], structures, iterations
+    return best[0], best[1], structures, iterations, chatter
+
+
+def _chattering(structures: list[Structure]) -> str | None:
+    """Why the latest rounds chatter, or None.
+
+    They chatter when each of the last :data:`CHATTER_ROUNDS` rounds lowered
+    :math:`t_f` by less than :data:`CHATTER_GAIN` of it (or raised it) and
+    the rounds added switches in all.
+    """
+    if len(structures) <= CHATTER_ROUNDS:
+        return None
+    window = structures[-CHATTER_ROUNDS - 1 :]
+    if any(
+        before[2] - after[2] >= CHATTER_GAIN * before[2]
+        for before, after in itertools.pairwise(window)
+    ):
+        return None
+    (_, first, first_tf), (_, last, last_tf) = window[0], window[-1]
+    if sum(last) <= sum(first):
+        return None
+    grown = ", ".join(f"u{j + 1} {a} -> {b}" for j, (a, b) in enumerate(zip(first, last)) if b > a)
+    return (
+        f"it chatters: the last {CHATTER_ROUNDS} rounds added switches ({grown}) and "
+        f"moved t_f by only {last_tf - first_tf:+.2g} s in all, as where the optimal "
+        "control switches infinitely often or has a singular arc, which no bang-bang "
+        "schedule certifies; the schedule returned is the best bang-bang one found "
+        "(bound the switches with max_switches, or accept it as near-optimal)"
+    )
 
 
 def _result(

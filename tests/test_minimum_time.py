@@ -387,3 +387,92 @@ def test_a_start_where_the_dynamics_are_not_finite_is_refused():
     """r = 0 on the r-theta arm (eq. 5.4 divides by r): a clear error, not 'unreachable'."""
     with pytest.raises(InvalidInputError, match="dynamics are not finite at x0"):
         minimum_time(thesis.r_theta(), [0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.5, 0.0])
+
+
+def _history(lines):
+    """Structures ``(signs, switch counts, t_f)`` of ``minimum_time``'s progress lines."""
+    out = []
+    for line in lines:
+        head, structure = line.split(" s, ", 1)
+        counts = tuple(len(part.split(": ")[1]) - 1 for part in structure.split(" | "))
+        out.append(((), counts, float(head.split("t_f = ")[1])))
+    return out
+
+
+#: Rounds of one start on a Panda motion of benchmarks/bench_minimum_time.py (progress
+#: lines, certificates dropped): joints 1 and 3 gain switches every round for ~1e-5
+#: relative in t_f.
+PANDA_ROUNDS = [
+    "t_f = 0.116386811 s, u1: +-+- | u2: +- | u3: -+- | u4: -+- | u5: -+- | u6: +-+ | u7: +-+",
+    "t_f = 0.11637985 s, u1: +-+-+- | u2: +-+- | u3: -+-+- | u4: -+- | u5: -+- | u6: +-+ "
+    "| u7: +-+-+",
+    "t_f = 0.103001833 s, u1: -+-+-+- | u2: +- | u3: +-+-+ | u4: -+- | u5: +-+- | u6: +-+ "
+    "| u7: +-+-+",
+    "t_f = 0.102977959 s, u1: -+-+-+-+- | u2: +-+- | u3: +-+-+-+ | u4: -+- | u5: +-+- | u6: +-+ "
+    "| u7: +-+-+-+",
+    "t_f = 0.10297655 s, u1: -+-+-+-+-+- | u2: +-+-+- | u3: +-+-+-+ | u4: -+-+- | u5: +-+- "
+    "| u6: +-+-+ | u7: +-+-+-+-+",
+    "t_f = 0.102975724 s, u1: -+-+-+-+-+-+- | u2: +-+-+- | u3: +-+-+-+-+ | u4: -+- | u5: +-+- "
+    "| u6: +-+-+ | u7: +-+-+-+-+-+",
+    "t_f = 0.102975205 s, u1: -+-+-+-+-+-+-+- | u2: +-+-+- | u3: +-+-+-+-+-+ | u4: -+- "
+    "| u5: +-+- | u6: +-+-+ | u7: +-+-+-+-+-+",
+]
+#: The rounds of the UR5 motion of every joint, which certifies after round 3.
+UR5_ROUNDS = [
+    "t_f = 0.180473977 s, u1: +-+ | u2: +-+ | u3: -+- | u4: +-+ | u5: -+ | u6: +-+",
+    "t_f = 0.174284532 s, u1: +-+ | u2: -+-+ | u3: +-+- | u4: -+- | u5: -+ | u6: +-+",
+    "t_f = 0.174283646 s, u1: +-+ | u2: -+-+ | u3: +-+- | u4: -+-+- | u5: -+ | u6: +-+",
+]
+
+
+def test_rounds_that_add_switches_for_a_negligible_gain_chatter():
+    """_chattering fires on the Panda's rounds once CHATTER_ROUNDS of them in a row
+    added switches for less than CHATTER_GAIN of t_f each (its round 7), naming the
+    controls that gained switches; never on the UR5 rounds that end certified."""
+    panda = _history(PANDA_ROUNDS)
+    fired = [k for k in range(1, len(panda) + 1) if mt._chattering(panda[:k]) is not None]
+    assert fired == [7]
+    why = mt._chattering(panda)
+    assert "u1 8 -> 14" in why and "u3 6 -> 10" in why and "u4" not in why
+    assert "-2.8e-06 s" in why
+    ur5 = _history(UR5_ROUNDS)
+    assert all(mt._chattering(ur5[:k]) is None for k in range(1, len(ur5) + 1))
+
+
+@pytest.mark.parametrize(
+    "case",
+    ["gain", "no new switches"],
+)
+def test_rounds_that_still_gain_or_add_no_switches_do_not_chatter(case):
+    """A 1e-3 relative gain per round is progress; tiny gains with no switch added
+    are the SLSQP/repair rounds' own jitter, not switches piling up."""
+    counts = [(2 + 2 * k,) for k in range(5)] if case == "gain" else [(4,)] * 5
+    gain = 1e-3 if case == "gain" else 1e-9
+    history = [((1,), c, 5.0 * (1 - gain) ** k) for k, c in enumerate(counts)]
+    assert mt._chattering(history) is None
+
+
+def test_chattering_rounds_end_the_start_with_the_reason(monkeypatch):
+    """minimum_time: a start whose rounds chatter stops after CHATTER_ROUNDS + 1 rounds
+    (not max_rounds), says so in the progress and in the result's message, and the
+    result is not certified. (_shortest is replaced by one that returns a schedule
+    with two more switches and a 1e-8 s shorter t_f each round.)"""
+    ex = thesis.example("5.1a-1")
+    calls = []
+
+    def piling_up(system, x0, target, schedule, *args, **kwargs):
+        k = len(calls)
+        calls.append(k)
+        tf = 5.0 - 1e-8 * k
+        times = np.linspace(0.0, tf, 4 + 2 * k)[1:-1]
+        return Schedule([-1], [times], tf), 1
+
+    monkeypatch.setattr(mt, "_shortest", piling_up)
+    lines = []
+    result = minimum_time(
+        ex.system(), ex.x0, ex.target, ex.guess, max_starts=1, progress=lines.append
+    )
+    assert result.status == "not_certified" and not result.success
+    assert len(calls) == result.rounds == mt.CHATTER_ROUNDS + 1 < 12
+    assert lines[-1].startswith("stopped: it chatters")
+    assert "the rounds of a start were stopped because it chatters" in result.message
