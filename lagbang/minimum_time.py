@@ -93,9 +93,9 @@ HORIZONS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 #: Horizons in units of the system's time scale (``system.time_scale``; a robot's
 #: double-integrator estimate), when it has one. Measured in
 #: ``benchmarks/bench_structure_search.py``: 11 of 11 robot motions certified
-#: from no guess, against 7 of 11 with :data:`HORIZONS` (example-robot-data's
+#: from no guess, against 8 of 11 with :data:`HORIZONS` (example-robot-data's
 #: light double pendulum, optima 0.05-0.1 s, and a Panda shoulder motion are not
-#: reached at all, a UR5 wrist motion not certified within 30 s). Factors
+#: reached at all; a UR5 wrist motion takes 28.6 s against 25.5 s). Factors
 #: from 0.5 were slower on both UR5 motions of ``bench_minimum_time.py`` (1.1
 #: and 2.6 s against 0.5 and 1.0 s when measured).
 HORIZON_FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0)
@@ -113,7 +113,10 @@ Structure = tuple[tuple[int, ...], tuple[int, ...], float]
 #: motion of ``benchmarks/bench_minimum_time.py``: from its third round each round
 #: adds switches to joints 1 and 3 (up to 20 on joint 1 by round 12) for 2e-7 to
 #: 2e-5 relative in t_f, at ~10 s a round. On the UR5 motions that certify, one
-#: round of such a small gain precedes the certified one, never two.
+#: round of such a small gain precedes the certified one, never two; the UR5 wrist
+#: motion of ``benchmarks/bench_structure_search.py`` (absolute horizons) adds
+#: switches for 2e-4 to 5e-4 a round in rounds 3-6 and is certified in round 8, so
+#: a gain of 1e-3 would stop a search that succeeds.
 CHATTER_ROUNDS, CHATTER_GAIN = 3, 1e-4
 
 #: Gauss-Newton iterations allowed to reach the target from a start (guess or generated).
@@ -349,7 +352,7 @@ def minimum_time(
         )
     schedule, certificate, structures = best
     stopped = (
-        f"; the rounds of a start were stopped because {chatter}"
+        f"the rounds of a start were stopped because {chatter}; "
         if chatter is not None and not certificate.ok
         else ""
     )
@@ -359,7 +362,7 @@ def minimum_time(
         schedule,
         certificate,
         "certified" if certificate.ok else "not_certified",
-        certificate.message + stopped + budget,
+        stopped + certificate.message + budget,
         iterations,
         structures,
     )

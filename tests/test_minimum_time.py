@@ -425,18 +425,37 @@ UR5_ROUNDS = [
 ]
 
 
+#: The UR5 wrist motion of benchmarks/bench_structure_search.py from absolute horizons:
+#: rounds 3-6 add switches for 2e-4 to 5e-4 of t_f each, and round 8 is certified.
+WRIST_ROUNDS = [
+    "t_f = 0.141192999 s, u1: +-+ | u2: +-+ | u3: +-+ | u4: +- | u5: -+- | u6: +-+",
+    "t_f = 0.127768125 s, u1: -+-+ | u2: -+- | u3: -+-+- | u4: +- | u5: -+- | u6: -+-+",
+    "t_f = 0.127698809 s, u1: -+-+-+ | u2: -+-+- | u3: -+-+-+- | u4: +-+- | u5: -+- | u6: -+-+-+",
+    "t_f = 0.127673128 s, u1: -+-+-+ | u2: -+-+- | u3: -+-+-+-+- | u4: +-+-+- | u5: -+- "
+    "| u6: -+-+-+-+",
+    "t_f = 0.127641151 s, u1: -+-+-+ | u2: -+-+- | u3: -+-+-+-+-+- | u4: +-+-+- | u5: -+- "
+    "| u6: -+-+-+-+-+",
+    "t_f = 0.127580013 s, u1: -+-+-+ | u2: -+-+- | u3: -+-+-+-+-+-+- | u4: +-+-+-+- "
+    "| u5: -+- | u6: -+-+-+-+-+",
+    "t_f = 0.127526894 s, u1: -+-+ | u2: -+- | u3: +-+- | u4: +- | u5: -+- | u6: -+-+-",
+    "t_f = 0.127490352 s, u1: -+-+ | u2: -+- | u3: +-+- | u4: +- | u5: +-+ | u6: -+-+-",
+]
+
+
 def test_rounds_that_add_switches_for_a_negligible_gain_chatter():
     """_chattering fires on the Panda's rounds once CHATTER_ROUNDS of them in a row
     added switches for less than CHATTER_GAIN of t_f each (its round 7), naming the
-    controls that gained switches; never on the UR5 rounds that end certified."""
+    controls that gained switches; never on the UR5 rounds that end certified, the
+    wrist motion's slow but real progress included."""
     panda = _history(PANDA_ROUNDS)
     fired = [k for k in range(1, len(panda) + 1) if mt._chattering(panda[:k]) is not None]
     assert fired == [7]
     why = mt._chattering(panda)
     assert "u1 8 -> 14" in why and "u3 6 -> 10" in why and "u4" not in why
     assert "-2.8e-06 s" in why
-    ur5 = _history(UR5_ROUNDS)
-    assert all(mt._chattering(ur5[:k]) is None for k in range(1, len(ur5) + 1))
+    for rounds in (UR5_ROUNDS, WRIST_ROUNDS):
+        history = _history(rounds)
+        assert all(mt._chattering(history[:k]) is None for k in range(1, len(history) + 1))
 
 
 @pytest.mark.parametrize(
