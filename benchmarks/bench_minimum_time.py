@@ -93,8 +93,11 @@ ROBOTS_DIR = HERE.parent / "robots"
 REPEATS, ROW_BUDGET = 21, 5.0
 #: A single lagbang run longer than this [s] is stopped and reported as skipped.
 TIMEOUT = 45.0
-#: Limit [s] on the UR5 run from a guess (half of it from no guess, and for Panda).
+#: Limit [s] on the UR5 run from a guess (half of it from no guess).
 UR5_TIMEOUT = 60.0
+#: Limit [s] on the one Panda run: its rounds chatter, and it ends not certified
+#: after ~2 min (every start's rounds stopped by minimum_time's chatter test).
+PANDA_TIMEOUT = 240.0
 #: Shooting intervals of the direct transcription.
 INTERVALS = 200
 #: Slack [s] in "lagbang's t_f <= CasADi's t_f".
@@ -128,6 +131,7 @@ def timed_runs(
     run: Callable[..., Any],
     timeout: float = TIMEOUT,
     companion: Callable[[], object] | None = None,
+    repeat: bool = True,
 ) -> dict[str, Any]:
     """Median wall and CPU time [s] of ``run(progress=...)`` (a ``minimum_time`` call).
 
@@ -148,6 +152,9 @@ def timed_runs(
     solve a lagbang run is slower than the next one (IPOPT's working set
     evicts lagbang's from the caches), so both are timed warm, as in
     back-to-back repeats.
+
+    With ``repeat=False`` the forked run is the only one (for a run of
+    minutes, timed once): its wall time is ``first_run_wall_s``.
     """
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
@@ -169,6 +176,8 @@ def timed_runs(
         why = f"stopped after {timeout:.0f} s" if alive else f"exit code {process.exitcode}"
         return {"skipped": why, "timeout_s": timeout, "progress": progress}
     out, first_wall, _ = done
+    if not repeat:  # the one run in the forked process is the measurement
+        return {**out, "runs": 1, "first_run_wall_s": first_wall, "progress": progress}
     after_fork = time.perf_counter()
     run()  # warm-up after the fork
     after_fork = time.perf_counter() - after_fork
@@ -558,7 +567,9 @@ def scaling_section() -> dict[str, Any]:
     x0, target, guess = rest_to_rest(robots["panda"], *starts["panda"])
     print("Panda: minimum_time from a double-integrator guess ...", flush=True)
     joints["panda"]["minimum_time"] = timed_runs(
-        lambda **kw: minimum_time(robots["panda"], x0, target, guess, **kw), UR5_TIMEOUT / 2
+        lambda **kw: minimum_time(robots["panda"], x0, target, guess, **kw),
+        PANDA_TIMEOUT,
+        repeat=False,
     )
     states = np.array([joints[k]["states"] for k in joints], dtype=float)
     per_rhs = np.array([joints[k]["cpu_us_per_rhs"] for k in joints])
