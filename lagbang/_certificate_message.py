@@ -12,9 +12,23 @@ if TYPE_CHECKING:
 
 Vector = NDArray[np.float64]
 
+#: Items of one list (intervals, switches, crossings) the message names; the rest are
+#: counted (every one is in :attr:`lagbang.Certificate.control_checks`).
+MESSAGE_ITEMS = 4
 
-def _spans(intervals: Intervals) -> str:
-    return ", ".join(f"[{a:.6g}, {b:.6g}] s" for a, b in intervals)
+
+def _listed(items: list[str], what: str) -> str:
+    """``items`` joined, the first :data:`MESSAGE_ITEMS` of them when there are more."""
+    if len(items) <= MESSAGE_ITEMS:
+        return ", ".join(items)
+    return (
+        ", ".join(items[:MESSAGE_ITEMS])
+        + f" and {len(items) - MESSAGE_ITEMS} more (the control check's {what})"
+    )
+
+
+def _spans(intervals: Intervals, what: str) -> str:
+    return _listed([f"[{a:.6g}, {b:.6g}] s" for a, b in intervals], what)
 
 
 def _switch_notes(check: ControlCertificate, switch_tol: float) -> tuple[list[str], Vector]:
@@ -38,7 +52,10 @@ def _switch_notes(check: ControlCertificate, switch_tol: float) -> tuple[list[st
         advice.append(text)
     notes = []
     if advice:
-        notes.append(f"{check.name} switches where sigma does not cross zero: {', '.join(advice)}")
+        notes.append(
+            f"{check.name} switches where sigma does not cross zero: "
+            + _listed(advice, "switch_times and switch_residuals")
+        )
     return notes, np.asarray(spare, dtype=float)
 
 
@@ -101,7 +118,8 @@ def verdict(
         if c.sign_violation > tol["sign_tol"]:
             failed.append("sign")
             notes.append(
-                f"{c.name} is on the wrong bound on {_spans(c.violation_intervals)} "
+                f"{c.name} is on the wrong bound on "
+                f"{_spans(c.violation_intervals, 'violation_intervals')} "
                 f"(worst sigma/scale = {c.sign_violation:.3g} at t = {c.worst_time:.6g} s; "
                 "eq. 2.10 wants the lower bound where sigma > 0, the upper where sigma < 0)"
             )
@@ -112,15 +130,16 @@ def verdict(
         if c.missing_switches.size:
             failed.append("missing_switches")
         if unexplained.size:
-            times = ", ".join(f"{t:.6g}" for t in unexplained)
+            times = _listed([f"{t:.6g} s" for t in unexplained], "missing_switches")
             notes.append(
-                f"sigma of {c.name} crosses zero at t = {times} s where {c.name} does not "
+                f"sigma of {c.name} crosses zero at t = {times} where {c.name} does not "
                 "switch: add a switch there"
             )
         if c.singular_intervals:
             failed.append("singular")
             notes.append(
-                f"sigma of {c.name} stays near zero on {_spans(c.singular_intervals)}: possible "
+                f"sigma of {c.name} stays near zero on "
+                f"{_spans(c.singular_intervals, 'singular_intervals')}: possible "
                 f"singular arc, where the minimum principle does not fix {c.name} (eq. 2.10.c) "
                 "and a bang-bang schedule is not certified"
             )

@@ -82,6 +82,27 @@ def test_chattering_schedule_is_flagged_where_sigma_has_the_wrong_sign() -> None
         assert np.all(np.where(on_upper, sigma, -sigma) > 0), (start, end)
 
 
+def test_a_long_verdict_names_a_few_items_of_each_list_and_counts_the_rest() -> None:
+    """Ten switches of Ex. 2.1 where one is optimal: five wrong-bound intervals and ten
+    switches where sigma keeps its sign. The message names the first MESSAGE_ITEMS of
+    each list and counts the rest (a chattering Panda schedule's message ran to 5000
+    characters); the control check still holds every one."""
+    from lagbang._certificate_message import MESSAGE_ITEMS
+
+    assert MESSAGE_ITEMS == 4
+    schedule = Schedule([1], [list(np.linspace(0.3, 3.0, 10))], 3.4)
+    cert = certify(thesis.double_integrator(), [1.0, 1.0], schedule)
+    (check,) = cert.control_checks
+    assert len(check.violation_intervals) == 5 and check.switch_times.size == 10
+    assert {"sign", "switches"} <= set(cert.failed_checks)
+    shown = [f"[{a:.6g}, {b:.6g}] s" for a, b in check.violation_intervals]
+    assert all(span in cert.message for span in shown[:4]) and shown[4] not in cert.message
+    assert "and 1 more (the control check's violation_intervals)" in cert.message
+    assert cert.message.count(": remove it") == 4
+    assert "and 6 more (the control check's switch_times and switch_residuals)" in cert.message
+    assert len(cert.message) < 1000
+
+
 def test_void_switches_are_removed_before_checking() -> None:
     schedule = Schedule([1], [[0.0, 1.0, 1.0, T_SWITCH, T_FINAL]], T_FINAL)
     cert = certify(thesis.double_integrator(), [1.0, 1.0], schedule, target=[0, 0])
