@@ -41,7 +41,7 @@ target_compile_definitions(_flow PRIVATE
   BOOST_MPL_CFG_NO_PREPROCESSED_HEADERS
   BOOST_FUSION_INVOKE_MAX_ARITY=12)
 
-# No Pinocchio here: Eigen, Boost.Odeint and pybind11 only, so it compiles in seconds.
+# No Pinocchio here: Eigen and pybind11 only, so it compiles in seconds.
 pybind11_add_module(_equations MODULE src/equations.cpp)
 target_include_directories(_equations SYSTEM PRIVATE ${LAGBANG_HEADER_DIRS})
 install(TARGETS _flow _equations LIBRARY DESTINATION lagbang)

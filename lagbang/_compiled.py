@@ -2,11 +2,12 @@
 
 :class:`lagbang.Robot` (``lagbang._flow``) and the thesis's equations
 (``lagbang._equations``) hold a compiled flow object built on
-``src/arc_integrator.hpp``: Boost.Odeint's Runge-Kutta-Fehlberg 7(8) under a
-step controller with the tolerances of SciPy's DOP853 (``atol + rtol |y|`` on
-every component of the state and of :math:`\\Phi`), started with DOP853's
-initial-step guess, so results agree with the Python DOP853 path of
-:class:`lagbang.ControlAffineSystem` to about ``rtol``.
+``src/arc_integrator.hpp``: SciPy's DOP853 (:func:`scipy.integrate.solve_ivp`)
+ported step for step -- tableau, error norm over the state and :math:`\\Phi`,
+step controller, initial step and 7th-order dense output -- so an arc takes
+the steps ``solve_ivp(method="DOP853")`` takes, and results agree with the
+Python path of :class:`lagbang.ControlAffineSystem` (Hairer's DOP853) to
+about ``rtol``.
 :class:`lagbang.LinearSystem` holds ``lagbang._equations.LinearFlow``, the same
 calls by the matrix exponential (exact; the tolerances are unused).
 """
@@ -129,7 +130,6 @@ class CompiledArcs:
         """States and transition matrices along one arc, in one compiled call.
 
         The contract of :meth:`lagbang.ControlAffineSystem.sample_arc` (the
-        integrator's accepted steps, capped at ``duration / samples`` [s], from 0
-        to ``duration``).
+        ends of ``samples`` equal sub-intervals, from 0 to ``duration``).
         """
         return self._flow.sample_arc(x, self._compiled_controls(u), duration, samples, rtol, atol)

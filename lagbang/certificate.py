@@ -174,10 +174,9 @@ def certify(
         Desired final state; when given, a schedule that misses it by more
         than ``target_tol`` (max norm, state units) fails.
     samples
-        Minimum sub-intervals per arc at which :math:`\lambda`, :math:`\sigma`
-        and :math:`H` are sampled (both arc ends are always samples): the
-        integrator's accepted steps, capped at arc length / ``samples``
-        (exactly ``samples`` equal ones on a :class:`lagbang.LinearSystem`).
+        Equal sub-intervals per arc at whose ends :math:`\lambda`,
+        :math:`\sigma` and :math:`H` are sampled (from the integrator's dense
+        output between its steps; :meth:`lagbang.ControlAffineSystem.sample_arc`).
     multiplier_tol
         Bound on :math:`\|J^T \nu - b\|_\infty` (dimensionless: jumps of H).
     sign_tol

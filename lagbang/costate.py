@@ -11,8 +11,8 @@ terminal value :math:`\lambda(t_f) = \nu` the costate is
 :math:`\lambda(t) = \Phi(t_f, t)^T \nu`. We sample it without integrating the
 adjoint equation: one forward pass per arc integrates the state and the
 transition matrix from the arc's start, :math:`C_k = \Phi(t_k, t_a)`, and
-records them at every accepted integrator step (at least ``samples`` per
-arc; linear systems use equal sub-intervals and exact exponentials). The
+records them at the ends of ``samples`` equal sub-intervals of the arc (from
+DOP853's dense output; linear systems by exact exponentials). The
 costate at the arc's start follows from the arcs' transition matrices,
 :math:`\lambda_a = \Phi(t_{a+1}, t_a)^T \lambda_{a+1}`, and inside the arc
 :math:`\lambda(t_k) = C_k^{-T} \lambda_a`. The same pass gives the node
@@ -98,7 +98,7 @@ def sample_trajectory(
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
 ) -> SampledTrajectory:
-    """Integrate ``schedule`` from ``x0`` once, sampling every arc at least ``samples`` times.
+    """Integrate ``schedule`` from ``x0`` once, sampling ``samples`` sub-intervals per arc.
 
     Parameters
     ----------
@@ -109,7 +109,7 @@ def sample_trajectory(
     schedule
         The bang-bang schedule.
     samples
-        Minimum sub-intervals per arc, ``>= 1``
+        Equal sub-intervals per arc, ``>= 1``
         (:meth:`lagbang.ControlAffineSystem.sample_arc`).
     rtol, atol
         Integrator tolerances (DOP853); linear systems are propagated exactly.

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.differentiate import jacobian as _richardson_jacobian
-from scipy.integrate import ode
+from scipy.integrate import ode, solve_ivp
 
 from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError
@@ -364,10 +364,10 @@ class ControlAffineSystem:
     ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
         r"""States and transition matrices along one constant-control arc, in one pass.
 
-        The integrator's own accepted steps are the samples, with the step
-        capped at ``duration / samples`` so an arc has at least ``samples``
-        sub-intervals; the state and :math:`\Phi` at a sample are as accurate
-        as at the arc's end.
+        The samples are the ends of ``samples`` equal sub-intervals, read off
+        DOP853's 7th-order dense output between its steps
+        (:func:`scipy.integrate.solve_ivp`), as compiled systems read them
+        off the same method's; the arc's end is a step's end.
 
         Parameters
         ----------
@@ -378,30 +378,28 @@ class ControlAffineSystem:
         duration
             Arc length [s], > 0.
         samples
-            Minimum number of sub-intervals.
+            Number of sub-intervals, >= 1.
 
         Returns
         -------
-        times : ndarray, shape (N,)
-            From 0 to ``duration`` [s] (relative to the arc's start), ``N > samples``.
-        states : ndarray, shape (N, n)
-        transitions : ndarray, shape (N, n, n)
+        times : ndarray, shape (samples + 1,)
+            From 0 to ``duration`` [s] (relative to the arc's start), equally spaced.
+        states : ndarray, shape (samples + 1, n)
+        transitions : ndarray, shape (samples + 1, n, n)
             :math:`\Phi(t_k, 0)`, the identity first.
         """
+        if not (duration > 0.0) or samples < 1:
+            raise ValueError("sample_arc needs duration > 0 and samples >= 1")
         n = self.n_states
+        times = np.linspace(0.0, duration, int(samples) + 1)
         y0 = np.concatenate([x, np.eye(n).ravel()])
-        times: list[float] = []
-        values: list[Vector] = []
-
-        def record(t: float, y: Vector) -> None:
-            times.append(t)
-            values.append(y.copy())
-
-        self._integrate(
-            self._flow_rhs(u, True), y0, duration, rtol, atol, duration / samples, record
+        solution = solve_ivp(
+            self._flow_rhs(u, True), (0.0, duration), y0, "DOP853", times, rtol=rtol, atol=atol
         )
-        y = np.array(values)
-        return np.array(times), y[:, :n], y[:, n:].reshape(-1, n, n)
+        if solution.status != 0 or not np.all(np.isfinite(solution.y)):
+            raise _integration_failed(duration, x)
+        y = solution.y.T
+        return times, y[:, :n], y[:, n:].reshape(-1, n, n)
 
     def _flow_rhs(self, u: Vector, transition: bool) -> Callable[[float, Vector], Vector]:
         r"""Right-hand side ``f(t, y)`` of the state, or of state and :math:`\Phi` stacked."""
@@ -425,24 +423,21 @@ class ControlAffineSystem:
         duration: float,
         rtol: float,
         atol: float,
-        max_step: float = 0.0,
-        record: Callable[[float, Vector], None] | None = None,
     ) -> Vector:
-        """DOP853 from 0 to ``duration``; ``record(t, y)`` sees every accepted step."""
-        n = self.n_states
-        solver = ode(rhs).set_integrator(
-            "dop853", rtol=rtol, atol=atol, nsteps=10**6, max_step=max_step
-        )
-        if record is not None:
-            solver.set_solout(record)
+        """DOP853 (Hairer's, :class:`scipy.integrate.ode`) from 0 to ``duration``."""
+        solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=10**6)
         solver.set_initial_value(y0, 0.0)
         with warnings.catch_warnings():  # failure is raised below, with the state
             warnings.simplefilter("ignore", UserWarning)
             y = solver.integrate(duration)
         if not solver.successful() or not np.all(np.isfinite(y)):
-            raise FloatingPointError(
-                f"integration failed over an interval of {duration:.6g} s from "
-                f"x={y0[:n]}: "
-                "the dynamics diverge or are singular on this arc"
-            )
+            raise _integration_failed(duration, y0[: self.n_states])
         return y
+
+
+def _integration_failed(duration: float, x: Vector) -> FloatingPointError:
+    """The error of an arc of ``duration`` [s] from ``x`` whose integration failed."""
+    return FloatingPointError(
+        f"integration failed over an interval of {duration:.6g} s from x={x}: "
+        "the dynamics diverge or are singular on this arc"
+    )

@@ -5,10 +5,13 @@
 // ArcIntegrator<Derived> integrates x' = f(x, u) at constant u and, on request, the
 // variational equation Phi' = (df/dx) Phi, Phi(0) = I, stacked as y = [x (n); Phi row-major
 // (n*n)]. Derived supplies the right-hand side of y (rhs) and the argument check (check_arc).
-// The integrator is Boost.Odeint's Runge-Kutta-Fehlberg 7(8) under a step controller with
-// the tolerances of SciPy's DOP853 (atol + rtol |y| on every component, state and Phi alike),
-// started with DOP853's initial-step guess; propagate_arcs integrates consecutive arcs in one
-// call, each started with the step the previous arc's controller proposed.
+// The integrator is SciPy's DOP853 (scipy.integrate.solve_ivp(method="DOP853")) ported
+// step for step: its tableau (src/dop853_coefficients.hpp), error norm, step controller and
+// initial step, so an arc takes the steps solve_ivp takes on the same right-hand side
+// (tests/test_equations.py). sample_arc reads its samples off the method's 7th-order dense
+// output (three extra stages per step that holds a sample); propagate_arcs integrates
+// consecutive arcs in one call, each started with the step the previous arc's controller
+// proposed. Boost.Odeint has no DOP853 and no 8th-order method with dense output.
 #pragma once
 
 #include <algorithm>
@@ -20,18 +23,16 @@
 #include <type_traits>
 #include <vector>
 
-#include <boost/numeric/odeint/stepper/controlled_runge_kutta.hpp>
-#include <boost/numeric/odeint/stepper/runge_kutta_fehlberg78.hpp>
-
 #include <Eigen/Core>
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include "dop853_coefficients.hpp"
+
 namespace lagbang {
 
 namespace py = pybind11;
-namespace odeint = boost::numeric::odeint;
 
 using Vector = Eigen::VectorXd;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -106,6 +107,106 @@ RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitio
   return out;
 }
 
+/// One step of DOP853 on buffers of a fixed size (scipy.integrate._ivp.rk: rk_step,
+/// DOP853._estimate_error_norm, DOP853._dense_output_impl, Dop853DenseOutput).
+/// stage(0) holds f at the step's start; attempt() leaves the candidate in next() and f
+/// there in stage(12); accept() makes them the start of the following step.
+class Dop853Step {
+ public:
+  explicit Dop853Step(std::size_t size)
+      : stages_(dop853::kStagesExtended, State(size)),
+        interpolant_(dop853::kInterpolatorPower, State(size)),
+        point_(size),
+        next_(size) {}
+
+  State &stage(int s) { return stages_[static_cast<std::size_t>(s)]; }
+  const State &next() const { return next_; }
+
+  /// Step y by h with f(y) in stage(0); returns SciPy's error norm (accept when < 1).
+  template <class Rhs>
+  double attempt(Rhs &rhs, const State &y, double h, double rtol, double atol) {
+    for (int s = 1; s < dop853::kStages; ++s) {
+      combine(y, h, dop853::A[s], s, point_);
+      rhs(point_, stage(s));
+    }
+    combine(y, h, dop853::B, dop853::kStages, next_);
+    rhs(next_, stage(dop853::kStages));
+    const std::size_t size = y.size();
+    double err5 = 0.0, err3 = 0.0;
+    for (std::size_t i = 0; i < size; ++i) {
+      double e5 = 0.0, e3 = 0.0;
+      for (std::size_t s = 0; s <= static_cast<std::size_t>(dop853::kStages); ++s) {
+        e5 += dop853::E5[s] * stages_[s][i];
+        e3 += dop853::E3[s] * stages_[s][i];
+      }
+      const double scale = atol + rtol * std::max(std::abs(y[i]), std::abs(next_[i]));
+      err5 += (e5 / scale) * (e5 / scale);
+      err3 += (e3 / scale) * (e3 / scale);
+    }
+    if (err5 == 0.0 && err3 == 0.0) return 0.0;
+    return std::abs(h) * err5 / std::sqrt((err5 + 0.01 * err3) * static_cast<double>(size));
+  }
+
+  /// The dense output of the attempted step y -> next() of length h: three more stages.
+  template <class Rhs>
+  void prepare_dense(Rhs &rhs, const State &y, double h) {
+    for (int s = dop853::kStages + 1; s < dop853::kStagesExtended; ++s) {
+      combine(y, h, dop853::A[s], s, point_);
+      rhs(point_, stage(s));
+    }
+    const State &f_old = stage(0), &f_new = stage(dop853::kStages);
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      const double delta = next_[i] - y[i];
+      interpolant_[0][i] = delta;
+      interpolant_[1][i] = h * f_old[i] - delta;
+      interpolant_[2][i] = 2.0 * delta - h * (f_new[i] + f_old[i]);
+    }
+    for (std::size_t r = 0; r + 3 < interpolant_.size(); ++r) {
+      State &row = interpolant_[r + 3];
+      std::fill(row.begin(), row.end(), 0.0);
+      accumulate(h, dop853::D[r], dop853::kStagesExtended, row);
+    }
+  }
+
+  /// y at the fraction theta in [0, 1] of the step prepared by prepare_dense, into out.
+  void interpolate(double theta, const State &y, double *out) const {
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      double value = 0.0;
+      bool odd = false;  // Horner in theta and 1 - theta, alternately, from the highest term
+      for (auto row = interpolant_.rbegin(); row != interpolant_.rend(); ++row, odd = !odd)
+        value = (value + (*row)[i]) * (odd ? 1.0 - theta : theta);
+      out[i] = value + y[i];
+    }
+  }
+
+  /// y <- next(), and f there becomes stage 0 of the following step.
+  void accept(State &y) {
+    y.swap(next_);
+    stages_[0].swap(stages_[dop853::kStages]);
+  }
+
+ private:
+  /// out = y + h sum_{j < count} a[j] stage(j).
+  void combine(const State &y, double h, const double *a, int count, State &out) const {
+    std::copy(y.begin(), y.end(), out.begin());
+    accumulate(h, a, count, out);
+  }
+
+  /// out += h sum_{j < count} a[j] stage(j), skipping the tableau's zeros.
+  void accumulate(double h, const double *a, int count, State &out) const {
+    for (int j = 0; j < count; ++j) {
+      if (a[j] == 0.0) continue;
+      const double weight = h * a[j];
+      const State &k = stages_[static_cast<std::size_t>(j)];
+      for (std::size_t i = 0; i < out.size(); ++i) out[i] += weight * k[i];
+    }
+  }
+
+  std::vector<State> stages_;       // K (16, size): 12 stages, f at the new point, 3 extra
+  std::vector<State> interpolant_;  // F (7, size) of Dop853DenseOutput
+  State point_, next_;
+};
+
 /// CRTP base: Derived has `long states() const`, `void check_arc(const Vector &x,
 /// const Vector &u) const` and `void rhs(const State &y, State &dy, const Vector &u)`, where
 /// y holds x alone (size n) or x and Phi (size n + n*n); for input_matrices also
@@ -120,7 +221,8 @@ class ArcIntegrator {
     self().check_arc(x, u);
     const long n = self().states();
     State y = initial(x, transition);
-    if (duration > 0.0) integrate(y, u, duration, duration, rtol, atol, nullptr);
+    if (duration > 0.0)
+      integrate(y, u, duration, std::numeric_limits<double>::infinity(), rtol, atol, nullptr);
     py::array_t<double> x_end(n, y.data());
     if (!transition) return py::make_tuple(x_end, py::none());
     return py::make_tuple(x_end, py::array_t<double>(std::vector<py::ssize_t>{n, n}, y.data() + n));
@@ -204,30 +306,36 @@ class ArcIntegrator {
         });
   }
 
-  /// (times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted step,
-  /// the step capped at duration / samples.
+  /// (times (samples + 1,), states, transitions (samples + 1, n, n)) at the ends of `samples`
+  /// equal sub-intervals of the arc: the arc's ends from the steps, the others from the
+  /// dense output of the step that holds them.
   py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples,
                        double rtol, double atol) {
     self().check_arc(x, u);
     if (!(duration > 0.0) || samples < 1)
       throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
-    const long n = self().states();
-    std::vector<double> times;
-    std::vector<double> values;
-    const auto record = [&](double t, const State &y) {
-      times.push_back(t);
-      values.insert(values.end(), y.begin(), y.end());
-    };
+    const long n = self().states(), width = n + n * n;
+    py::array_t<double> t_out(samples + 1);
+    py::array_t<double> x_out(std::vector<py::ssize_t>{samples + 1, n});
+    py::array_t<double> phi_out(std::vector<py::ssize_t>{samples + 1, n, n});
+    double *times = t_out.mutable_data();  // numpy.linspace(0, duration, samples + 1)
+    const double spacing = duration / static_cast<double>(samples);
+    for (long i = 0; i < samples; ++i) times[i] = static_cast<double>(i) * spacing;
+    times[samples] = duration;
+    std::vector<double> values(static_cast<std::size_t>((samples + 1) * width));
     State y = initial(x, true);
-    integrate(y, u, duration, duration / static_cast<double>(samples), rtol, atol, record);
-    const long count = static_cast<long>(times.size());
-    py::array_t<double> t_out(count, times.data());
-    py::array_t<double> x_out(std::vector<py::ssize_t>{count, n});
-    py::array_t<double> phi_out(std::vector<py::ssize_t>{count, n, n});
+    std::copy(y.begin(), y.end(), values.begin());
+    long pending = 1;  // the next sample to fill
+    const auto observe = [&](double t, double t_new, const State &y_new, auto &dense) {
+      for (; pending < samples && times[pending] <= t_new; ++pending)
+        dense((times[pending] - t) / (t_new - t), values.data() + pending * width);
+      if (t_new >= duration)
+        std::copy(y_new.begin(), y_new.end(), values.data() + samples * width);
+    };
+    integrate(y, u, duration, std::numeric_limits<double>::infinity(), rtol, atol, observe);
     double *xs = x_out.mutable_data();
     double *phis = phi_out.mutable_data();
-    const std::size_t width = static_cast<std::size_t>(n + n * n);
-    for (long k = 0; k < count; ++k) {
+    for (long k = 0; k <= samples; ++k) {
       const double *row = values.data() + k * width;
       std::copy(row, row + n, xs + k * n);
       std::copy(row + n, row + width, phis + k * n * n);
@@ -236,14 +344,9 @@ class ArcIntegrator {
   }
 
  private:
-  using Stepper = odeint::runge_kutta_fehlberg78<State>;
-  using ErrorChecker =
-      odeint::default_error_checker<double, odeint::range_algebra, odeint::default_operations>;
-  using StepAdjuster = odeint::default_step_adjuster<double, double>;
-  using Controlled = odeint::controlled_runge_kutta<Stepper, ErrorChecker, StepAdjuster>;
-
   static constexpr long kMaxAttempts = 1000000;  // SciPy's nsteps in ControlAffineSystem._integrate
-  static constexpr int kOrder = 8;               // order used by the initial-step guess
+  static constexpr double kSafety = 0.9, kMinFactor = 0.2, kMaxFactor = 10.0;  // SciPy's rk.py
+  static constexpr double kErrorExponent = -1.0 / 8.0;  // -1 / (error estimator order + 1)
 
   Derived &self() { return static_cast<Derived &>(*this); }
 
@@ -264,66 +367,98 @@ class ArcIntegrator {
     return y;
   }
 
-  /// DOP853's initial step (Hairer, Norsett & Wanner, Solving ODEs I, II.4), at most max_dt.
-  double initial_step(const State &y, const State &f0, const Vector &u, double max_dt,
-                      double rtol, double atol) {
+  /// SciPy's select_initial_step (scipy.integrate._ivp.common) for an arc of `duration`.
+  template <class Rhs>
+  static double initial_step(Rhs &rhs, const State &y, const State &f0, double duration,
+                             double max_dt, double rtol, double atol) {
     const std::size_t size = y.size();
-    double dnf = 0.0, dny = 0.0;
+    const double count = static_cast<double>(size);
+    double d0 = 0.0, d1 = 0.0;
     for (std::size_t i = 0; i < size; ++i) {
       const double scale = atol + rtol * std::abs(y[i]);
-      dnf += (f0[i] / scale) * (f0[i] / scale);
-      dny += (y[i] / scale) * (y[i] / scale);
+      d0 += (y[i] / scale) * (y[i] / scale);
+      d1 += (f0[i] / scale) * (f0[i] / scale);
     }
-    double h = (dnf <= 1e-10 || dny <= 1e-10) ? 1e-6 : std::sqrt(dny / dnf) * 0.01;
-    h = std::min(h, max_dt);
+    d0 = std::sqrt(d0 / count);
+    d1 = std::sqrt(d1 / count);
+    const double h0 = std::min(d0 < 1e-5 || d1 < 1e-5 ? 1e-6 : 0.01 * d0 / d1, duration);
     State y1(size), f1(size);
-    for (std::size_t i = 0; i < size; ++i) y1[i] = y[i] + h * f0[i];
-    self().rhs(y1, f1, u);
-    double der2 = 0.0;
+    for (std::size_t i = 0; i < size; ++i) y1[i] = y[i] + h0 * f0[i];
+    rhs(y1, f1);
+    double d2 = 0.0;
     for (std::size_t i = 0; i < size; ++i) {
       const double scale = atol + rtol * std::abs(y[i]);
-      der2 += ((f1[i] - f0[i]) / scale) * ((f1[i] - f0[i]) / scale);
+      d2 += ((f1[i] - f0[i]) / scale) * ((f1[i] - f0[i]) / scale);
     }
-    der2 = std::sqrt(der2) / h;
-    const double der12 = std::max(std::abs(der2), std::sqrt(dnf));
-    const double h1 = der12 <= 1e-15 ? std::max(1e-6, h * 1e-3)
-                                     : std::pow(0.01 / der12, 1.0 / kOrder);
-    return std::min({100.0 * h, h1, max_dt});
+    d2 = std::sqrt(d2 / count) / h0;
+    const double h1 = d1 <= 1e-15 && d2 <= 1e-15 ? std::max(1e-6, h0 * 1e-3)
+                                                 : std::pow(0.01 / std::max(d1, d2), 1.0 / 8.0);
+    return std::min({100.0 * h0, h1, duration, max_dt});
   }
 
-  /// Integrate y from t = 0 to duration with steps of at most max_dt; record(t, y) sees
-  /// t = 0 and every accepted step, the last one at t = duration exactly. With `step`,
-  /// *step > 0 is the first step tried (else DOP853's guess), and on return *step is the
-  /// step the controller proposed before the last one was cut to end at `duration`.
-  template <class Record>
+  /// Integrate y from t = 0 to duration with steps of at most max_dt, as SciPy's
+  /// RungeKutta._step_impl steps. After each accepted step from t to t_new, observe(t, t_new,
+  /// y_new, dense) may call dense(theta, out) for y at t + theta (t_new - t) (y is still the
+  /// step's start then). With `step`, *step > 0 is the first step tried (else SciPy's
+  /// guess), and on return *step is the step the controller proposed before the last one
+  /// was cut to end at `duration`.
+  template <class Observe>
   void integrate(State &y, const Vector &u, double duration, double max_dt, double rtol,
-                 double atol, Record record, double *step = nullptr) {
+                 double atol, Observe observe, double *step = nullptr) {
     const long n = self().states();
     const State start(y.begin(), y.begin() + n);
-    const auto system = [this, &u](const State &state, State &derivative, double) {
+    auto rhs = [this, &u](const State &state, State &derivative) {
       self().rhs(state, derivative, u);
     };
-    Controlled stepper(ErrorChecker(atol, rtol, 1.0, 0.0), StepAdjuster(max_dt));
-    State dydt(y.size());
-    system(y, dydt, 0.0);
-    double dt = step && *step > 0.0 ? std::min(*step, max_dt)
-                                    : initial_step(y, dydt, u, max_dt, rtol, atol);
-    double proposed = dt;  // the controller's step before the arc's end cuts it
+    Dop853Step stepper(y.size());
+    rhs(y, stepper.stage(0));
+    double h_abs = step && *step > 0.0
+                       ? std::min(*step, max_dt)
+                       : initial_step(rhs, y, stepper.stage(0), duration, max_dt, rtol, atol);
+    double proposed = h_abs;  // the controller's step before the arc's end cuts it
     double t = 0.0;
-    if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
+    // A step that ends within round-off of duration ends the arc: the remainder (t is a
+    // sum of steps) would be too short to take.
     const double round_off = 16.0 * std::numeric_limits<double>::epsilon() * duration;
-    for (long attempt = 0; t < duration; ++attempt) {
-      const bool last = t + dt >= duration;
-      proposed = dt;
-      if (last) dt = duration - t;
-      if (attempt >= kMaxAttempts || !(dt > round_off)) integration_failed(duration, start.data(), n);
-      if (stepper.try_step(system, y, dydt, t, dt) != odeint::success) continue;
-      if (!all_finite(y)) integration_failed(duration, start.data(), n);
-      // A step that ends within round-off of duration ends the arc: the remainder
-      // (t is a sum of steps) would be too short to take.
-      if (last || duration - t <= round_off) t = duration;
-      if constexpr (!std::is_same_v<Record, std::nullptr_t>) record(t, y);
-      if (t < duration) system(y, dydt, t);
+    long attempts = 0;
+    while (t < duration) {
+      const double min_step = 10.0 * (std::nextafter(t, duration + 1.0) - t);
+      h_abs = std::clamp(h_abs, min_step, std::max(min_step, max_dt));
+      bool rejected = false;
+      double h = 0.0, t_new = 0.0, factor = 1.0;
+      for (;;) {
+        if (++attempts > kMaxAttempts || !(h_abs >= min_step))
+          integration_failed(duration, start.data(), n);
+        proposed = h_abs;
+        t_new = std::min(t + h_abs, duration);
+        h = t_new - t;
+        const double error = stepper.attempt(rhs, y, h, rtol, atol);
+        if (error < 1.0) {
+          factor = error == 0.0
+                       ? kMaxFactor
+                       : std::min(kMaxFactor, kSafety * std::pow(error, kErrorExponent));
+          if (rejected) factor = std::min(1.0, factor);
+          break;
+        }
+        // a NaN error rejects the step too (SciPy: max(MIN_FACTOR, nan) is MIN_FACTOR)
+        const double shrink = kSafety * std::pow(error, kErrorExponent);
+        h_abs *= shrink > kMinFactor ? shrink : kMinFactor;
+        rejected = true;
+      }
+      if (!all_finite(stepper.next())) integration_failed(duration, start.data(), n);
+      if (duration - t_new <= round_off) t_new = duration;
+      if constexpr (!std::is_same_v<Observe, std::nullptr_t>) {
+        bool prepared = false;
+        auto dense = [&](double theta, double *out) {
+          if (!prepared) stepper.prepare_dense(rhs, y, h);
+          prepared = true;
+          stepper.interpolate(theta, y, out);
+        };
+        observe(t, t_new, stepper.next(), dense);
+      }
+      stepper.accept(y);
+      t = t_new;
+      h_abs = h * factor;
     }
     if (step) *step = proposed;
   }

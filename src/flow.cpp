@@ -269,7 +269,7 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
 }  // namespace
 
 PYBIND11_MODULE(_flow, m) {
-  m.doc() = "Compiled constant-torque arcs of a fixed-base robot (Pinocchio ABA + Odeint RKF78)";
+  m.doc() = "Compiled constant-torque arcs of a fixed-base robot (Pinocchio ABA + DOP853)";
   py::dict kinds;
   for (const JointKind &known : kJointKinds)
     kinds[known.name] = py::make_tuple(known.family, known.needs_axis);

@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+
 import numpy as np
 import pytest
+from scipy.integrate import solve_ivp
+from scipy.integrate._ivp import dop853_coefficients
 
 from lagbang import ControlAffineSystem, thesis
+
+COEFFICIENTS = Path(__file__).resolve().parents[1] / "src" / "dop853_coefficients.hpp"
 
 SYSTEMS = {
     "r-theta (5.4)": thesis.r_theta,
@@ -38,6 +45,45 @@ def test_compiled_arc_and_transition_match_scipy_dop853(factory):
         np.testing.assert_allclose(state_only, x_ref, rtol=0, atol=1e-9)
 
 
+def test_the_compiled_tableau_is_scipys_dop853():
+    """src/dop853_coefficients.hpp holds SciPy's arrays, every double exactly."""
+    text = COEFFICIENTS.read_text()
+    for name in ("A", "B", "C", "E3", "E5", "D"):
+        expected = np.asarray(getattr(dop853_coefficients, name), dtype=float)
+        match = re.search(rf"double {name}(\[\d+\])+ = \{{(.*?)\}};", text, re.S)
+        assert match is not None, name
+        values = np.array([float(v) for v in re.findall(r"[-+0-9.e]+", match.group(2))])
+        np.testing.assert_array_equal(values, expected.ravel(), err_msg=name)
+
+
+@pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
+@pytest.mark.parametrize("transition", [False, True])
+def test_compiled_arcs_take_solve_ivps_dop853_steps(factory, transition):
+    """A different step sequence would differ by about rtol (1e-8); the port of
+    SciPy's DOP853 (tableau, error norm, controller, first step) agrees to round-off,
+    at the arc's end and at the samples read off the dense output."""
+    system = factory()
+    n = system.n_states
+    steps = 0
+    for x, u, duration in arcs(system):
+        rhs = ControlAffineSystem._flow_rhs(system, u, transition)
+        y0 = np.concatenate([x, np.eye(n).ravel()]) if transition else x
+        reference = solve_ivp(
+            rhs, (0.0, duration), y0, "DOP853", rtol=1e-8, atol=1e-10, dense_output=True
+        )
+        steps += reference.t.size - 1
+        x_end, phi = system.propagate(x, u, duration, transition, 1e-8, 1e-10)
+        end = x_end if phi is None else np.concatenate([x_end, phi.ravel()])
+        scale = np.abs(reference.y).max()
+        np.testing.assert_allclose(end, reference.y[:, -1], rtol=0, atol=1e-12 * scale)
+        if transition:
+            times, states, transitions = system.sample_arc(x, u, duration, 7, 1e-8, 1e-10)
+            dense = reference.sol(times).T
+            sampled = np.hstack([states, transitions.reshape(times.size, -1)])
+            np.testing.assert_allclose(sampled, dense, rtol=0, atol=1e-12 * scale)
+    assert steps >= 6  # several steps per arc: the step sequence matters
+
+
 @pytest.mark.parametrize("factory", SYSTEMS.values(), ids=SYSTEMS.keys())
 def test_transition_matrix_is_the_derivative_of_the_compiled_flow(factory, h=1e-6):
     system = factory()
@@ -59,8 +105,8 @@ def test_sampled_arc_runs_from_zero_to_the_end_of_propagate(factory):
     system = factory()
     x, u, duration = next(arcs(system))
     times, states, transitions = system.sample_arc(x, u, duration, 16)
-    assert times[0] == 0.0 and times[-1] == duration and times.size > 16
-    assert np.all(np.diff(times) > 0.0) and np.max(np.diff(times)) <= duration / 16 * (1 + 1e-12)
+    assert times[0] == 0.0 and times[-1] == duration
+    np.testing.assert_allclose(times, np.linspace(0.0, duration, 17), rtol=0, atol=1e-15)
     np.testing.assert_array_equal(states[0], x)
     np.testing.assert_array_equal(transitions[0], np.eye(system.n_states))
     x_end, phi = system.propagate(x, u, duration, True)

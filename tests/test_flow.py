@@ -116,11 +116,9 @@ def test_sample_arc_contract(robots: dict[str, Robot], name: str) -> None:
     duration, samples = 0.4, 25
     times, states, transitions = robot.sample_arc(x, u, duration, samples)
     n = x.size
-    assert times.shape[0] > samples
+    np.testing.assert_allclose(times, np.linspace(0.0, duration, samples + 1), rtol=0, atol=1e-15)
     assert states.shape == (times.size, n) and transitions.shape == (times.size, n, n)
     assert times[0] == 0.0 and times[-1] == duration
-    assert np.all(np.diff(times) > 0.0)
-    assert np.all(np.diff(times) <= duration / samples * (1 + 1e-12))
     np.testing.assert_array_equal(states[0], x)
     np.testing.assert_array_equal(transitions[0], np.eye(n))
     x_end, phi_end = robot.propagate(x, u, duration, True)
@@ -137,8 +135,11 @@ def test_sample_arc_contract(robots: dict[str, Robot], name: str) -> None:
     py_times, py_states, py_transitions = ControlAffineSystem.sample_arc(
         robot, x, u, duration, samples
     )
-    assert py_times[-1] == pytest.approx(duration)
-    np.testing.assert_allclose(states[-1], py_states[-1], rtol=0, atol=1e-8)
+    np.testing.assert_array_equal(py_times, times)
+    np.testing.assert_allclose(py_states, states, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(
+        py_transitions, transitions, rtol=0, atol=1e-8 * max(1.0, np.abs(phi_end).max())
+    )
 
 
 def test_non_finite_state_raises_floating_point_error(robots: dict[str, Robot]) -> None:
@@ -159,17 +160,16 @@ def test_invalid_arguments_are_refused(robots: dict[str, Robot]) -> None:
 def test_sample_arc_ends_arcs_whose_steps_sum_to_just_below_duration(
     robots: dict[str, Robot],
 ) -> None:
-    """Steps capped at duration / samples add up to duration only within round-off;
-    the arc must end there, not fail on a remainder of 1e-18 s (seen on UR5 arcs)."""
+    """Steps add up to duration only within round-off; the arc must end there, not
+    fail on a remainder of 1e-18 s (seen on UR5 arcs when steps were capped)."""
     robot = robots["double_pendulum"]
     x = np.array([0.1, 0.2, 0.0, 0.0])
     u = robot.control(np.array([1, -1]))
     for duration in np.linspace(0.001, 0.01, 25):
         for samples in (3, 7, 10, 32):
             times, _, _ = robot.sample_arc(x, u, float(duration), samples, 1e-3, 1e-3)
-            assert times[-1] == duration
+            assert times[-1] == duration and times.size == samples + 1
             assert np.all(np.diff(times) > 0.0)
-            assert np.diff(times).max() <= duration / samples * (1 + 1e-12)
 
 
 UNALIGNED_URDF = """<robot name="unaligned">
