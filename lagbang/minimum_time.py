@@ -703,7 +703,12 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     than :data:`STALL_TF` (relative) over the last :data:`STALL_ITERATIONS`
     iterations: SLSQP's tolerance is tighter than the search integration can
     resolve, and at the optimum it could line search for hundreds of
-    iterations (seen on UR5: 200 iterations, 1217 simulations, 11 s).
+    iterations (seen on UR5: 200 iterations, 1217 simulations, 11 s). For the
+    same reason it also stops at an iterate within :data:`STALL_ERROR` that
+    moved :math:`t_f` by at most :data:`STALL_TF` (relative) when the line
+    search from it takes :data:`STALL_ITERATIONS` evaluations: it backtracks
+    below the integration's resolution (seen on Ex. 5.2: 15 evaluations at
+    :math:`t_f` = 1.964415 s for one iteration).
 
     A trial point whose dynamics diverge, or the problem's deadline, ends the
     minimisation at the last iterate.
@@ -717,12 +722,18 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
         Whether SLSQP ended at an optimum (its own test or the stall rule).
     """
     cache: dict[bytes, tuple[Vector, NDArray[np.float64]]] = {}
+    # whether the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF,
+    # and the evaluations of the line search from it
+    resolved, trials = [False], [0]
 
     def evaluate(T: Vector) -> tuple[Vector, NDArray[np.float64]]:
         key = T.tobytes()
         if key not in cache:
             cache.clear()
             cache[key] = problem.residual_and_jacobian(T)
+            trials[0] += 1
+            if resolved[0] and trials[0] >= STALL_ITERATIONS:
+                raise _BelowResolution
         return cache[key]
 
     final_times: list[float] = []
@@ -730,8 +741,13 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     stalled: list[bool] = []
 
     def stop_early(T: Vector) -> None:
+        moved = abs(float(T[-1]) - float(last[0][-1]))
         last[0] = np.array(T)
         final_times.append(float(T[-1]))
+        resolved[0] = moved <= STALL_TF * float(T[-1]) and (
+            float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
+        )
+        trials[0] = 0
         if len(final_times) <= STALL_ITERATIONS:
             return
         change = abs(final_times[-1] - final_times[-1 - STALL_ITERATIONS])
@@ -759,7 +775,13 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
         )
     except (FloatingPointError, OutOfTime):  # diverged, or out of time: the last iterate
         return last[0], len(final_times), False
+    except _BelowResolution:
+        return last[0], len(final_times), True
     return solution.x, int(solution.nit), bool(solution.success or stalled)
+
+
+class _BelowResolution(Exception):
+    """Raised in :func:`_slsqp` when SLSQP line-searches below the search's resolution."""
 
 
 def _costate_schedule(certificate: Certificate, limit: int) -> Schedule | None:

@@ -204,6 +204,36 @@ def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
     assert iterations <= 2 and not converged
 
 
+class _JitteryProblem:
+    """min t_f s.t. t_f = 2 + (t1 - 0.5)^2, each residual off by a deterministic jitter of
+    1e-8, as an integration at the search's tolerance leaves it; N T <= b keeps
+    0 <= t1 <= t_f."""
+
+    normals = np.array([[1.0, -1.0], [-1.0, 0.0], [0.0, -1.0]])
+    offsets = np.array([0.0, 0.0, -1e-9])
+
+    def __init__(self) -> None:
+        self.evaluations = 0
+
+    def residual_and_jacobian(self, T):
+        self.evaluations += 1
+        jitter = 1e-8 * np.sin(1e9 * T[0]) * np.cos(3e8 * T[1])
+        residual = np.array([2.0 + (T[0] - 0.5) ** 2 - T[1] + jitter])
+        return residual, np.array([[2.0 * (T[0] - 0.5), -1.0]])
+
+
+def test_slsqp_stops_a_line_search_below_the_integrations_resolution():
+    """At the optimum SLSQP's line search backtracks through points whose merit differs
+    only by the jitter (33 evaluations without the rule); it stops at the iterate."""
+    from lagbang.minimum_time import _slsqp
+
+    problem = _JitteryProblem()
+    T, _, converged = _slsqp(problem, np.array([1.5, 3.0]), 200)
+    assert converged
+    np.testing.assert_allclose(T, [0.5, 2.0], rtol=0, atol=1e-6)
+    assert problem.evaluations <= 16
+
+
 def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_slsqp(
     monkeypatch,
 ):
