@@ -76,6 +76,8 @@ from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 logger = logging.getLogger(__name__)
 
 Vector = NDArray[np.float64]
+#: Terminal error (n,) and terminal Jacobian (n, p) at a T vector, at the search's tolerances.
+Evaluation = tuple[Vector, NDArray[np.float64]]
 
 
 class _Tolerances(TypedDict):
@@ -315,7 +317,7 @@ def minimum_time(
             system,
             x0v,
             target_v,
-            reached.schedule,
+            reached,
             max_rounds,
             limit,
             maxiter,
@@ -382,7 +384,7 @@ def _rounds(
     system: ControlAffineSystem,
     x0: Vector,
     target: Vector,
-    schedule: Schedule,
+    reached: SwitchingTimeResult,
     max_rounds: int,
     limit: int,
     maxiter: int,
@@ -392,7 +394,7 @@ def _rounds(
     notify: Callable[[str], None],
     deadline: float,
 ) -> tuple[Schedule, Certificate, list[Structure], int, str | None]:
-    """Steps 3-5 from a schedule that reaches the target (until ``deadline``).
+    """Steps 3-5 from a start that reaches the target (until ``deadline``).
 
     Returns the best schedule that was certified-checked (certified first,
     then the shortest), with its own certificate, the structures, the
@@ -404,12 +406,14 @@ def _rounds(
     iterations = 0
     best: tuple[Schedule, Certificate] | None = None
     chatter: str | None = None
+    schedule, evaluated = reached.schedule, _evaluation(reached)
     for round_index in range(1, max_rounds + 1):
         if round_index > 1 and time.perf_counter() > deadline:
             break
         schedule, its = _shortest(
-            system, x0, target, schedule, maxiter, merge_tol, options, deadline
+            system, x0, target, schedule, maxiter, merge_tol, options, deadline, evaluated
         )
+        evaluated = None
         iterations += its
         certificate = certify(system, x0, schedule, target=target, **certificate_options)
         if best is None or _better(schedule, certificate, *best):
@@ -448,7 +452,7 @@ def _rounds(
             )
             iterations += repaired.iterations
             if repaired.success:
-                schedule = repaired.schedule
+                schedule, evaluated = repaired.schedule, _evaluation(repaired)
                 continue
         grown = _grow(schedule, certificate, limit)
         if grown is None:
@@ -633,12 +637,16 @@ def _shortest(
     merge_tol: float,
     options: tuple[_Tolerances, _Tolerances],
     deadline: float = math.inf,
+    evaluated: Evaluation | None = None,
 ) -> tuple[Schedule, int]:
     """Steps 3-4: minimise t_f on this structure, simplify, repeat while it shrinks.
 
     ``options`` are the solver options of the search (SLSQP, repairs) and of
     the final polish: the schedule returned reaches the target at the latter.
-    Past ``deadline`` the search stops; the polish still runs.
+    Past ``deadline`` the search stops; the polish still runs. ``evaluated``
+    is the terminal error and Jacobian at ``schedule`` from the solve that
+    reached it at the search's tolerances: SLSQP starts from them instead of
+    simulating that point again.
 
     Where SLSQP converged, the simplified schedule is polished at once: void
     switches change neither the trajectory nor the optimality conditions of the
@@ -671,7 +679,7 @@ def _shortest(
                 atol=search["atol"],
                 deadline=deadline,
             )
-            T, its, converged = _slsqp(problem, T, maxiter)
+            T, its, converged = _slsqp(problem, T, maxiter, evaluated)
             iterations += its
             minimised = schedule.with_vector(problem.feasible(T))
         simplified, removed = minimised.without_void_switches(merge_tol)
@@ -683,7 +691,7 @@ def _shortest(
             )
             iterations += repaired.iterations
             if repaired.success:
-                schedule = repaired.schedule
+                schedule, evaluated = repaired.schedule, _evaluation(repaired)
                 continue
             logger.debug("the smaller structure does not reach the target; keeping this one")
         polished = solve_switching_times(system, x0, target, minimised, **final)
@@ -695,8 +703,16 @@ def _shortest(
         return start.schedule, iterations + start.iterations
 
 
-def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vector, int, bool]:
+def _slsqp(
+    problem: SwitchingTimeProblem,
+    T0: Vector,
+    maxiter: int,
+    evaluated: Evaluation | None = None,
+) -> tuple[Vector, int, bool]:
     """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
+
+    ``evaluated``, the residual and Jacobian at ``T0`` (unit weights, the
+    problem's tolerances), spares that first simulation.
 
     Besides SLSQP's own tests, it stops at the first iterate that misses the
     target by at most :data:`STALL_ERROR` where :math:`t_f` has changed by less
@@ -721,7 +737,7 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     converged : bool
         Whether SLSQP ended at an optimum (its own test or the stall rule).
     """
-    cache: dict[bytes, tuple[Vector, NDArray[np.float64]]] = {}
+    cache: dict[bytes, Evaluation] = {} if evaluated is None else {T0.tobytes(): evaluated}
     # whether the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF,
     # and the evaluations of the line search from it
     resolved, trials = [False], [0]
@@ -778,6 +794,13 @@ def _slsqp(problem: SwitchingTimeProblem, T0: Vector, maxiter: int) -> tuple[Vec
     except _BelowResolution:
         return last[0], len(final_times), True
     return solution.x, int(solution.nit), bool(solution.success or stalled)
+
+
+def _evaluation(result: SwitchingTimeResult) -> Evaluation | None:
+    """The terminal error and Jacobian at ``result.schedule``, when the solve simulated them."""
+    if result.terminal_jacobian is None:
+        return None
+    return result.terminal_error, result.terminal_jacobian
 
 
 class _BelowResolution(Exception):

@@ -234,6 +234,34 @@ def test_slsqp_stops_a_line_search_below_the_integrations_resolution():
     assert problem.evaluations <= 16
 
 
+def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
+    """The Gauss-Newton solve that reaches the target leaves its last residual and
+    Jacobian; SLSQP takes them (the same numbers a new simulation gives) and never
+    simulates its start again."""
+    slsqp = mt._slsqp
+    starts: list[bool] = []
+
+    def watched(problem, T0, maxiter, evaluated=None):
+        assert evaluated is not None
+        fresh = problem.residual_and_jacobian(T0)
+        np.testing.assert_array_equal(evaluated[0], fresh[0])
+        np.testing.assert_array_equal(evaluated[1], fresh[1])
+        simulate_at = problem.residual_and_jacobian
+
+        def counted(T):
+            starts.append(np.array_equal(T, T0))
+            return simulate_at(T)
+
+        problem.residual_and_jacobian = counted
+        return slsqp(problem, T0, maxiter, evaluated)
+
+    monkeypatch.setattr(mt, "_slsqp", watched)
+    ex = thesis.example("5.1a-1")
+    result = minimum_time(ex.system(), ex.x0, ex.target, guess=ex.guess)
+    assert result.success
+    assert starts and not any(starts)
+
+
 def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_slsqp(
     monkeypatch,
 ):
@@ -243,8 +271,8 @@ def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_sl
     runs = []
     slsqp = mt._slsqp
 
-    def counted(problem, T0, maxiter):
-        out = slsqp(problem, T0, maxiter)
+    def counted(problem, T0, maxiter, evaluated=None):
+        out = slsqp(problem, T0, maxiter, evaluated)
         runs.append((problem.template.switch_counts, out[2]))
         return out
 

@@ -16,7 +16,7 @@ from lagbang import (
 )
 from lagbang.optimize._gauss_newton import constrained_least_squares
 from lagbang.optimize._problem import SwitchingTimeProblem
-from lagbang.simulate import Arcs, terminal_jacobian
+from lagbang.simulate import Arcs, simulate, terminal_jacobian
 from tests.resimulate import resimulate
 
 T_21 = np.array([1 + np.sqrt(1.5), 1 + 2 * np.sqrt(1.5)])  # analytic optimum, Ex. 2.1
@@ -67,6 +67,22 @@ def test_default_method_reaches_the_target_from_the_thesis_guess(key):
     np.testing.assert_allclose(resimulate(system, ex.x0, result.schedule), ex.target, atol=1e-7)
     for T in result.history:  # every iterate is admissible (eq. 3.3)
         assert np.all(ex.guess.constraint_matrix() @ T <= 1e-12)
+
+
+@pytest.mark.parametrize("key", ["5.2", "5.4a-2-urdf"])
+def test_a_converged_solve_returns_the_terminal_jacobian_at_its_schedule(key):
+    """Unweighted, as simulate(..., sensitivities=True) gives it at the solve's tolerances;
+    the other methods, which do not end on a simulation with sensitivities, give None."""
+    ex = thesis.example(key)
+    system = ex.system()
+    weights = np.linspace(1.0, 2.0, system.n_states)
+    result = solve_switching_times(system, ex.x0, ex.target, ex.guess, weights=weights)
+    assert result.success and result.terminal_jacobian is not None
+    again = simulate(system, ex.x0, result.schedule, sensitivities=True)
+    np.testing.assert_allclose(result.terminal_jacobian, again.jacobian, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(result.terminal_error, again.terminal_state - ex.target, atol=1e-15)
+    seeded = solve_switching_times(system, ex.x0, ex.target, ex.guess, method="seed", maxiter=5)
+    assert seeded.terminal_jacobian is None
 
 
 def test_ex_5_4a_second_guess_reproduces_the_thesis():

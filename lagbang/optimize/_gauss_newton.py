@@ -116,7 +116,9 @@ def solve_gauss_newton(
     for iteration in range(maxiter):
         cost = 0.5 * float(r @ r)
         if math.sqrt(2.0 * cost) <= tol:
-            return Outcome(T, r, "converged", "terminal error below tolerance", iteration, history)
+            return Outcome(
+                T, r, "converged", "terminal error below tolerance", iteration, history, J
+            )
         costs.append(cost)
         if len(costs) > CREEP_ITERATIONS and cost > CREEP_FACTOR * costs[-1 - CREEP_ITERATIONS]:
             return Outcome(

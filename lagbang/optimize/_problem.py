@@ -165,3 +165,5 @@ class Outcome:
     message: str
     iterations: int
     history: list[Vector]
+    #: the weighted terminal Jacobian at T, when the solver simulated it there
+    jacobian: Matrix | None = None

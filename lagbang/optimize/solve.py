@@ -55,6 +55,10 @@ class SwitchingTimeResult:
         Seconds spent in the solve.
     method : str
         The method used.
+    terminal_jacobian : ndarray, shape (n, p), or None
+        :math:`\\partial X(t_f)/\\partial T` at ``schedule`` (eqs. 2.14-2.16,
+        unweighted, at the solve's ``rtol``/``atol``) when Gauss-Newton converged
+        there, from its last simulation; else None.
     """
 
     schedule: Schedule
@@ -68,6 +72,7 @@ class SwitchingTimeResult:
     simulations: int
     wall_time: float
     method: str
+    terminal_jacobian: NDArray[np.float64] | None = field(default=None, repr=False)
 
 
 @single_threaded_blas
@@ -194,4 +199,5 @@ def solve_switching_times(
         simulations=problem.simulations,
         wall_time=elapsed,
         method=method,
+        terminal_jacobian=None if outcome.jacobian is None else outcome.jacobian / w[:, None],
     )
