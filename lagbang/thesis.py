@@ -267,8 +267,8 @@ NOTES = {
     "5.4a-2": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4b": "The thesis's printed T (3 digits) misses the goal by 2.4 rad/s; from the "
     "thesis guess both methods end at a constrained stationary point (error 0.055, "
-    "where the seed method's line search stalls): that structure cannot reach the "
-    "goal. Certified optimum 0.385237 s with "
+    "where the seed method creeps until its 200-iteration limit): that structure "
+    "cannot reach the goal. Certified optimum 0.385237 s with "
     "u1: -+- | u2: +-.",
 }
 
