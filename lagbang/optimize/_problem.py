@@ -84,10 +84,14 @@ class SwitchingTimeProblem:
         """Weighted terminal error, shape (n,), as accurate as :meth:`residual_and_jacobian`'s.
 
         Without the transition matrix in DOP853's error control the state
-        comes out about 50x less accurate at the same tolerances (measured:
-        1.7e-8 against 3e-10 on Ex. 5.4a at rtol 1e-7), enough to make a
-        line search reject good steps near the solution; so this integrates at
-        :data:`STATE_ONLY_TIGHTENING` times the tolerances.
+        comes out 5-15x less accurate at the same tolerances (measured on the
+        certified schedules of Ex. 5.4a and 5.2-urdf at rtol 1e-6: 1.3e-6
+        against 1.8e-7, 9.6e-8 against 6.6e-9; about 50x on the RKF78
+        integrator before it), enough to make a line search reject good steps
+        near the solution; so this integrates at
+        :data:`STATE_ONLY_TIGHTENING` times the tolerances (there 20x more
+        accurate than the simulation with the transition matrix: 9.1e-9 and
+        3.8e-9; the factor was chosen on RKF78 and not re-tuned).
         """
         self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
