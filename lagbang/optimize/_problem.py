@@ -17,7 +17,7 @@ Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
 
 #: Tolerance factor of state-only simulations (see :meth:`SwitchingTimeProblem.residual`).
-STATE_ONLY_TIGHTENING = 1e-2
+STATE_ONLY_TIGHTENING = 1e-1
 
 
 class OutOfTime(Exception):
@@ -89,9 +89,10 @@ class SwitchingTimeProblem:
         against 1.8e-7, 9.6e-8 against 6.6e-9; about 50x on the RKF78
         integrator before it), enough to make a line search reject good steps
         near the solution; so this integrates at
-        :data:`STATE_ONLY_TIGHTENING` times the tolerances (there 20x more
-        accurate than the simulation with the transition matrix: 9.1e-9 and
-        3.8e-9; the factor was chosen on RKF78 and not re-tuned).
+        :data:`STATE_ONLY_TIGHTENING` times the tolerances: at 0.1 they come
+        out about as accurate as the simulation with the transition matrix
+        (Ex. 5.4a at rtol 1e-7: 1.1e-7 against 1.8e-7), where the 0.01 chosen
+        on RKF78 made them 20x more accurate (9.1e-9) and cost more steps.
         """
         self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
