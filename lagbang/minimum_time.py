@@ -757,19 +757,17 @@ def _slsqp(
     stalled: list[bool] = []
 
     def stop_early(T: Vector) -> None:
-        moved = abs(float(T[-1]) - float(last[0][-1]))
+        final_time = float(T[-1])
+        settled = abs(final_time - float(last[0][-1])) <= STALL_TF * final_time
         last[0] = np.array(T)
-        final_times.append(float(T[-1]))
-        resolved[0] = moved <= STALL_TF * float(T[-1]) and (
-            float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
+        final_times.append(final_time)
+        window = len(final_times) > STALL_ITERATIONS and (
+            abs(final_time - final_times[-1 - STALL_ITERATIONS]) <= STALL_TF * final_time
         )
-        trials[0] = 0
-        if len(final_times) <= STALL_ITERATIONS:
-            return
-        change = abs(final_times[-1] - final_times[-1 - STALL_ITERATIONS])
-        if change <= STALL_TF * final_times[-1] and (
-            float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
-        ):
+        # the iterate's residual, simulated only when a stall test needs it
+        near = (settled or window) and float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
+        resolved[0], trials[0] = settled and near, 0
+        if window and near:
             stalled.append(True)
             raise StopIteration  # SciPy ends SLSQP at this iterate
 
