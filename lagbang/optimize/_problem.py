@@ -91,8 +91,9 @@ class SwitchingTimeProblem:
         near the solution; so this integrates at
         :data:`STATE_ONLY_TIGHTENING` times the tolerances: at 0.1 they come
         out about as accurate as the simulation with the transition matrix
-        (Ex. 5.4a at rtol 1e-7: 1.1e-7 against 1.8e-7), where the 0.01 chosen
-        on RKF78 made them 20x more accurate (9.1e-9) and cost more steps.
+        (Ex. 5.4a, search rtol 1e-6: 1.1e-7 state only at rtol 1e-7 against
+        1.8e-7 with the matrix at 1e-6), where the 0.01 chosen on RKF78 made
+        them 20x more accurate (9.1e-9) and cost more steps.
         """
         self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
