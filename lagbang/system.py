@@ -393,9 +393,12 @@ class ControlAffineSystem:
         n = self.n_states
         times = np.linspace(0.0, duration, int(samples) + 1)
         y0 = np.concatenate([x, np.eye(n).ravel()])
-        solution = solve_ivp(
-            self._flow_rhs(u, True), (0.0, duration), y0, "DOP853", times, rtol=rtol, atol=atol
-        )
+        if not np.all(np.isfinite(y0)):  # solve_ivp would raise its own ValueError
+            raise _integration_failed(duration, x)
+        with np.errstate(over="ignore", invalid="ignore"):  # divergence is raised below
+            solution = solve_ivp(
+                self._flow_rhs(u, True), (0.0, duration), y0, "DOP853", times, rtol=rtol, atol=atol
+            )
         if solution.status != 0 or not np.all(np.isfinite(solution.y)):
             raise _integration_failed(duration, x)
         y = solution.y.T

@@ -103,6 +103,37 @@ def test_generic_integrator_agrees_with_exact_linear_flow():
     np.testing.assert_allclose(phi_numeric, phi_exact, atol=1e-11)
 
 
+def test_generic_samples_are_the_exact_flow_on_an_equal_grid_and_failures_are_typed():
+    """The Python path's sample_arc (DOP853's dense output) on the harmonic oscillator,
+    whose flow is a rotation: exact grid, samples to 1e-9; bad arguments and a
+    diverging arc raise what the compiled paths raise."""
+    linear = thesis.harmonic_oscillator()
+    generic = ControlAffineSystem(
+        linear.drift, linear.input_matrix, linear.lower, linear.upper, lambda x: linear.A
+    )
+    x0, u = np.array([3.0, 0.5]), np.array([-1.0])
+    times, states, transitions = generic.sample_arc(x0, u, 5.0, 9)
+    exact_times, exact_states, exact_transitions = linear.sample_arc(x0, u, 5.0, 9)
+    np.testing.assert_array_equal(times, np.linspace(0.0, 5.0, 10))
+    np.testing.assert_allclose(times, exact_times, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(states[0], x0)
+    np.testing.assert_allclose(states, exact_states, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(transitions, exact_transitions, rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="duration > 0 and samples >= 1"):
+        generic.sample_arc(x0, u, 5.0, 0)
+    with pytest.raises(FloatingPointError, match="integration failed over an interval of 5 s"):
+        generic.sample_arc(np.array([np.nan, 0.0]), u, 5.0, 9)
+    blowing_up = ControlAffineSystem(  # x' = x^2 from 1, infinite once x > 2 (at t = 1/2)
+        lambda x: np.where(x > 2.0, np.inf, x**2),
+        lambda x: np.zeros((1, 1)),
+        [-1.0],
+        [1.0],
+        lambda x: np.diag(2 * x),
+    )
+    with pytest.raises(FloatingPointError, match="integration failed over an interval of 5 s"):
+        blowing_up.sample_arc(np.array([1.0]), np.array([0.0]), 5.0, 9)
+
+
 @pytest.mark.parametrize("factory", [thesis.double_integrator, thesis.harmonic_oscillator])
 def test_batched_model_functions_of_linear_and_generic_systems_agree(factory):
     """LinearSystem's closed-form batches and state Jacobian and the base class's loops
