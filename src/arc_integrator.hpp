@@ -221,8 +221,10 @@ class ArcIntegrator {
     self().check_arc(x, u);
     const long n = self().states();
     State y = initial(x, transition);
-    if (duration > 0.0)
-      integrate(y, u, duration, std::numeric_limits<double>::infinity(), rtol, atol, nullptr);
+    if (duration > 0.0) {
+      Dop853Step stepper(y.size());
+      integrate(stepper, y, u, duration, rtol, atol, nullptr);
+    }
     py::array_t<double> x_end(n, y.data());
     if (!transition) return py::make_tuple(x_end, py::none());
     return py::make_tuple(x_end, py::array_t<double>(std::vector<py::ssize_t>{n, n}, y.data() + n));
@@ -244,13 +246,12 @@ class ArcIntegrator {
     std::copy(x.data(), x.data() + n, node);
     Vector start = x, u;
     double step = 0.0;  // none yet: the first arc guesses one
+    Dop853Step stepper(static_cast<std::size_t>(transition ? n + n * n : n));  // for every arc
     for (long k = 0; k < arcs; ++k) {
       u = controls.row(k).transpose();
       self().check_arc(start, u);
       State y = initial(start, transition);
-      if (durations[k] > 0.0)  // no step cap: the arc's end cuts the last step anyway
-        integrate(y, u, durations[k], std::numeric_limits<double>::infinity(), rtol, atol,
-                  nullptr, &step);
+      if (durations[k] > 0.0) integrate(stepper, y, u, durations[k], rtol, atol, nullptr, &step);
       std::copy(y.begin(), y.begin() + n, node + (k + 1) * n);
       if (transition) std::copy(y.begin() + n, y.end(), phi + k * n * n);
       start = Eigen::Map<const Vector>(y.data(), n);
@@ -332,7 +333,8 @@ class ArcIntegrator {
       if (t_new >= duration)
         std::copy(y_new.begin(), y_new.end(), values.data() + samples * width);
     };
-    integrate(y, u, duration, std::numeric_limits<double>::infinity(), rtol, atol, observe);
+    Dop853Step stepper(y.size());
+    integrate(stepper, y, u, duration, rtol, atol, observe);
     double *xs = x_out.mutable_data();
     double *phis = phi_out.mutable_data();
     for (long k = 0; k <= samples; ++k) {
@@ -370,7 +372,7 @@ class ArcIntegrator {
   /// SciPy's select_initial_step (scipy.integrate._ivp.common) for an arc of `duration`.
   template <class Rhs>
   static double initial_step(Rhs &rhs, const State &y, const State &f0, double duration,
-                             double max_dt, double rtol, double atol) {
+                             double rtol, double atol) {
     const std::size_t size = y.size();
     const double count = static_cast<double>(size);
     double d0 = 0.0, d1 = 0.0;
@@ -393,28 +395,27 @@ class ArcIntegrator {
     d2 = std::sqrt(d2 / count) / h0;
     const double h1 = d1 <= 1e-15 && d2 <= 1e-15 ? std::max(1e-6, h0 * 1e-3)
                                                  : std::pow(0.01 / std::max(d1, d2), 1.0 / 8.0);
-    return std::min({100.0 * h0, h1, duration, max_dt});
+    return std::min({100.0 * h0, h1, duration});
   }
 
-  /// Integrate y from t = 0 to duration with steps of at most max_dt, as SciPy's
-  /// RungeKutta._step_impl steps. After each accepted step from t to t_new, observe(t, t_new,
-  /// y_new, dense) may call dense(theta, out) for y at t + theta (t_new - t) (y is still the
-  /// step's start then). With `step`, *step > 0 is the first step tried (else SciPy's
+  /// Integrate y from t = 0 to duration on `stepper` (of y's size, reused across arcs), as
+  /// SciPy's RungeKutta._step_impl steps (no max_step). After each accepted step from t to
+  /// t_new, observe(t, t_new, y_new, dense) may call dense(theta, out) for y at
+  /// t + theta (t_new - t) (y is still the step's start then). With `step`, *step > 0 is the first step tried (else SciPy's
   /// guess), and on return *step is the step the controller proposed before the last one
   /// was cut to end at `duration`.
   template <class Observe>
-  void integrate(State &y, const Vector &u, double duration, double max_dt, double rtol,
+  void integrate(Dop853Step &stepper, State &y, const Vector &u, double duration, double rtol,
                  double atol, Observe observe, double *step = nullptr) {
     const long n = self().states();
     const State start(y.begin(), y.begin() + n);
     auto rhs = [this, &u](const State &state, State &derivative) {
       self().rhs(state, derivative, u);
     };
-    Dop853Step stepper(y.size());
     rhs(y, stepper.stage(0));
     double h_abs = step && *step > 0.0
-                       ? std::min(*step, max_dt)
-                       : initial_step(rhs, y, stepper.stage(0), duration, max_dt, rtol, atol);
+                       ? *step
+                       : initial_step(rhs, y, stepper.stage(0), duration, rtol, atol);
     double proposed = h_abs;  // the controller's step before the arc's end cuts it
     double t = 0.0;
     // A step that ends within round-off of duration ends the arc: the remainder (t is a
@@ -423,7 +424,7 @@ class ArcIntegrator {
     long attempts = 0;
     while (t < duration) {
       const double min_step = 10.0 * (std::nextafter(t, duration + 1.0) - t);
-      h_abs = std::clamp(h_abs, min_step, std::max(min_step, max_dt));
+      h_abs = std::max(h_abs, min_step);
       bool rejected = false;
       double h = 0.0, t_new = 0.0, factor = 1.0;
       for (;;) {
