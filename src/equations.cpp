@@ -336,7 +336,8 @@ class LinearFlow {
     check(x.size(), u.size());
     if (!(duration > 0.0) || samples < 1)
       throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
-    const Eigen::MatrixXd flow = exponential(duration / static_cast<double>(samples));
+    const double spacing = duration / static_cast<double>(samples);
+    const Eigen::MatrixXd flow = exponential(spacing);
     const Eigen::MatrixXd phi = flow.topLeftCorner(n_, n_);
     const Vector drive = flow.topRightCorner(n_, m_) * u;
     py::array_t<double> times(samples + 1);
@@ -346,7 +347,7 @@ class LinearFlow {
     state.row(0) = x.transpose();
     Eigen::Map<RowMatrix>(transitions.mutable_data(), n_, n_).setIdentity();
     for (long k = 0; k < samples; ++k) {
-      times.mutable_data()[k] = duration * static_cast<double>(k) / static_cast<double>(samples);
+      times.mutable_data()[k] = static_cast<double>(k) * spacing;  // as numpy.linspace
       state.row(k + 1) = (phi * state.row(k).transpose() + drive).transpose();
       const Eigen::Map<const RowMatrix> before(transitions.data() + k * n_ * n_, n_, n_);
       Eigen::Map<RowMatrix>(transitions.mutable_data() + (k + 1) * n_ * n_, n_, n_) =
@@ -405,8 +406,8 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
            "x'(t_f).")
       .def("sample_arc", &F::sample_arc, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"),
-           "(times (N,), states (N, n), transitions (N, n, n)) at t = 0 and every accepted "
-           "step, the step capped at duration / samples.");
+           "(times (samples + 1,), states, transitions (samples + 1, n, n)) at "
+           "numpy.linspace(0, duration, samples + 1), from DOP853's dense output.");
 }
 
 }  // namespace

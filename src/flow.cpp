@@ -326,7 +326,8 @@ Phi(t_f, t_k) [0; M^-1(q_k)] (tau_{k-1} - tau_k) at node k = switch_node[i], the
 )doc")
       .def("sample_arc", &ArcFlow::sample_arc, py::arg("x"), py::arg("tau"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"), R"doc(
-(times (N,), states (N, 2 nv), transitions (N, 2 nv, 2 nv)) at t = 0 and every accepted
-step, the step capped at duration / samples; the last time is `duration`, N > samples.
+(times (samples + 1,), states (samples + 1, 2 nv), transitions (samples + 1, 2 nv, 2 nv)) at
+numpy.linspace(0, duration, samples + 1): the arc's ends from the steps, the others from
+DOP853's dense output.
 )doc");
 }

@@ -106,7 +106,7 @@ def test_sampled_arc_runs_from_zero_to_the_end_of_propagate(factory):
     x, u, duration = next(arcs(system))
     times, states, transitions = system.sample_arc(x, u, duration, 16)
     assert times[0] == 0.0 and times[-1] == duration
-    np.testing.assert_allclose(times, np.linspace(0.0, duration, 17), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(times, np.linspace(0.0, duration, 17))
     np.testing.assert_array_equal(states[0], x)
     np.testing.assert_array_equal(transitions[0], np.eye(system.n_states))
     x_end, phi = system.propagate(x, u, duration, True)

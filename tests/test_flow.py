@@ -116,7 +116,7 @@ def test_sample_arc_contract(robots: dict[str, Robot], name: str) -> None:
     duration, samples = 0.4, 25
     times, states, transitions = robot.sample_arc(x, u, duration, samples)
     n = x.size
-    np.testing.assert_allclose(times, np.linspace(0.0, duration, samples + 1), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(times, np.linspace(0.0, duration, samples + 1))
     assert states.shape == (times.size, n) and transitions.shape == (times.size, n, n)
     assert times[0] == 0.0 and times[-1] == duration
     np.testing.assert_array_equal(states[0], x)

@@ -115,7 +115,7 @@ def test_generic_samples_are_the_exact_flow_on_an_equal_grid_and_failures_are_ty
     times, states, transitions = generic.sample_arc(x0, u, 5.0, 9)
     exact_times, exact_states, exact_transitions = linear.sample_arc(x0, u, 5.0, 9)
     np.testing.assert_array_equal(times, np.linspace(0.0, 5.0, 10))
-    np.testing.assert_allclose(times, exact_times, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(times, exact_times)
     np.testing.assert_array_equal(states[0], x0)
     np.testing.assert_allclose(states, exact_states, rtol=0, atol=1e-9)
     np.testing.assert_allclose(transitions, exact_transitions, rtol=0, atol=1e-9)
@@ -180,7 +180,7 @@ def test_linear_arcs_in_one_call_and_samples_match_the_double_integrator_closed_
     assert none is None
     np.testing.assert_array_equal(state_only, nodes)
     times, states, transitions = system.sample_arc(x0, np.array([-1.0]), 2.0, 8)
-    np.testing.assert_allclose(times, np.linspace(0.0, 2.0, 9), rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(times, np.linspace(0.0, 2.0, 9))
     for t, state, phi in zip(times, states, transitions):
         np.testing.assert_allclose(state, exact(x0, -1.0, t), rtol=1e-13, atol=1e-13)
         np.testing.assert_allclose(phi, [[1.0, t], [0.0, 1.0]], rtol=1e-13, atol=1e-13)
