@@ -131,6 +131,16 @@ SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-6, 1e-8
 #: max norm] of the target (see ``_slsqp``). At the search's rtol (1e-6) t_f
 #: jitters by ~1e-9 relative at the optimum (UR5: 34 more evaluations there).
 STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
+#: SLSQP also stops at an iterate within STALL_ERROR of the target that is a KKT
+#: point to round-off (``_exact_kkt_point``): the terminal conditions and the active
+#: constraints (slack <= KKT_TOL t_f) span the gradient of t_f to KKT_TOL, with the
+#: active constraints' multipliers >= -KKT_TOL. Measured on the 31 thesis runs of
+#: ``minimum_time`` (every guess, and no guess once a problem): 1107 search
+#: simulations against 1158 without the rule (Ex. 5.2 from its guess 18 -> 13,
+#: 5.2-urdf 15 -> 13, 5.4a-1 23 -> 19), t_f unchanged to 1e-10 s but on Ex. 5.3
+#: (5e-9 s lower). A loose tolerance is wrong, not just slower: at 3e-6 it stops
+#: Ex. 5.1a and 5.1b early at points the certificate rejects (1723 simulations).
+KKT_TOL = 1e-9
 
 
 @dataclass(frozen=True)
@@ -724,7 +734,10 @@ def _slsqp(
     moved :math:`t_f` by at most :data:`STALL_TF` (relative) when the line
     search from it takes :data:`STALL_ITERATIONS` evaluations: it backtracks
     below the integration's resolution (seen on Ex. 5.2: 15 evaluations at
-    :math:`t_f` = 1.964415 s for one iteration).
+    :math:`t_f` = 1.964415 s for one iteration). And it stops at the first
+    iterate within :data:`STALL_ERROR` that is a KKT point to round-off
+    (:func:`_exact_kkt_point`): on Ex. 5.2 from its guess, the iterate that misses by
+    4e-7 where SLSQP took two more iterations to reach 3e-15.
 
     A trial point whose dynamics diverge, or the problem's deadline, ends the
     minimisation at the last iterate.
@@ -735,7 +748,7 @@ def _slsqp(
         The last iterate.
     iterations : int
     converged : bool
-        Whether SLSQP ended at an optimum (its own test or the stall rule).
+        Whether SLSQP ended at an optimum (its own test, a stall rule or a KKT point).
     """
     cache: dict[bytes, Evaluation] = {} if evaluated is None else {T0.tobytes(): evaluated}
     # whether the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF,
@@ -764,10 +777,12 @@ def _slsqp(
         window = len(final_times) > STALL_ITERATIONS and (
             abs(final_time - final_times[-1 - STALL_ITERATIONS]) <= STALL_TF * final_time
         )
-        # the iterate's residual, simulated only when a stall test needs it
-        near = (settled or window) and float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
+        # the iterate's residual: SciPy has simulated it (the constraint Jacobian of the
+        # next iteration) before the callback; else simulated only when a stall test needs it
+        known = settled or window or T.tobytes() in cache
+        near = known and float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
         resolved[0], trials[0] = settled and near, 0
-        if window and near:
+        if near and (window or _exact_kkt_point(T, evaluate(T)[1], N, b)):
             stalled.append(True)
             raise StopIteration  # SciPy ends SLSQP at this iterate
 
@@ -792,6 +807,29 @@ def _slsqp(
     except _BelowResolution:
         return last[0], len(final_times), True
     return solution.x, int(solution.nit), bool(solution.success or stalled)
+
+
+def _exact_kkt_point(T: Vector, J: NDArray[np.float64], N: NDArray[np.float64], b: Vector) -> bool:
+    r"""Whether T is a KKT point of min :math:`t_f` s.t. :math:`X(t_f) = X_d`, N T <= b.
+
+    The gradient :math:`e_p` of :math:`t_f = T_p` must lie in the span of the
+    terminal Jacobian's rows ``J`` (n, p) and the normals of the active
+    constraints, :math:`e_p + J^T \nu + N_a^T \mu = 0`, with :math:`\mu \ge 0`
+    (each active constraint holds :math:`t_f` down), all to :data:`KKT_TOL`.
+    Where it lies in their span the linearisation has no direction that lowers
+    :math:`t_f` and keeps the conditions and the active constraints:
+    the rest of SLSQP's iterations would only shrink the terminal error, which
+    the polish does at the caller's tolerances. Where a direction stays free
+    (more unknowns than conditions, Ex. 5.1) the projected gradient only
+    vanishes to the integration's noise, which is far above the tolerance.
+    """
+    active = b - N @ T <= KKT_TOL * T[-1]
+    span = np.hstack([J.T, N[active].T])
+    gradient = np.zeros(T.size)
+    gradient[-1] = 1.0
+    multipliers = np.linalg.lstsq(span, -gradient, rcond=None)[0]
+    stationarity = float(np.linalg.norm(gradient + span @ multipliers))
+    return stationarity <= KKT_TOL and bool(np.all(multipliers[J.shape[0] :] >= -KKT_TOL))
 
 
 def _evaluation(result: SwitchingTimeResult) -> Evaluation | None:

@@ -234,6 +234,54 @@ def test_slsqp_stops_a_line_search_below_the_integrations_resolution():
     assert problem.evaluations <= 16
 
 
+@pytest.mark.parametrize(
+    ("t1", "slope", "kkt"),
+    [
+        (0.0, 2.0, True),  # t1 = 0 active and holding t_f down: e_p = -J^T - 2 (-e_1)
+        (0.0, -2.0, False),  # the same span, but t_f falls as t1 leaves 0: mu = -2 < 0
+        (0.3, 2.0, False),  # t1 free and t_f falls along it: not stationary
+        (0.3, 0.0, True),  # t1 free with no effect on t_f: stationary
+    ],
+)
+def test_exact_kkt_points_of_min_tf_with_one_terminal_condition(t1, slope, kkt):
+    """T = (t1, t_f) with 0 <= t1 <= t_f, one terminal condition of Jacobian (slope, -1):
+    e_p + J^T nu + N_a^T mu = 0 gives nu = 1, mu = slope where t1 = 0 is active."""
+    from lagbang.minimum_time import _exact_kkt_point
+
+    normals = np.array([[1.0, -1.0], [-1.0, 0.0], [0.0, -1.0]])
+    offsets = np.array([0.0, 0.0, -1e-9])
+    J = np.array([[slope, -1.0]])
+    assert _exact_kkt_point(np.array([t1, 2.0]), J, normals, offsets) is kkt
+
+
+@pytest.mark.parametrize("key", ["5.2", "5.4a-1-urdf"])
+def test_slsqp_stops_at_an_exact_kkt_point_for_the_same_minimum(monkeypatch, key):
+    """At the first iterate within STALL_ERROR that is a KKT point to round-off, SLSQP
+    stops: fewer search simulations, and the polished t_f is the one SLSQP's own
+    convergence gives."""
+    from lagbang.optimize._problem import SwitchingTimeProblem
+
+    ex = thesis.example(key)
+    counted = SwitchingTimeProblem.residual_and_jacobian
+    calls = [0]
+
+    def simulation(problem, T):
+        calls[0] += problem.rtol == mt.SEARCH_RTOL
+        return counted(problem, T)
+
+    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    runs = {}
+    for rule in (True, False):
+        if not rule:
+            monkeypatch.setattr(mt, "_exact_kkt_point", lambda *args: False)
+        calls[0] = 0
+        result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+        assert result.status == "certified"
+        runs[rule] = (result.final_time, calls[0])
+    assert runs[True][1] < runs[False][1]
+    np.testing.assert_allclose(runs[True][0], runs[False][0], rtol=0, atol=1e-9)
+
+
 def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
     """The Gauss-Newton solve that reaches the target leaves its last residual and
     Jacobian; SLSQP takes them (the same numbers a new simulation gives) and never
