@@ -704,12 +704,14 @@ def _shortest(
                 schedule, evaluated = repaired.schedule, _evaluation(repaired)
                 continue
             logger.debug("the smaller structure does not reach the target; keeping this one")
-        polished = solve_switching_times(system, x0, target, minimised, **final)
+        polished = solve_switching_times(
+            system, x0, target, minimised, final_jacobian=False, **final
+        )
         iterations += polished.iterations
         if polished.success:
             return polished.schedule, iterations
         logger.debug("SLSQP point does not polish (%s); polishing the start", polished.message)
-        start = solve_switching_times(system, x0, target, schedule, **final)
+        start = solve_switching_times(system, x0, target, schedule, final_jacobian=False, **final)
         return start.schedule, iterations + start.iterations
 
 

@@ -85,6 +85,44 @@ def test_a_converged_solve_returns_the_terminal_jacobian_at_its_schedule(key):
     assert seeded.terminal_jacobian is None
 
 
+@pytest.mark.parametrize("key", ["5.2-urdf", "5.4a-1"])
+def test_without_final_jacobian_the_last_step_is_confirmed_state_only(monkeypatch, key):
+    """From a schedule converged at the search tolerances, the polish at 1e-10 takes one
+    step; without final_jacobian it is checked by a state-only simulation: one
+    simulation with sensitivities fewer, the same schedule and terminal error, no
+    Jacobian in the result; the schedule still reaches the target when re-simulated."""
+    ex = thesis.example(key)
+    system = ex.system()
+    near = solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-6, rtol=1e-6)
+    assert near.success
+    counted = SwitchingTimeProblem.residual_and_jacobian
+    jacobians = [0]
+
+    def simulation(problem, T):
+        jacobians[0] += 1
+        return counted(problem, T)
+
+    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    results = {}
+    for wanted in (True, False):
+        jacobians[0] = 0
+        result = solve_switching_times(
+            system, ex.x0, ex.target, near.schedule, rtol=1e-10, final_jacobian=wanted
+        )
+        assert result.success and result.iterations == 1
+        results[wanted] = (result, jacobians[0])
+    (full, with_jacobian), (confirmed, without) = results[True], results[False]
+    assert without == with_jacobian - 1
+    assert full.terminal_jacobian is not None and confirmed.terminal_jacobian is None
+    np.testing.assert_allclose(
+        confirmed.schedule.to_vector(), full.schedule.to_vector(), atol=1e-14
+    )
+    assert np.max(np.abs(confirmed.terminal_error)) <= 1e-9
+    np.testing.assert_allclose(
+        resimulate(system, ex.x0, confirmed.schedule), ex.target, rtol=0, atol=1e-8
+    )
+
+
 def test_ex_5_4a_second_guess_reproduces_the_thesis():
     ex = thesis.example("5.4a-2")
     result = solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess)

@@ -22,7 +22,10 @@ set is found by the subproblem in one go, and near a solution convergence is
 quadratic. One iteration costs one simulation with sensitivities, of the full
 step (whose Jacobian the next iteration needs when the step is taken, as it
 usually is), plus state-only simulations for backtracking and, when a shorter
-step is taken, one more with sensitivities there.
+step is taken, one more with sensitivities there. When the caller does not
+need the Jacobian at the solution and the linearisation predicts that the full
+step converges, that step is simulated without sensitivities: where it
+converges, the solve ends there (the polish of :func:`lagbang.minimum_time`).
 """
 
 from __future__ import annotations
@@ -57,6 +60,11 @@ NEGLIGIBLE_DECREASE = 1e-7
 #: Stop when the cost has not fallen below CREEP_FACTOR times its value
 #: CREEP_ITERATIONS iterations ago (Gauss-Newton near a solution is much faster).
 CREEP_ITERATIONS, CREEP_FACTOR = 5, 0.5
+#: Without ``final_jacobian``, a full step whose linearised terminal error is at most
+#: this fraction of ``tol`` is tried by a state-only simulation (it converges: the
+#: linearisation's error is second order in the step).
+PREDICTED_CONVERGENCE = 0.1
+CONVERGED = "terminal error below tolerance"
 STATIONARY = (
     "constrained stationary point: no admissible change of the switch times "
     "reduces the terminal error; change the initial signs or add switches"
@@ -99,8 +107,13 @@ def solve_gauss_newton(
     tol: float,
     gtol: float,
     maxiter: int,
+    final_jacobian: bool = True,
 ) -> Outcome:
-    """Constrained Gauss-Newton with backtracking from ``T0``; see the module docstring."""
+    """Constrained Gauss-Newton with backtracking from ``T0``; see the module docstring.
+
+    With ``final_jacobian`` False the outcome may carry no Jacobian (a last step
+    confirmed by a state-only simulation).
+    """
     N, b = problem.normals, problem.offsets
     T = T0.copy()
     history = [T.copy()]
@@ -116,9 +129,7 @@ def solve_gauss_newton(
     for iteration in range(maxiter):
         cost = 0.5 * float(r @ r)
         if math.sqrt(2.0 * cost) <= tol:
-            return Outcome(
-                T, r, "converged", "terminal error below tolerance", iteration, history, J
-            )
+            return Outcome(T, r, "converged", CONVERGED, iteration, history, J)
         costs.append(cost)
         if len(costs) > CREEP_ITERATIONS and cost > CREEP_FACTOR * costs[-1 - CREEP_ITERATIONS]:
             return Outcome(
@@ -151,17 +162,25 @@ def solve_gauss_newton(
             predicted = cost - 0.5 * float(linear @ linear)
             if predicted <= NEGLIGIBLE_DECREASE * cost:
                 return Outcome(T, r, "stationary", STATIONARY, iteration, history)
+            # the full step is usually taken: simulate it with its Jacobian, unless it is
+            # predicted to converge where no Jacobian is wanted
+            confirm = not final_jacobian and (
+                math.sqrt(float(linear @ linear)) <= PREDICTED_CONVERGENCE * tol
+            )
             alpha = 1.0
             for halving in range(HALVINGS):
                 trial = problem.feasible(T + alpha * d)
                 J_trial = None
-                if halving == 0:  # the full step is usually taken: simulate it with its Jacobian
+                if halving == 0 and not confirm:
                     try:
                         r_trial, J_trial = problem.residual_and_jacobian(trial)
                     except FloatingPointError:  # diverging dynamics: reject the step
                         r_trial = np.full(problem.target.size, np.inf)
                 else:
                     r_trial = problem.residual(trial)
+                if halving == 0 and confirm and math.sqrt(float(r_trial @ r_trial)) <= tol:
+                    history.append(trial.copy())
+                    return Outcome(trial, r_trial, "converged", CONVERGED, iteration + 1, history)
                 if 0.5 * float(r_trial @ r_trial) <= cost - ARMIJO * alpha * predicted:
                     step = trial
                     break

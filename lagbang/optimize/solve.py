@@ -58,7 +58,8 @@ class SwitchingTimeResult:
     terminal_jacobian : ndarray, shape (n, p), or None
         :math:`\\partial X(t_f)/\\partial T` at ``schedule`` (eqs. 2.14-2.16,
         unweighted, at the solve's ``rtol``/``atol``) when Gauss-Newton converged
-        there, from its last simulation; else None.
+        there, from its last simulation (always, unless ``final_jacobian`` was
+        False); else None.
     """
 
     schedule: Schedule
@@ -90,6 +91,7 @@ def solve_switching_times(
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     max_time: float | None = None,
+    final_jacobian: bool = True,
 ) -> SwitchingTimeResult:
     r"""Drive the terminal error to zero by adjusting the switch times and :math:`t_f`.
 
@@ -130,6 +132,12 @@ def solve_switching_times(
         Wall-time budget [s], checked before every simulation (one simulation
         in progress is finished): when it is spent the solve stops with status
         ``"time_limit"`` and the best schedule evaluated. Default: no budget.
+    final_jacobian
+        Gauss-Newton: whether a converged result carries ``terminal_jacobian``.
+        With False, a last step that the linearisation predicts to converge is
+        checked by a simulation without sensitivities (cheaper: measured 5 % of
+        :func:`lagbang.minimum_time` on 5.2-urdf, whose polish uses it), and
+        the result's ``terminal_jacobian`` may be None.
 
     Returns
     -------
@@ -163,7 +171,7 @@ def solve_switching_times(
     try:
         if method == "gauss-newton":
             outcome = solve_gauss_newton(
-                problem, T0, tol, gtol, 100 if maxiter is None else maxiter
+                problem, T0, tol, gtol, 100 if maxiter is None else maxiter, final_jacobian
             )
         else:
             outcome = solve_rosen(
