@@ -269,7 +269,8 @@ def certify(
         for j in range(system.n_controls)
     )
     error = None if target is None else sim.terminal_state - as_vector(target, "target", nu.size)
-    h_dev = float(np.max(np.abs(hamiltonian)))
+    deviation = abs(hamiltonian)
+    h_dev = float(deviation.max())
     failed, message = verdict(
         checks,
         jumps,
@@ -277,7 +278,7 @@ def certify(
         arcs.switch_control,
         rank,
         nu.size,
-        (h_dev, float(trajectory.times[np.argmax(np.abs(hamiltonian))])),
+        (h_dev, float(trajectory.times[deviation.argmax()])),
         error,
         removed,
         tolerances,
@@ -292,7 +293,7 @@ def certify(
         control_checks=checks,
         hamiltonian_deviation=h_dev,
         multipliers=nu,
-        multiplier_residual=float(np.max(np.abs(jumps))),
+        multiplier_residual=float(abs(jumps).max()),
         multiplier_rank=rank,
         terminal_error=error,
         times=trajectory.times,

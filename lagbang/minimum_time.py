@@ -782,7 +782,7 @@ def _slsqp(
         # the iterate's residual: SciPy has simulated it (the constraint Jacobian of the
         # next iteration) before the callback; else simulated only when a stall test needs it
         known = settled or window or T.tobytes() in cache
-        near = known and float(np.max(np.abs(evaluate(T)[0]))) <= STALL_ERROR
+        near = known and float(abs(evaluate(T)[0]).max()) <= STALL_ERROR
         resolved[0], trials[0] = settled and near, 0
         if near and (window or _exact_kkt_point(T, evaluate(T)[1], N, b)):
             stalled.append(True)

@@ -81,7 +81,7 @@ class ControlCertificate:
 def _runs(mask: NDArray[np.bool_]) -> list[tuple[int, int]]:
     """Inclusive index ranges ``(a, b)`` of the maximal runs of True in ``mask``."""
     edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1))
+    return list(zip((edges == 1).nonzero()[0], (edges == -1).nonzero()[0] - 1))
 
 
 def check_switching_function(
@@ -126,20 +126,21 @@ def check_switching_function(
         Integrator tolerances of the re-propagation.
     """
     t = trajectory.times
-    peak = float(np.max(np.abs(sigma)))
+    peak = float(abs(sigma).max())
     scale = peak if peak > 0.0 else 1.0
     values = sigma / scale
     on_upper = trajectory.controls[:, j] == system.upper[j]
     wrong = np.where(on_upper, values, -values)  # > 0: on the wrong bound (eq. 2.10)
-    worst = int(np.argmax(wrong))
+    worst = int(wrong.argmax())
     slack = 1e-12 * max(1.0, t[-1])
 
     crossed = np.zeros(switch_times.size, dtype=bool)
     zeros: list[float] = []
     missing: list[float] = []
-    significant = np.flatnonzero(np.abs(values) > switch_tol)
+    magnitude = abs(values)
+    significant = (magnitude > switch_tol).nonzero()[0]
     signs = np.sign(values[significant])
-    changes = np.flatnonzero(signs[:-1] != signs[1:])  # consecutive significant samples
+    changes = (signs[:-1] != signs[1:]).nonzero()[0]  # consecutive significant samples
     for a, b in zip(significant[changes].tolist(), significant[changes + 1].tolist()):
         inside = (switch_times >= t[a] - slack) & (switch_times <= t[b] + slack)
         crossed |= inside
@@ -166,7 +167,7 @@ def check_switching_function(
         intervals.append((float(start), float(end)))
     singular = tuple(
         (float(t[a]), float(t[b]))
-        for a, b in _runs(np.abs(values) < singular_tol)
+        for a, b in _runs(magnitude < singular_tol)
         if t[b] - t[a] >= singular_duration
     )
     return ControlCertificate(

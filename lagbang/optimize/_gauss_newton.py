@@ -80,7 +80,7 @@ def constrained_least_squares(E: Matrix, f: Vector, G: Matrix, h: Vector) -> Vec
     # solves the problem when it is admissible, as it usually is: the reduction
     # below gives the same point (h_hat <= 0) at ten times the cost.
     _, solution, info = dgels(E, f)
-    if info == 0 and np.all(G @ solution[: E.shape[1]] >= h):
+    if info == 0 and (G @ solution[: E.shape[1]] >= h).all():
         return solution[: E.shape[1]]
     Q, R = np.linalg.qr(E)
     Rinv = np.linalg.solve(R, np.eye(R.shape[0]))
@@ -144,7 +144,7 @@ def solve_gauss_newton(
                 history,
             )
         with np.errstate(over="ignore"):  # a huge J gives mu = inf: no step, 'stalled'
-            mu = BASE_DAMPING * max(float(np.max(np.sum(J * J, axis=0))), 1e-12)
+            mu = BASE_DAMPING * max(float((J * J).sum(axis=0).max()), 1e-12)
         step = None
         while step is None and mu < 1e20:
             E[:n], E[diagonal], f[:n] = J, math.sqrt(mu), -r
@@ -155,7 +155,7 @@ def solve_gauss_newton(
                 )
             if math.sqrt(float(d @ d)) <= gtol * (math.sqrt(float(T @ T)) + gtol):
                 return Outcome(T, r, "stationary", STATIONARY, iteration, history)
-            longest = float(np.max(np.abs(d)))
+            longest = float(abs(d).max())
             if longest > MAX_STEP * T[-1]:  # a near-singular J: stay where it is valid
                 d = d * (MAX_STEP * T[-1] / longest)
             linear = r + J @ d
