@@ -165,10 +165,13 @@ def simulate_arcs(
     sensitivities: bool,
     rtol: float,
     atol: float,
+    controls: Matrix | None = None,
 ) -> Simulation:
     """:func:`simulate` of arcs already split, without checking the arguments (the
-    optimisers' inner loop)."""
-    controls = system.control(arcs.signs)
+    optimisers' inner loop); ``controls`` (K, m), when given, are
+    ``system.control(arcs.signs)``."""
+    if controls is None:
+        controls = system.control(arcs.signs)
     node_states, transitions = system.propagate_arcs(
         x0, controls, arcs.nodes[1:] - arcs.nodes[:-1], sensitivities, rtol, atol
     )

@@ -344,7 +344,11 @@ def test_problem_clips_round_off_and_keeps_arcs_per_switch_order():
     assert problem.feasible(inside).tobytes() == inside.tobytes()
     for T in (inside, inside + [0.15, 0, 0, 0, 0, 0], [0.4, 0.45, 0.7, 0.1, 0.8, 1.0], inside):
         T = np.asarray(T, dtype=float)
-        arcs, fresh = problem._arcs(T), Arcs.of_vector(template.initial, problem._controls, T)
+        (arcs, controls), fresh = (
+            problem._arcs(T),
+            Arcs.of_vector(template.initial, problem._controls, T),
+        )
         for name in ("nodes", "signs", "switch_node", "switch_control"):
             np.testing.assert_array_equal(getattr(arcs, name), getattr(fresh, name))
+        np.testing.assert_array_equal(controls, system.control(fresh.signs))
     assert len(problem._orders) == 3

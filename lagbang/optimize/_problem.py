@@ -73,8 +73,11 @@ class SwitchingTimeProblem:
         ends = np.cumsum(counts)
         #: the slices of T holding the switch times of one control, where there are two or more
         self._blocks = [slice(e - c, e) for c, e in zip(counts, ends) if c > 1]
-        #: the arcs' signs and switch nodes by the order of the switch times (a permutation)
-        self._orders: dict[bytes, Arcs] = {}
+        #: the arcs' signs, switch nodes and controls by the order of the switch times
+        #: (a permutation)
+        self._orders: dict[bytes, tuple[Arcs, Matrix]] = {}
+        #: whether the residual is weighted (unit weights skip the products)
+        self._weighted = bool(np.any(self.weights != 1.0))
 
     def schedule(self, T: Vector) -> Schedule:
         """The schedule of ``T``, after removing round-off violations of the constraints."""
@@ -97,20 +100,22 @@ class SwitchingTimeProblem:
         """
         self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
+        arcs, controls = self._arcs(T)
         try:
-            sim = simulate_arcs(self.system, self.x0, self._arcs(T), False, rtol, atol)
+            sim = simulate_arcs(self.system, self.x0, arcs, False, rtol, atol, controls)
         except FloatingPointError:  # a trial step into diverging dynamics: reject it
             return np.full(self.target.size, np.inf)
-        return self._record(T, self.weights * (sim.terminal_state - self.target))
+        return self._record(T, self._weigh(sim.terminal_state - self.target))
 
     def residual_and_jacobian(self, T: Vector) -> tuple[Vector, Matrix]:
         """Weighted terminal error (n,) and its Jacobian with respect to T (n, p)."""
         self._count()
         self.jacobians += 1
-        sim = simulate_arcs(self.system, self.x0, self._arcs(T), True, self.rtol, self.atol)
+        arcs, controls = self._arcs(T)
+        sim = simulate_arcs(self.system, self.x0, arcs, True, self.rtol, self.atol, controls)
         assert sim.jacobian is not None
-        r = self._record(T, self.weights * (sim.terminal_state - self.target))
-        return r, self.weights[:, None] * sim.jacobian
+        r = self._record(T, self._weigh(sim.terminal_state - self.target))
+        return r, self.weights[:, None] * sim.jacobian if self._weighted else sim.jacobian
 
     def feasible(self, T: Vector) -> Vector:
         """``T`` clipped onto the admissible set when it is outside by round-off only.
@@ -127,22 +132,29 @@ class SwitchingTimeProblem:
             np.maximum.accumulate(times[block], out=times[block])
         return T
 
-    def _arcs(self, T: Vector) -> Arcs:
-        """The arcs of :meth:`schedule` ``(T)``, without building the schedule.
+    def _arcs(self, T: Vector) -> tuple[Arcs, Matrix]:
+        """The arcs of :meth:`schedule` ``(T)``, without building the schedule, and their
+        controls (K, m).
 
-        The signs and switch nodes depend only on the order of the switch
-        times, which rarely changes between evaluations: they are kept per order.
+        The signs, switch nodes and controls depend only on the order of the
+        switch times, which rarely changes between evaluations: they are kept
+        per order.
         """
         T = self.feasible(T)
         order = np.argsort(T[:-1], kind="stable")
         key = order.tobytes()
         known = self._orders.get(key)
         if known is None:
-            known = self._orders[key] = Arcs.of_vector(self.template.initial, self._controls, T)
+            arcs = Arcs.of_vector(self.template.initial, self._controls, T)
+            known = self._orders[key] = (arcs, self.system.control(arcs.signs))
             return known
         nodes = np.empty(T.size + 1)
         nodes[0], nodes[1:-1], nodes[-1] = 0.0, T[:-1][order], T[-1]
-        return Arcs(nodes, known.signs, known.switch_node, known.switch_control)
+        template, controls = known
+        return Arcs(nodes, template.signs, template.switch_node, template.switch_control), controls
+
+    def _weigh(self, error: Vector) -> Vector:
+        return self.weights * error if self._weighted else error
 
     def _count(self) -> None:
         if time.perf_counter() > self.deadline:
