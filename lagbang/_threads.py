@@ -5,7 +5,9 @@ machine that made SciPy's ``expm`` on a 3x3 matrix 13x slower (330 us instead
 of 26 us, measured here). The public entry points run with one BLAS thread.
 Finding the loaded BLAS libraries costs about 1 ms, so it is done once, by a
 :class:`threadpoolctl.ThreadpoolController` made at the first call (15 µs per
-limit after that); nested entry points skip the limit.
+limit after that); nested entry points skip the limit, and so does a call
+when every BLAS pool already runs one thread (``OPENBLAS_NUM_THREADS=1``, as
+the benchmarks set it: about 1 µs to ask the pools).
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import functools
 from collections.abc import Callable
 from typing import ParamSpec, TypeVar
 
-from threadpoolctl import ThreadpoolController
+from threadpoolctl import LibController, ThreadpoolController
 
 P = ParamSpec("P")
 R = TypeVar("R")
@@ -29,6 +31,12 @@ def _controller() -> ThreadpoolController:
     return ThreadpoolController()
 
 
+@functools.cache
+def _blas_pools() -> list[LibController]:
+    """The BLAS thread pools of :func:`_controller`."""
+    return list(_controller().select(user_api="blas").lib_controllers)
+
+
 def single_threaded_blas(func: Callable[P, R]) -> Callable[P, R]:
     """Run ``func`` with BLAS limited to one thread (once, however deeply nested)."""
 
@@ -38,6 +46,8 @@ def single_threaded_blas(func: Callable[P, R]) -> Callable[P, R]:
             return func(*args, **kwargs)
         token = _limited.set(True)
         try:
+            if all(pool.num_threads == 1 for pool in _blas_pools()):
+                return func(*args, **kwargs)
             with _controller().limit(limits=1, user_api="blas"):
                 return func(*args, **kwargs)
         finally:

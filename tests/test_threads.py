@@ -32,3 +32,31 @@ def test_blas_is_single_threaded_inside_and_restored_after():
     solve_switching_times(system, [1.0, 1.0], [0.0, 0.0], Schedule([-1], [[2.0]], 3.5))
     assert seen[0] and all(n == 1 for n in seen[0])
     assert blas_threads() == before
+
+
+def test_no_limit_is_set_when_every_pool_already_runs_one_thread(monkeypatch):
+    """With every BLAS pool at one thread (OPENBLAS_NUM_THREADS=1, or an outer
+    threadpool_limits) the entry points run without setting a limit of their own."""
+    from threadpoolctl import threadpool_limits
+
+    from lagbang import _threads
+
+    @_threads.single_threaded_blas
+    def entry() -> list[int]:
+        return blas_threads()
+
+    entry()  # the controller sees this process's BLAS libraries
+    calls: list[int] = []
+    limit = _threads._controller().limit
+
+    def counted(*args, **kwargs):
+        calls.append(1)
+        return limit(*args, **kwargs)
+
+    monkeypatch.setattr(_threads._controller(), "limit", counted)
+    with threadpool_limits(limits=1, user_api="blas"):
+        assert all(n == 1 for n in entry())
+    assert calls == []
+    if any(n > 1 for n in blas_threads()):  # a machine with more than one core
+        assert all(n == 1 for n in entry())
+        assert calls == [1]
