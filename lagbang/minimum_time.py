@@ -831,7 +831,7 @@ def _exact_kkt_point(T: Vector, J: NDArray[np.float64], N: NDArray[np.float64], 
     gradient[-1] = 1.0
     multipliers = np.linalg.lstsq(span, -gradient, rcond=None)[0]
     stationarity = float(np.linalg.norm(gradient + span @ multipliers))
-    return stationarity <= KKT_TOL and bool(np.all(multipliers[J.shape[0] :] >= -KKT_TOL))
+    return stationarity <= KKT_TOL and bool((multipliers[J.shape[0] :] >= -KKT_TOL).all())
 
 
 def _evaluation(result: SwitchingTimeResult) -> Evaluation | None:

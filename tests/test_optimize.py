@@ -352,3 +352,41 @@ def test_problem_clips_round_off_and_keeps_arcs_per_switch_order():
             np.testing.assert_array_equal(getattr(arcs, name), getattr(fresh, name))
         np.testing.assert_array_equal(controls, system.control(fresh.signs))
     assert len(problem._orders) == 3
+
+
+class _Square:
+    """r(T) = t^2 - 4 for T = (t,), 0 < t: Gauss-Newton's linearisation is exact up to
+    the step squared, so from t = 2.001 it predicts convergence that the step misses
+    (r = d^2 ~ 6e-8 against tol 1e-9)."""
+
+    normals = np.array([[-1.0]])
+    offsets = np.array([-1e-9])
+    target = np.zeros(1)
+
+    def __init__(self) -> None:
+        self.calls: list[str] = []
+
+    def feasible(self, T):
+        return np.maximum(np.asarray(T, dtype=float), 1e-9)
+
+    def residual(self, T):
+        self.calls.append("state")
+        return np.array([T[0] ** 2 - 4.0])
+
+    def residual_and_jacobian(self, T):
+        self.calls.append("jacobian")
+        return np.array([T[0] ** 2 - 4.0]), np.array([[2.0 * T[0]]])
+
+
+def test_a_state_only_confirmation_that_misses_takes_the_step_and_goes_on():
+    """Without final_jacobian, a full step predicted to converge is simulated state only;
+    where it still misses tol (but decreases the cost) it is taken, its Jacobian is
+    simulated, and the next step, predicted again, converges state only."""
+    from lagbang.optimize._gauss_newton import solve_gauss_newton
+
+    problem = _Square()
+    outcome = solve_gauss_newton(problem, np.array([2.001]), 1e-9, 1e-14, 20, False)
+    assert outcome.status == "converged" and outcome.jacobian is None
+    assert abs(outcome.T[0] - 2.0) <= 1e-12 and outcome.iterations == 2
+    # the start, the confirmation that misses, the Jacobian there, the one that converges
+    assert problem.calls == ["jacobian", "state", "jacobian", "state"]
