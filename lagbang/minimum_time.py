@@ -122,6 +122,15 @@ Structure = tuple[tuple[int, ...], tuple[int, ...], float]
 CHATTER_ROUNDS, CHATTER_GAIN = 3, 1e-4
 
 #: Gauss-Newton iterations allowed to reach the target from a start (guess or generated).
+#: The starts reach it with ``step_memory`` (each backtracking starts at the last
+#: accepted step length): measured on the 29 thesis runs of ``minimum_time`` (every
+#: guess, and no guess once a problem) 1149 search simulations against 1477
+#: (5.1a-1 from no guess 365 -> 209, 5.1b-1 610 -> 462), the same t_f and
+#: certificates, and on the four UR5 runs of ``benchmarks/bench_minimum_time.py``
+#: 117, 98, 340, 331 against 139, 114, 337, 329. In the repairs too it took a UR5 shoulder
+#: motion of ``benchmarks/bench_structure_search.py`` to a schedule whose switches
+#: sit 7e-7 s off the zeros of sigma (not certified, 4 s against 0.8 s), so the
+#: repairs backtrack from the full step.
 START_ITERATIONS = 40
 #: Loosest terminal error [state units] and integrator tolerances of the search
 #: (start and SLSQP); the result is polished and certified at the caller's.
@@ -315,6 +324,7 @@ def minimum_time(
             candidate,
             maxiter=START_ITERATIONS,
             max_time=_left(deadline),
+            step_memory=True,
             **search_options,
         )
         iterations += reached.iterations

@@ -123,6 +123,23 @@ def test_without_final_jacobian_the_last_step_is_confirmed_state_only(monkeypatc
     )
 
 
+def test_step_memory_spares_the_rejected_full_steps_far_from_the_target():
+    """Ex. 5.1a-2's guess is far from the target: two iterations in a row reject the
+    full step and take half of it. With step_memory the second starts at half the
+    step, sparing its rejected trial (a simulation with sensitivities) and the
+    Jacobian simulation at the shortened point; both reach the target."""
+    ex = thesis.example("5.1a-2")
+    system = ex.system()
+    plain = solve_switching_times(system, ex.x0, ex.target, ex.guess)
+    remembered = solve_switching_times(system, ex.x0, ex.target, ex.guess, step_memory=True)
+    assert plain.success and remembered.success
+    assert remembered.simulations <= plain.simulations - 2
+    for result in (plain, remembered):
+        np.testing.assert_allclose(
+            resimulate(system, ex.x0, result.schedule), ex.target, rtol=0, atol=1e-8
+        )
+
+
 def test_ex_5_4a_second_guess_reproduces_the_thesis():
     ex = thesis.example("5.4a-2")
     result = solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess)

@@ -17,7 +17,12 @@ Squares Problems* (1974), ch. 23. The tiny damping :math:`\mu` makes the step
 the minimum-norm Gauss-Newton step when there are more unknowns than states
 (the usual case: a solution set, not a point). The step is then shortened by
 backtracking until the cost decreases sufficiently (Armijo); only when no
-shortening helps is :math:`\mu` raised, Levenberg-Marquardt style. The active
+shortening helps is :math:`\mu` raised, Levenberg-Marquardt style. With
+``step_memory`` the backtracking of each iteration starts at the length
+accepted in the previous one (doubled, up to the full step, when that was its
+first trial): far from the target, where the linearisation holds over a
+fraction of the step for iteration after iteration, this spares the rejected
+full steps, each a simulation with sensitivities. The active
 set is found by the subproblem in one go, and near a solution convergence is
 quadratic. One iteration costs one simulation with sensitivities, of the full
 step (whose Jacobian the next iteration needs when the step is taken, as it
@@ -108,11 +113,14 @@ def solve_gauss_newton(
     gtol: float,
     maxiter: int,
     final_jacobian: bool = True,
+    step_memory: bool = False,
 ) -> Outcome:
     """Constrained Gauss-Newton with backtracking from ``T0``; see the module docstring.
 
     With ``final_jacobian`` False the outcome may carry no Jacobian (a last step
-    confirmed by a state-only simulation).
+    confirmed by a state-only simulation). With ``step_memory`` an iteration's
+    first trial step length is the previous iteration's accepted one (doubled
+    when that was its first trial, at most 1).
     """
     N, b = problem.normals, problem.offsets
     T = T0.copy()
@@ -126,6 +134,7 @@ def solve_gauss_newton(
     E, f = np.zeros((n + p, p)), np.zeros(n + p)
     diagonal, G = (np.arange(n, n + p), np.arange(p)), -N
     costs: list[float] = []
+    first_alpha = 1.0  # first trial step length (below 1 only with step_memory)
     for iteration in range(maxiter):
         cost = 0.5 * float(r @ r)
         if math.sqrt(2.0 * cost) <= tol:
@@ -167,7 +176,7 @@ def solve_gauss_newton(
             confirm = not final_jacobian and (
                 math.sqrt(float(linear @ linear)) <= PREDICTED_CONVERGENCE * tol
             )
-            alpha = 1.0
+            alpha = 1.0 if confirm else first_alpha
             for halving in range(HALVINGS):
                 trial = problem.feasible(T + alpha * d)
                 J_trial = None
@@ -183,6 +192,8 @@ def solve_gauss_newton(
                     return Outcome(trial, r_trial, "converged", CONVERGED, iteration + 1, history)
                 if 0.5 * float(r_trial @ r_trial) <= cost - ARMIJO * alpha * predicted:
                     step = trial
+                    if step_memory:
+                        first_alpha = min(1.0, 2.0 * alpha) if halving == 0 else alpha
                     break
                 alpha *= 0.5
             mu *= 100.0

@@ -92,6 +92,7 @@ def solve_switching_times(
     atol: float = DEFAULT_ATOL,
     max_time: float | None = None,
     final_jacobian: bool = True,
+    step_memory: bool = False,
 ) -> SwitchingTimeResult:
     r"""Drive the terminal error to zero by adjusting the switch times and :math:`t_f`.
 
@@ -138,6 +139,13 @@ def solve_switching_times(
         checked by a simulation without sensitivities (cheaper: measured 5 % of
         :func:`lagbang.minimum_time` on 5.2-urdf, whose polish uses it), and
         the result's ``terminal_jacobian`` may be None.
+    step_memory
+        Gauss-Newton: start each iteration's backtracking at the step length
+        accepted in the previous iteration (doubled when that was a full
+        trial), not at the full step. From a start far from the target, where
+        full steps are rejected iteration after iteration, it spares a
+        simulation with sensitivities each time (:func:`lagbang.minimum_time`
+        uses it for its starts).
 
     Returns
     -------
@@ -171,7 +179,13 @@ def solve_switching_times(
     try:
         if method == "gauss-newton":
             outcome = solve_gauss_newton(
-                problem, T0, tol, gtol, 100 if maxiter is None else maxiter, final_jacobian
+                problem,
+                T0,
+                tol,
+                gtol,
+                100 if maxiter is None else maxiter,
+                final_jacobian,
+                step_memory,
             )
         else:
             outcome = solve_rosen(
