@@ -22,7 +22,12 @@ structure (initial signs and number of switches per control) itself:
 4. **Simplify**: switches that meet cancel, a switch at 0 flips the initial
    sign (Ex. 3.1), a switch at :math:`t_f` is dropped; if anything was
    removed, go back to 3 with the smaller structure.
-5. **Certify** with :func:`lagbang.certify` (Pontryagin). Where it fails,
+5. **Certify** with :func:`lagbang.certify` (Pontryagin). Where it fails by
+   little (sigma changes sign at every switch, but the switches sit just off
+   its zeros, as SLSQP leaves them at the search's resolution), the schedule is
+   first refined by Newton's method on the optimality conditions, with a
+   finite-difference reduced Hessian, at the caller's tolerances
+   (:mod:`lagbang.optimize._kkt`), and certified again. Where it still fails,
    every failing control is first replaced by the bang-bang control its
    switching function asks for (lower bound where :math:`\sigma_j > 0`,
    switches at the zero crossings of :math:`\sigma_j`) and the target is
@@ -68,6 +73,7 @@ from ._validation import as_vector
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError
 from .optimize import SwitchingTimeResult, solve_switching_times
+from .optimize._kkt import solve_kkt
 from .optimize._problem import OutOfTime, SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, simulate
@@ -150,6 +156,12 @@ STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
 #: (5e-9 s lower). A loose tolerance is wrong, not just slower: at 3e-6 it stops
 #: Ex. 5.1a and 5.1b early at points the certificate rejects (1723 simulations).
 KKT_TOL = 1e-9
+#: A failed certificate is refined by Newton's method on the optimality conditions
+#: (``_refine``) when its stationarity residual and sign violations are at most
+#: NEAR_EXTREMAL and the structure is right (``_near_extremal``): SLSQP stops at the
+#: resolution of the search tolerances, which on UR5 motions left switches 2e-6 (of
+#: sigma's scale) off the zeros of sigma against the certificate's 1e-6.
+NEAR_EXTREMAL = 1e-3
 
 
 @dataclass(frozen=True)
@@ -436,6 +448,12 @@ def _rounds(
         evaluated = None
         iterations += its
         certificate = certify(system, x0, schedule, target=target, **certificate_options)
+        if not certificate.ok and _near_extremal(certificate):
+            refined = _refine(system, x0, target, certificate.schedule, options[1])
+            if refined is not None:
+                checked = certify(system, x0, refined, target=target, **certificate_options)
+                if _better(refined, checked, schedule, certificate):
+                    schedule, certificate = refined, checked
         if best is None or _better(schedule, certificate, *best):
             best = (schedule, certificate)
         structure = (
@@ -480,6 +498,47 @@ def _rounds(
         schedule = grown
     assert best is not None  # max_rounds >= 1 and the first round always runs
     return best[0], best[1], structures, iterations, chatter
+
+
+def _near_extremal(certificate: Certificate) -> bool:
+    """Whether a failed certificate fails by little: the structure is right (sigma
+    changes sign at every switch, no missing switch, no singular arc) and the
+    stationarity residual and sign violations are at most :data:`NEAR_EXTREMAL`."""
+    return (
+        set(certificate.failed_checks) <= {"multipliers", "sign", "switches", "hamiltonian"}
+        and certificate.multiplier_residual <= NEAR_EXTREMAL
+        and certificate.worst_violation <= NEAR_EXTREMAL
+        and all(check.switch_sign_changes.all() for check in certificate.control_checks)
+    )
+
+
+def _refine(
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    schedule: Schedule,
+    tolerances: _Tolerances,
+) -> Schedule | None:
+    """``schedule`` after Newton's method on its optimality conditions
+    (:func:`~lagbang.optimize._kkt.solve_kkt`) at ``tolerances``; None where it
+    does not apply."""
+    problem = SwitchingTimeProblem(
+        system,
+        x0,
+        target,
+        schedule,
+        np.ones(x0.size),
+        rtol=tolerances["rtol"],
+        atol=tolerances["atol"],
+    )
+    T = schedule.to_vector()
+    try:
+        r, J = problem.residual_and_jacobian(T)
+        outcome = solve_kkt(problem, T, r, J, tolerances["tol"])
+    except FloatingPointError:
+        return None
+    logger.debug("KKT refinement: %s", "not applicable" if outcome is None else outcome.status)
+    return None if outcome is None else schedule.with_vector(outcome.T)
 
 
 def _chattering(structures: list[Structure]) -> str | None:
