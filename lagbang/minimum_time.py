@@ -156,6 +156,18 @@ STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
 #: (5e-9 s lower). A loose tolerance is wrong, not just slower: at 3e-6 it stops
 #: Ex. 5.1a and 5.1b early at points the certificate rejects (1723 simulations).
 KKT_TOL = 1e-9
+#: SLSQP minimises OBJECTIVE_SCALE t_f / t_f0 (t_f0: its start's). Its quasi-Newton
+#: Hessian starts at the identity, so the objective's scale sets the length of its
+#: first steps. With t_f itself (scale 1 s) they overshoot on Ex. 5.1, whose
+#: zero-error set is a manifold: on 5.1a-2 SLSQP zig-zagged for 18 iterations. Measured
+#: (search simulations, 29 thesis runs of minimum_time): 1149 with t_f, 1145 with
+#: scale 3 (5.1a-2 29 -> 20, 5.1b-1 18 -> 15; 5.3a 12 -> 16, 5.3b 21 -> 23); UR5
+#: every-joint motion of benchmarks/bench_minimum_time.py 296 -> 286; scales 1 and
+#: 2: 5.1a-2 18 and 19, but 5.3a 19 and 17, and with 2 a Panda motion of
+#: benchmarks/bench_structure_search.py ends at another extremal (t_f 0.08 % longer).
+#: A constant weight below 1 s (0.25-0.5) stalls the UR5 every-joint motion (6300
+#: simulations).
+OBJECTIVE_SCALE = 3.0
 #: A failed certificate is refined by Newton's method on the optimality conditions
 #: (``_refine``) when its stationarity residual and sign violations are at most
 #: NEAR_EXTREMAL and the structure is right (``_near_extremal``): SLSQP stops at the
@@ -792,6 +804,9 @@ def _slsqp(
 ) -> tuple[Vector, int, bool]:
     """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
 
+    The objective is :data:`OBJECTIVE_SCALE` :math:`t_f / t_{f0}` (:math:`t_{f0}`
+    the start's), whose scale sets the length of SLSQP's first steps.
+
     ``evaluated``, the residual and Jacobian at ``T0`` (unit weights, the
     problem's tolerances), spares that first simulation.
 
@@ -857,14 +872,14 @@ def _slsqp(
             stalled.append(True)
             raise StopIteration  # SciPy ends SLSQP at this iterate
 
-    unit = np.zeros(T0.size)
-    unit[-1] = 1.0
+    gradient = np.zeros(T0.size)  # of the objective OBJECTIVE_SCALE t_f / t_f0
+    gradient[-1] = OBJECTIVE_SCALE / float(T0[-1])
     N, b = problem.normals, problem.offsets
     try:
         solution = minimize(
-            lambda T: T[-1],
+            lambda T: gradient[-1] * T[-1],
             T0,
-            jac=lambda T: unit,
+            jac=lambda T: gradient,
             method="SLSQP",
             constraints=[
                 {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},

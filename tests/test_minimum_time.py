@@ -7,7 +7,15 @@ import time
 import numpy as np
 import pytest
 
-from lagbang import ControlAffineSystem, InvalidInputError, LinearSystem, Robot, Schedule, thesis
+from lagbang import (
+    ControlAffineSystem,
+    InvalidInputError,
+    LinearSystem,
+    Robot,
+    Schedule,
+    solve_switching_times,
+    thesis,
+)
 from lagbang.minimum_time import _generated_guesses, _miss, describe_structure, minimum_time
 from lagbang.simulate import simulate
 from tests.reference_oscillator import optimal_schedule
@@ -280,6 +288,46 @@ def test_slsqp_stops_at_an_exact_kkt_point_for_the_same_minimum(monkeypatch, key
         runs[rule] = (result.final_time, calls[0])
     assert runs[True][1] < runs[False][1]
     np.testing.assert_allclose(runs[True][0], runs[False][0], rtol=0, atol=1e-9)
+
+
+def test_slsqp_objective_scale_stops_the_zig_zag_on_ex_5_1a_2(monkeypatch):
+    """Minimising t_f itself, SLSQP's first steps overshoot on Ex. 5.1a-2 (a manifold of
+    zero-error points) and it zig-zags; OBJECTIVE_SCALE t_f / t_f0 reaches the same
+    certified optimum, the switching-curve one, in fewer search simulations."""
+    from lagbang.optimize._problem import SwitchingTimeProblem
+
+    ex = thesis.example("5.1a-2")
+    counted = SwitchingTimeProblem.residual_and_jacobian
+    calls = [0]
+
+    def simulation(problem, T):
+        calls[0] += problem.rtol == mt.SEARCH_RTOL
+        return counted(problem, T)
+
+    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    runs = {}
+    reached = solve_switching_times(  # SLSQP's start, as minimum_time reaches it
+        ex.system(),
+        ex.x0,
+        ex.target,
+        ex.guess,
+        maxiter=mt.START_ITERATIONS,
+        step_memory=True,
+        tol=mt.SEARCH_TOL,
+        rtol=mt.SEARCH_RTOL,
+        atol=mt.SEARCH_ATOL,
+    )
+    for scale in (mt.OBJECTIVE_SCALE, None):
+        if scale is None:  # the objective t_f itself: the scale is the start's t_f0
+            monkeypatch.setattr(mt, "OBJECTIVE_SCALE", reached.schedule.final_time)
+        calls[0] = 0
+        result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+        assert result.status == "certified"
+        runs[scale is None] = (result.final_time, calls[0])
+    assert runs[False][1] <= runs[True][1] - 5
+    optimum = optimal_schedule(ex.x0).final_time
+    for final_time, _ in runs.values():
+        assert final_time == pytest.approx(optimum, abs=1e-8)
 
 
 def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
