@@ -163,33 +163,44 @@ class Schedule:
         return _constraint_matrix(self.switch_counts).copy()
 
     # -- simplification ----------------------------------------------------
+    def void_switches(self, tol: float) -> NDArray[np.bool_]:
+        """Which entries of :meth:`to_vector` :meth:`without_void_switches` removes.
+
+        Returns
+        -------
+        ndarray of bool, shape (sum(ns) + 1,)
+            True at each void switch; the last entry (:math:`t_f`) is False.
+        """
+        masks = []
+        for times in self.switch_times:
+            void = np.zeros(times.size, dtype=bool)
+            kept: list[int] = []  # indices of the switches kept so far
+            for i, t in enumerate(times):
+                if t <= tol or t >= self.final_time - tol:
+                    void[i] = True
+                elif kept and t - times[kept[-1]] <= tol:
+                    void[i] = void[kept.pop()] = True
+                else:
+                    kept.append(i)
+            masks.append(void)
+        return np.concatenate([*masks, [False]])
+
     def without_void_switches(self, tol: float) -> tuple[Schedule, int]:
         """This schedule without switches that change nothing, and how many were removed.
 
         A switch within ``tol`` [s] of 0 is removed by flipping the initial sign
         (what Ex. 3.1 shows a switch at 0 means); one within ``tol`` of
         :math:`t_f` is removed; two switches of one control closer than ``tol``
-        cancel and are both removed.
+        cancel and are both removed (:meth:`void_switches` says which).
         """
-        initial = self.initial.copy()
-        kept: list[list[float]] = []
-        removed = 0
-        for j, times in enumerate(self.switch_times):
-            out: list[float] = []
-            for t in times:
-                if t <= tol:
-                    initial[j] = -initial[j]
-                    removed += 1
-                elif t >= self.final_time - tol:
-                    removed += 1
-                elif out and t - out[-1] <= tol:
-                    out.pop()
-                    removed += 2
-                else:
-                    out.append(float(t))
-            kept.append(out)
+        void = self.void_switches(tol)
+        removed = int(void.sum())
         if not removed:  # nothing void: this (immutable) schedule itself
             return self, 0
+        blocks = np.split(void[:-1], np.cumsum(self.switch_counts)[:-1])
+        flips = np.array([int((times <= tol).sum()) for times in self.switch_times])
+        initial = np.where(flips % 2 == 1, -self.initial, self.initial)
+        kept = [times[~mask] for times, mask in zip(self.switch_times, blocks)]
         return Schedule(initial, kept, self.final_time), removed
 
     # -- sampling ----------------------------------------------------------

@@ -77,3 +77,19 @@ def test_bad_schedules_raise_with_the_fix(initial, switches, tf, fix):
 def test_boundary_and_coincident_switches_are_admissible():
     schedule = Schedule([1], [[0.0, 0.4, 0.4, 1.0]], 1.0)
     assert schedule.switch_counts == (4,)
+
+
+def test_void_switches_are_those_that_change_nothing():
+    """A switch at 0 flips the initial sign, one at t_f and a coincident pair vanish;
+    the mask over to_vector marks exactly the removed entries."""
+    schedule = Schedule([1, -1], [[0.0, 0.3, 0.5, 0.5 + 1e-9], [0.2, 1.0 - 1e-9]], 1.0)
+    void = schedule.void_switches(1e-6)
+    np.testing.assert_array_equal(void, [True, False, True, True, False, True, False])
+    simplified, removed = schedule.without_void_switches(1e-6)
+    assert removed == 4
+    np.testing.assert_array_equal(simplified.initial, [-1, -1])
+    np.testing.assert_array_equal(simplified.to_vector(), schedule.to_vector()[~void])
+    assert schedule.without_void_switches(1e-12)[1] == 1  # only the switch at 0
+    plain = Schedule([1], [[0.3, 0.6]], 1.0)
+    assert plain.without_void_switches(1e-6) == (plain, 0)
+    assert not plain.void_switches(1e-6).any()
