@@ -759,6 +759,7 @@ def _shortest(
         T = schedule.to_vector()
         minimised = schedule  # the SLSQP point, when SLSQP runs
         converged = False
+        last = evaluated  # the search's residual and Jacobian at ``minimised``, if known
         if T.size > x0.size:  # else no more unknowns than terminal conditions: nothing to move
             problem = SwitchingTimeProblem(
                 system,
@@ -770,11 +771,14 @@ def _shortest(
                 atol=search["atol"],
                 deadline=deadline,
             )
-            T, its, converged = _slsqp(problem, T, maxiter, evaluated)
+            T, its, converged, last = _slsqp(problem, T, maxiter, evaluated)
             iterations += its
             minimised = schedule.with_vector(problem.feasible(T))
         simplified, removed = minimised.without_void_switches(merge_tol)
+        jacobian = None if last is None else last[1]
         if removed and converged:  # the same KKT point, on the smaller structure
+            if jacobian is not None:
+                jacobian = _without_void_columns(jacobian, minimised, merge_tol)
             minimised = simplified
         elif removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(
@@ -786,7 +790,7 @@ def _shortest(
                 continue
             logger.debug("the smaller structure does not reach the target; keeping this one")
         polished = solve_switching_times(
-            system, x0, target, minimised, final_jacobian=False, **final
+            system, x0, target, minimised, final_jacobian=False, jacobian=jacobian, **final
         )
         iterations += polished.iterations
         if polished.success:
@@ -796,12 +800,24 @@ def _shortest(
         return start.schedule, iterations + start.iterations
 
 
+def _without_void_columns(
+    jacobian: NDArray[np.float64], schedule: Schedule, merge_tol: float
+) -> NDArray[np.float64] | None:
+    """The terminal Jacobian of ``schedule.without_void_switches(merge_tol)`` from that
+    of ``schedule``: a void switch moves nothing, so the other columns hold, except
+    that of t_f after a switch at t_f (x'(t_f) changes control): then None."""
+    final_time = schedule.final_time
+    if any(t.size and t[-1] >= final_time - merge_tol for t in schedule.switch_times):
+        return None
+    return jacobian[:, ~schedule.void_switches(merge_tol)]
+
+
 def _slsqp(
     problem: SwitchingTimeProblem,
     T0: Vector,
     maxiter: int,
     evaluated: Evaluation | None = None,
-) -> tuple[Vector, int, bool]:
+) -> tuple[Vector, int, bool, Evaluation | None]:
     """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
 
     The objective is :data:`OBJECTIVE_SCALE` :math:`t_f / t_{f0}` (:math:`t_{f0}`
@@ -835,6 +851,8 @@ def _slsqp(
     iterations : int
     converged : bool
         Whether SLSQP ended at an optimum (its own test, a stall rule or a KKT point).
+    evaluation : tuple or None
+        The residual and Jacobian at ``T`` when SLSQP simulated it there.
     """
     cache: dict[bytes, Evaluation] = {} if evaluated is None else {T0.tobytes(): evaluated}
     # whether the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF,
@@ -889,10 +907,11 @@ def _slsqp(
             options={"maxiter": maxiter, "ftol": 1e-12},
         )
     except (FloatingPointError, OutOfTime):  # diverged, or out of time: the last iterate
-        return last[0], len(final_times), False
+        return last[0], len(final_times), False, cache.get(last[0].tobytes())
     except _BelowResolution:
-        return last[0], len(final_times), True
-    return solution.x, int(solution.nit), bool(solution.success or stalled)
+        return last[0], len(final_times), True, cache.get(last[0].tobytes())
+    T = solution.x
+    return T, int(solution.nit), bool(solution.success or stalled), cache.get(T.tobytes())
 
 
 def _exact_kkt_point(T: Vector, J: NDArray[np.float64], N: NDArray[np.float64], b: Vector) -> bool:

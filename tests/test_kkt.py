@@ -102,7 +102,7 @@ def test_minimum_time_refines_where_slsqp_stops_short(monkeypatch) -> None:
     in the same round."""
 
     def stopped(problem, T0, maxiter, evaluated=None):
-        return T0, 0, True
+        return T0, 0, True, None
 
     refine = minimum_time_module._refine
     refined = []

@@ -206,7 +206,7 @@ def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
 
     problem.residual_and_jacobian = diverging_after_two
     T0 = ex.guess.to_vector()
-    T, iterations, converged = _slsqp(problem, T0, 50)
+    T, iterations, converged, _ = _slsqp(problem, T0, 50)
     assert calls[0] == 3
     assert np.all(np.isfinite(T)) and T.shape == T0.shape
     assert iterations <= 2 and not converged
@@ -236,7 +236,7 @@ def test_slsqp_stops_a_line_search_below_the_integrations_resolution():
     from lagbang.minimum_time import _slsqp
 
     problem = _JitteryProblem()
-    T, _, converged = _slsqp(problem, np.array([1.5, 3.0]), 200)
+    T, _, converged, _ = _slsqp(problem, np.array([1.5, 3.0]), 200)
     assert converged
     np.testing.assert_allclose(T, [0.5, 2.0], rtol=0, atol=1e-6)
     assert problem.evaluations <= 16
@@ -379,6 +379,26 @@ def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_sl
     assert result.success and result.schedule.switch_counts == (2,)
     assert result.schedule.initial.tolist() == [-ex.guess.initial[0]]
     np.testing.assert_allclose(result.final_time, 4.9924153778, atol=1e-9)
+
+
+def test_void_switches_keep_the_other_columns_of_the_terminal_jacobian():
+    """A switch at 0 (the initial sign flips) and a coincident pair move nothing: the
+    Jacobian of the simplified schedule is the full one without their columns. A
+    switch at t_f changes the control of x'(t_f), the t_f column: no Jacobian then."""
+    ex = thesis.example("5.4a-1")
+    system = ex.system()
+    tf = 0.46
+    full = Schedule([1, -1], [[0.0, 0.05], [0.2, 0.3, 0.3, 0.45]], tf)
+    J = simulate(system, ex.x0, full, sensitivities=True, rtol=1e-11).jacobian
+    reduced, removed = full.without_void_switches(1e-6)
+    assert removed == 3
+    expected = simulate(system, ex.x0, reduced, sensitivities=True, rtol=1e-11).jacobian
+    np.testing.assert_allclose(
+        mt._without_void_columns(J, full, 1e-6), expected, rtol=1e-7, atol=1e-9
+    )
+    at_end = Schedule([1, -1], [[0.05, tf], [0.2, 0.45]], tf)
+    J_end = simulate(system, ex.x0, at_end, sensitivities=True).jacobian
+    assert mt._without_void_columns(J_end, at_end, 1e-6) is None
 
 
 def test_generated_starts_of_a_horizon_come_nearest_the_target_first():

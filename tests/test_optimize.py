@@ -123,6 +123,45 @@ def test_without_final_jacobian_the_last_step_is_confirmed_state_only(monkeypatc
     )
 
 
+@pytest.mark.parametrize("key", ["5.2-urdf", "5.4a-1"])
+def test_a_given_search_jacobian_takes_the_polish_step_without_sensitivities(monkeypatch, key):
+    """The polish at 1e-10 from a point converged at the search tolerances, with that
+    search's Jacobian (accurate to ~1e-7) for its step: no simulation with sensitivities
+    at all, the same schedule as with its own Jacobian, and it reaches the target."""
+    ex = thesis.example(key)
+    system = ex.system()
+    near = solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-6, rtol=1e-6)
+    assert near.success and near.terminal_jacobian is not None
+    counted = SwitchingTimeProblem.residual_and_jacobian
+    jacobians = [0]
+
+    def simulation(problem, T):
+        jacobians[0] += 1
+        return counted(problem, T)
+
+    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    own = solve_switching_times(
+        system, ex.x0, ex.target, near.schedule, rtol=1e-10, final_jacobian=False
+    )
+    assert jacobians[0] == 1
+    jacobians[0] = 0
+    given = solve_switching_times(
+        system,
+        ex.x0,
+        ex.target,
+        near.schedule,
+        rtol=1e-10,
+        final_jacobian=False,
+        jacobian=near.terminal_jacobian,
+    )
+    assert jacobians[0] == 0
+    assert own.success and given.success and given.terminal_jacobian is None
+    np.testing.assert_allclose(given.schedule.to_vector(), own.schedule.to_vector(), atol=1e-12)
+    np.testing.assert_allclose(
+        resimulate(system, ex.x0, given.schedule), ex.target, rtol=0, atol=1e-8
+    )
+
+
 def test_step_memory_spares_the_rejected_full_steps_far_from_the_target():
     """Ex. 5.1a-2's guess is far from the target: two iterations in a row reject the
     full step and take half of it. With step_memory the second starts at half the
@@ -186,6 +225,12 @@ def test_bad_input():
         solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=-1.0)
     with pytest.raises(InvalidInputError, match="x0"):
         solve_switching_times(system, [np.nan, 0], ex.target, ex.guess)
+    with pytest.raises(
+        InvalidInputError, match=r"jacobian: must be a finite array of shape \(2, 2\)"
+    ):
+        solve_switching_times(system, ex.x0, ex.target, ex.guess, jacobian=np.zeros((2, 3)))
+    with pytest.raises(InvalidInputError, match="jacobian: must be a finite"):
+        solve_switching_times(system, ex.x0, ex.target, ex.guess, jacobian=np.full((2, 2), np.nan))
 
 
 def finite_escape(bound: float) -> ControlAffineSystem:

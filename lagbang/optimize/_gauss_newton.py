@@ -114,19 +114,27 @@ def solve_gauss_newton(
     maxiter: int,
     final_jacobian: bool = True,
     step_memory: bool = False,
+    jacobian: Matrix | None = None,
 ) -> Outcome:
     """Constrained Gauss-Newton with backtracking from ``T0``; see the module docstring.
 
     With ``final_jacobian`` False the outcome may carry no Jacobian (a last step
     confirmed by a state-only simulation). With ``step_memory`` an iteration's
     first trial step length is the previous iteration's accepted one (doubled
-    when that was its first trial, at most 1).
+    when that was its first trial, at most 1). A given ``jacobian`` (weighted, at
+    ``T0``) takes the first step, and ``T0`` is simulated state only; a start that
+    converges at once then returns no Jacobian.
     """
     N, b = problem.normals, problem.offsets
     T = T0.copy()
     history = [T.copy()]
     try:
-        r, J = problem.residual_and_jacobian(T)
+        r = problem.residual(T) if jacobian is not None else None
+        if r is not None and jacobian is not None and np.isfinite(r).all():
+            J = jacobian  # the first step from the given Jacobian
+        else:
+            r, J = problem.residual_and_jacobian(T)
+            jacobian = None
     except FloatingPointError as error:
         return Outcome(T, np.full(problem.target.size, np.inf), "stalled", str(error), 0, history)
     n, p = r.size, T.size
@@ -138,7 +146,10 @@ def solve_gauss_newton(
     for iteration in range(maxiter):
         cost = 0.5 * float(r @ r)
         if math.sqrt(2.0 * cost) <= tol:
-            return Outcome(T, r, "converged", CONVERGED, iteration, history, J)
+            simulated = iteration > 0 or jacobian is None  # J from a simulation at T
+            return Outcome(
+                T, r, "converged", CONVERGED, iteration, history, J if simulated else None
+            )
         costs.append(cost)
         if len(costs) > CREEP_ITERATIONS and cost > CREEP_FACTOR * costs[-1 - CREEP_ITERATIONS]:
             return Outcome(

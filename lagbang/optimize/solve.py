@@ -93,6 +93,7 @@ def solve_switching_times(
     max_time: float | None = None,
     final_jacobian: bool = True,
     step_memory: bool = False,
+    jacobian: ArrayLike | None = None,
 ) -> SwitchingTimeResult:
     r"""Drive the terminal error to zero by adjusting the switch times and :math:`t_f`.
 
@@ -146,6 +147,13 @@ def solve_switching_times(
         full steps are rejected iteration after iteration, it spares a
         simulation with sensitivities each time (:func:`lagbang.minimum_time`
         uses it for its starts).
+    jacobian : array_like, shape (n, p), optional
+        Gauss-Newton: the terminal Jacobian at ``guess`` (unweighted; ``p`` the
+        length of ``guess.to_vector()``), e.g. from a simulation at looser
+        tolerances, for the first step; ``guess`` is then simulated without
+        sensitivities. Near the target a Jacobian accurate to ``1e-7`` (relative)
+        gives the same step to round-off: :func:`lagbang.minimum_time` polishes
+        with its search's last Jacobian.
 
     Returns
     -------
@@ -170,6 +178,15 @@ def solve_switching_times(
             raise InvalidInputError(name, f"must be a positive number, got {value!r}")
     if max_time is not None and not (np.isfinite(max_time) and max_time >= 0.0):
         raise InvalidInputError("max_time", f"must be a duration >= 0 s or None, got {max_time!r}")
+    start_jacobian = None
+    if jacobian is not None:
+        start_jacobian = np.asarray(jacobian, dtype=float)
+        shape = (system.n_states, guess.to_vector().size)
+        if start_jacobian.shape != shape or not np.isfinite(start_jacobian).all():
+            raise InvalidInputError(
+                "jacobian", f"must be a finite array of shape {shape}, got {start_jacobian.shape}"
+            )
+        start_jacobian = w[:, None] * start_jacobian
     start = time.perf_counter()
     deadline = math.inf if max_time is None else start + float(max_time)
     problem = SwitchingTimeProblem(
@@ -186,6 +203,7 @@ def solve_switching_times(
                 100 if maxiter is None else maxiter,
                 final_jacobian,
                 step_memory,
+                start_jacobian,
             )
         else:
             outcome = solve_rosen(
