@@ -777,8 +777,8 @@ def _shortest(
         simplified, removed = minimised.without_void_switches(merge_tol)
         jacobian = None if last is None else last[1]
         if removed and converged:  # the same KKT point, on the smaller structure
-            if jacobian is not None:
-                jacobian = _without_void_columns(jacobian, minimised, merge_tol)
+            if last is not None:
+                jacobian = _without_void_columns(system, last, target, minimised, merge_tol)
             minimised = simplified
         elif removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(
@@ -801,15 +801,24 @@ def _shortest(
 
 
 def _without_void_columns(
-    jacobian: NDArray[np.float64], schedule: Schedule, merge_tol: float
-) -> NDArray[np.float64] | None:
-    """The terminal Jacobian of ``schedule.without_void_switches(merge_tol)`` from that
-    of ``schedule``: a void switch moves nothing, so the other columns hold, except
-    that of t_f after a switch at t_f (x'(t_f) changes control): then None."""
+    system: ControlAffineSystem,
+    evaluation: Evaluation,
+    target: Vector,
+    schedule: Schedule,
+    merge_tol: float,
+) -> NDArray[np.float64]:
+    """The terminal Jacobian of ``schedule.without_void_switches(merge_tol)`` from the
+    residual and Jacobian of ``schedule``: a void switch moves nothing, so the other
+    columns hold, except that of t_f after a switch at t_f, where x'(t_f) takes the
+    control before it: recomputed at x(t_f) = target + residual."""
+    residual, jacobian = evaluation
+    simplified, _ = schedule.without_void_switches(merge_tol)
+    kept = jacobian[:, ~schedule.void_switches(merge_tol)]
     final_time = schedule.final_time
     if any(t.size and t[-1] >= final_time - merge_tol for t in schedule.switch_times):
-        return None
-    return jacobian[:, ~schedule.void_switches(merge_tol)]
+        control = simplified.controls(final_time, system.lower, system.upper)
+        kept[:, -1] = system.velocities((target + residual)[None, :], control[None, :])[0]
+    return kept
 
 
 def _slsqp(

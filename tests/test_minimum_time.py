@@ -381,24 +381,29 @@ def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_sl
     np.testing.assert_allclose(result.final_time, 4.9924153778, atol=1e-9)
 
 
-def test_void_switches_keep_the_other_columns_of_the_terminal_jacobian():
-    """A switch at 0 (the initial sign flips) and a coincident pair move nothing: the
-    Jacobian of the simplified schedule is the full one without their columns. A
-    switch at t_f changes the control of x'(t_f), the t_f column: no Jacobian then."""
+@pytest.mark.parametrize(
+    "switches",
+    [
+        [[0.0, 0.05], [0.2, 0.3, 0.3, 0.45]],  # at 0 (the initial sign flips), a pair
+        [[0.05, 0.46], [0.2, 0.45]],  # at t_f: x'(t_f) takes the control before it
+    ],
+)
+def test_void_switches_keep_the_other_columns_of_the_terminal_jacobian(switches):
+    """Void switches move nothing: the Jacobian of the simplified schedule is the full
+    one without their columns, but for the t_f column after a switch at t_f (here 45
+    off), recomputed from x(t_f); both match the simplified schedule's own."""
     ex = thesis.example("5.4a-1")
     system = ex.system()
-    tf = 0.46
-    full = Schedule([1, -1], [[0.0, 0.05], [0.2, 0.3, 0.3, 0.45]], tf)
-    J = simulate(system, ex.x0, full, sensitivities=True, rtol=1e-11).jacobian
+    full = Schedule([1, -1], switches, 0.46)
+    sim = simulate(system, ex.x0, full, sensitivities=True, rtol=1e-11)
+    target = sim.terminal_state - 1e-3  # any target: x(t_f) = target + residual
     reduced, removed = full.without_void_switches(1e-6)
-    assert removed == 3
+    assert removed
     expected = simulate(system, ex.x0, reduced, sensitivities=True, rtol=1e-11).jacobian
-    np.testing.assert_allclose(
-        mt._without_void_columns(J, full, 1e-6), expected, rtol=1e-7, atol=1e-9
+    carried = mt._without_void_columns(
+        system, (sim.terminal_state - target, sim.jacobian), target, full, 1e-6
     )
-    at_end = Schedule([1, -1], [[0.05, tf], [0.2, 0.45]], tf)
-    J_end = simulate(system, ex.x0, at_end, sensitivities=True).jacobian
-    assert mt._without_void_columns(J_end, at_end, 1e-6) is None
+    np.testing.assert_allclose(carried, expected, rtol=1e-7, atol=1e-9)
 
 
 def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
