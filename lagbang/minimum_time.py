@@ -534,15 +534,7 @@ def _refine(
     """``schedule`` after Newton's method on its optimality conditions
     (:func:`~lagbang.optimize._kkt.solve_kkt`) at ``tolerances``; None where it
     does not apply."""
-    problem = SwitchingTimeProblem(
-        system,
-        x0,
-        target,
-        schedule,
-        np.ones(x0.size),
-        rtol=tolerances["rtol"],
-        atol=tolerances["atol"],
-    )
+    problem = _problem(system, x0, target, schedule, tolerances)
     T = schedule.to_vector()
     try:
         r, J = problem.residual_and_jacobian(T)
@@ -551,6 +543,28 @@ def _refine(
         return None
     logger.debug("KKT refinement: %s", "not applicable" if outcome is None else outcome.status)
     return None if outcome is None else schedule.with_vector(outcome.T)
+
+
+def _problem(
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    schedule: Schedule,
+    tolerances: _Tolerances,
+    deadline: float = math.inf,
+) -> SwitchingTimeProblem:
+    """The switching-time problem of ``schedule``'s structure, unit weights, at
+    ``tolerances``."""
+    return SwitchingTimeProblem(
+        system,
+        x0,
+        target,
+        schedule,
+        np.ones(x0.size),
+        rtol=tolerances["rtol"],
+        atol=tolerances["atol"],
+        deadline=deadline,
+    )
 
 
 def _chattering(structures: list[Structure]) -> str | None:
@@ -761,16 +775,7 @@ def _shortest(
         converged = False
         last = evaluated  # the search's residual and Jacobian at ``minimised``, if known
         if T.size > x0.size:  # else no more unknowns than terminal conditions: nothing to move
-            problem = SwitchingTimeProblem(
-                system,
-                x0,
-                target,
-                schedule,
-                np.ones(x0.size),
-                rtol=search["rtol"],
-                atol=search["atol"],
-                deadline=deadline,
-            )
+            problem = _problem(system, x0, target, schedule, search, deadline)
             T, its, converged, last = _slsqp(problem, T, maxiter, evaluated)
             iterations += its
             minimised = schedule.with_vector(problem.feasible(T))

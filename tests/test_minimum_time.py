@@ -18,6 +18,7 @@ from lagbang import (
 )
 from lagbang.minimum_time import _generated_guesses, _miss, describe_structure, minimum_time
 from lagbang.simulate import simulate
+from tests.counting import count_jacobians
 from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
 
@@ -267,17 +268,8 @@ def test_slsqp_stops_at_an_exact_kkt_point_for_the_same_minimum(monkeypatch, key
     """At the first iterate within STALL_ERROR that is a KKT point to round-off, SLSQP
     stops: fewer search simulations, and the polished t_f is the one SLSQP's own
     convergence gives."""
-    from lagbang.optimize._problem import SwitchingTimeProblem
-
     ex = thesis.example(key)
-    counted = SwitchingTimeProblem.residual_and_jacobian
-    calls = [0]
-
-    def simulation(problem, T):
-        calls[0] += problem.rtol == mt.SEARCH_RTOL
-        return counted(problem, T)
-
-    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    calls = count_jacobians(monkeypatch, mt.SEARCH_RTOL)
     runs = {}
     for rule in (True, False):
         if not rule:
@@ -294,17 +286,8 @@ def test_slsqp_objective_scale_stops_the_zig_zag_on_ex_5_1a_2(monkeypatch):
     """Minimising t_f itself, SLSQP's first steps overshoot on Ex. 5.1a-2 (a manifold of
     zero-error points) and it zig-zags; OBJECTIVE_SCALE t_f / t_f0 reaches the same
     certified optimum, the switching-curve one, in fewer search simulations."""
-    from lagbang.optimize._problem import SwitchingTimeProblem
-
     ex = thesis.example("5.1a-2")
-    counted = SwitchingTimeProblem.residual_and_jacobian
-    calls = [0]
-
-    def simulation(problem, T):
-        calls[0] += problem.rtol == mt.SEARCH_RTOL
-        return counted(problem, T)
-
-    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    calls = count_jacobians(monkeypatch, mt.SEARCH_RTOL)
     runs = {}
     reached = solve_switching_times(  # SLSQP's start, as minimum_time reaches it
         ex.system(),

@@ -17,6 +17,7 @@ from lagbang import (
 from lagbang.optimize._gauss_newton import constrained_least_squares
 from lagbang.optimize._problem import SwitchingTimeProblem
 from lagbang.simulate import Arcs, simulate, terminal_jacobian
+from tests.counting import count_jacobians
 from tests.resimulate import resimulate
 
 T_21 = np.array([1 + np.sqrt(1.5), 1 + 2 * np.sqrt(1.5)])  # analytic optimum, Ex. 2.1
@@ -95,14 +96,7 @@ def test_without_final_jacobian_the_last_step_is_confirmed_state_only(monkeypatc
     system = ex.system()
     near = solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-6, rtol=1e-6)
     assert near.success
-    counted = SwitchingTimeProblem.residual_and_jacobian
-    jacobians = [0]
-
-    def simulation(problem, T):
-        jacobians[0] += 1
-        return counted(problem, T)
-
-    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    jacobians = count_jacobians(monkeypatch)
     results = {}
     for wanted in (True, False):
         jacobians[0] = 0
@@ -132,14 +126,7 @@ def test_a_given_search_jacobian_takes_the_polish_step_without_sensitivities(mon
     system = ex.system()
     near = solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-6, rtol=1e-6)
     assert near.success and near.terminal_jacobian is not None
-    counted = SwitchingTimeProblem.residual_and_jacobian
-    jacobians = [0]
-
-    def simulation(problem, T):
-        jacobians[0] += 1
-        return counted(problem, T)
-
-    monkeypatch.setattr(SwitchingTimeProblem, "residual_and_jacobian", simulation)
+    jacobians = count_jacobians(monkeypatch)
     own = solve_switching_times(
         system, ex.x0, ex.target, near.schedule, rtol=1e-10, final_jacobian=False
     )
