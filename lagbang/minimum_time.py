@@ -14,11 +14,12 @@ structure (initial signs and number of switches per control) itself:
    horizon are tried before a long horizon, and within a horizon the start
    nearest the target goes first.
 2. **Reach the target** with :func:`lagbang.solve_switching_times` (default
-   constrained Gauss-Newton).
+   constrained Gauss-Newton, with ``step_memory``).
 3. **Minimise** :math:`t_f` subject to :math:`X(t_f) = X_d` and the ordering
-   constraints of eq. (3.3), by SciPy's SLSQP on the switching-time vector,
-   with the exact terminal Jacobian as the constraint Jacobian; then polish
-   the terminal error with Gauss-Newton.
+   constraints of eq. (3.3), by SciPy's SLSQP on the switching-time vector
+   (objective :data:`OBJECTIVE_SCALE` :math:`t_f / t_{f0}`), with the exact
+   terminal Jacobian as the constraint Jacobian; then polish the terminal
+   error with Gauss-Newton, its first step with the search's last Jacobian.
 4. **Simplify**: switches that meet cancel, a switch at 0 flips the initial
    sign (Ex. 3.1), a switch at :math:`t_f` is dropped; if anything was
    removed, go back to 3 with the smaller structure.
