@@ -5,8 +5,9 @@ Measures, in one run:
 1. :func:`lagbang.minimum_time` on every thesis example
    (``thesis.EXAMPLES + thesis.URDF_EXAMPLES``) from the thesis's guess, and
    from no guess once per distinct problem: median wall time
-   (:func:`time.perf_counter`) and CPU time (:func:`time.process_time`) of up
-   to :data:`REPEATS` runs, fewer for slow ones (:data:`ROW_BUDGET`); a run
+   (:func:`time.perf_counter`) and CPU time (:func:`time.process_time`) of
+   :data:`REPEATS` runs, fewer for slow ones, more for fast ones (up to
+   :data:`MAX_REPEATS`, within :data:`ROW_BUDGET`); a run
    that exceeds :data:`TIMEOUT` is stopped and reported as skipped.
 2. Side by side, the same problems as a direct free-final-time transcription
    (``_casadi_models.py``: CasADi + IPOPT, multiple shooting, N = 200
@@ -89,8 +90,12 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "minimum_time.json"
 ROBOTS_DIR = HERE.parent / "robots"
 
-#: Most runs per measurement, and the wall time [s] after which no more are started.
-REPEATS, ROW_BUDGET = 21, 5.0
+#: Runs per measurement: REPEATS while lagbang's runs fit in ROW_BUDGET [s], and more,
+#: up to MAX_REPEATS, while a row's turns (both methods' runs) fit in it. Millisecond
+#: rows then take ~100 turns over 5 s instead of 21 over ~0.5 s: their medians span
+#: more of this machine's slow spells (2x, seconds to minutes) rather than falling
+#: inside one (Ex. 2.1a: 1.2 and 2.3 ms medians, 21 runs each, in two committed runs).
+REPEATS, MAX_REPEATS, ROW_BUDGET = 21, 101, 5.0
 #: A single lagbang run longer than this [s] is stopped and reported as skipped.
 TIMEOUT = 45.0
 #: Limit [s] on the UR5 run from a guess (half of it from no guess).
@@ -142,7 +147,9 @@ def timed_runs(
     first after a fork pays for copy-on-write page faults: ``after_fork_wall_s``
     in the JSON), and the timed runs follow while fewer than
     :data:`REPEATS` have run and the next one is expected to end within
-    :data:`ROW_BUDGET`.
+    :data:`ROW_BUDGET`, and beyond that, up to :data:`MAX_REPEATS`, while the
+    next turn (timed and untimed runs of both methods) is expected to end
+    within :data:`ROW_BUDGET` of the first.
 
     ``companion`` (the direct transcription's solves, which time themselves)
     is called after every timed run: the two methods take turns, so a slow
@@ -184,8 +191,11 @@ def timed_runs(
     walls: list[float] = []
     cpus: list[float] = []
     warm: list[float] = []
-    while len(walls) < REPEATS and (
-        not walls or sum(walls) + statistics.median(walls) <= ROW_BUDGET
+    loop_start = time.perf_counter()
+    while len(walls) < MAX_REPEATS and (
+        not walls
+        or (len(walls) < REPEATS and sum(walls) + statistics.median(walls) <= ROW_BUDGET)
+        or (time.perf_counter() - loop_start) * (1.0 + 1.0 / len(walls)) <= ROW_BUDGET
     ):
         if companion is not None and walls:
             start_wall = time.perf_counter()
@@ -691,6 +701,7 @@ def main() -> dict[str, Any]:
         "machine": platform.machine(),
         "settings": {
             "repeats": REPEATS,
+            "max_repeats": MAX_REPEATS,
             "row_budget_s": ROW_BUDGET,
             "timeout_s": TIMEOUT,
             "intervals": INTERVALS,
