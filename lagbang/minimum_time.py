@@ -17,7 +17,7 @@ structure (initial signs and number of switches per control) itself:
    constrained Gauss-Newton, with ``step_memory``).
 3. **Minimise** :math:`t_f` subject to :math:`X(t_f) = X_d` and the ordering
    constraints of eq. (3.3), by SciPy's SLSQP on the switching-time vector
-   (objective :data:`OBJECTIVE_SCALE` :math:`t_f / t_{f0}`), with the exact
+   (objective :math:`t_f` scaled by :math:`\min(1, 3\,\mathrm{s} / t_{f0})`), with the exact
    terminal Jacobian as the constraint Jacobian; then polish the terminal
    error with Gauss-Newton, its first step with the search's last Jacobian.
 4. **Simplify**: switches that meet cancel, a switch at 0 flips the initial
@@ -157,17 +157,18 @@ STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
 #: (5e-9 s lower). A loose tolerance is wrong, not just slower: at 3e-6 it stops
 #: Ex. 5.1a and 5.1b early at points the certificate rejects (1723 simulations).
 KKT_TOL = 1e-9
-#: SLSQP minimises OBJECTIVE_SCALE t_f / t_f0 (t_f0: its start's). Its quasi-Newton
-#: Hessian starts at the identity, so the objective's scale sets the length of its
-#: first steps. With t_f itself (scale 1 s) they overshoot on Ex. 5.1, whose
-#: zero-error set is a manifold: on 5.1a-2 SLSQP zig-zagged for 18 iterations. Measured
-#: (search simulations, 29 thesis runs of minimum_time): 1149 with t_f, 1145 with
-#: scale 3 (5.1a-2 29 -> 20, 5.1b-1 18 -> 15; 5.3a 12 -> 16, 5.3b 21 -> 23); UR5
-#: every-joint motion of benchmarks/bench_minimum_time.py 296 -> 286; scales 1 and
-#: 2: 5.1a-2 18 and 19, but 5.3a 19 and 17, and with 2 a Panda motion of
-#: benchmarks/bench_structure_search.py ends at another extremal (t_f 0.08 % longer).
-#: A constant weight below 1 s (0.25-0.5) stalls the UR5 every-joint motion (6300
-#: simulations).
+#: SLSQP minimises t_f min(1, OBJECTIVE_SCALE / t_f0) (t_f0 [s]: its start's, the
+#: scale in seconds). Its quasi-Newton Hessian starts at the identity, so the
+#: objective's scale sets the length of its first steps. With t_f itself they
+#: overshoot on Ex. 5.1 (t_f ~ 5-9 s), whose zero-error set is a manifold: on 5.1a-2
+#: SLSQP zig-zagged for 18 iterations. Measured (search simulations, 29 thesis runs
+#: of minimum_time): 1149 with t_f, 1145 with this (5.1a-2 29 -> 20, 5.1b-1 18 -> 15;
+#: 5.3a 12 -> 16, 5.3b 21 -> 23); the robot motions (t_f0 < 3 s) keep t_f. Scaling
+#: short horizons up too (3 t_f / t_f0 throughout) helped the UR5 every-joint motion
+#: (296 -> 286) but took a Panda motion of benchmarks/bench_minimum_time.py from 20 s
+#: to 147 s (SLSQP at its iteration limit far from the target); scales 1 and 2 gave
+#: 5.1a-2 18 and 19 but 5.3a 19 and 17. A weight below 1 on short horizons
+#: (0.25-0.5) stalled the UR5 every-joint motion (6300 simulations).
 OBJECTIVE_SCALE = 3.0
 #: A failed certificate is refined by Newton's method on the optimality conditions
 #: (``_refine``) when its stationarity residual and sign violations are at most
@@ -835,8 +836,8 @@ def _slsqp(
 ) -> tuple[Vector, int, bool, Evaluation | None]:
     """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
 
-    The objective is :data:`OBJECTIVE_SCALE` :math:`t_f / t_{f0}` (:math:`t_{f0}`
-    the start's), whose scale sets the length of SLSQP's first steps.
+    The objective is :math:`t_f` scaled by min(1, :data:`OBJECTIVE_SCALE` / t_f0)
+    (t_f0 the start's, in seconds): its scale sets the length of SLSQP's first steps.
 
     ``evaluated``, the residual and Jacobian at ``T0`` (unit weights, the
     problem's tolerances), spares that first simulation.
@@ -905,8 +906,8 @@ def _slsqp(
             stalled.append(True)
             raise StopIteration  # SciPy ends SLSQP at this iterate
 
-    gradient = np.zeros(T0.size)  # of the objective OBJECTIVE_SCALE t_f / t_f0
-    gradient[-1] = OBJECTIVE_SCALE / float(T0[-1])
+    gradient = np.zeros(T0.size)  # of the objective t_f min(1, OBJECTIVE_SCALE / t_f0)
+    gradient[-1] = min(1.0, OBJECTIVE_SCALE / float(T0[-1]))
     N, b = problem.normals, problem.offsets
     try:
         solution = minimize(

@@ -284,7 +284,7 @@ def test_slsqp_stops_at_an_exact_kkt_point_for_the_same_minimum(monkeypatch, key
 
 def test_slsqp_objective_scale_stops_the_zig_zag_on_ex_5_1a_2(monkeypatch):
     """Minimising t_f itself, SLSQP's first steps overshoot on Ex. 5.1a-2 (a manifold of
-    zero-error points) and it zig-zags; OBJECTIVE_SCALE t_f / t_f0 reaches the same
+    zero-error points) and it zig-zags; t_f OBJECTIVE_SCALE / t_f0 reaches the same
     certified optimum, the switching-curve one, in fewer search simulations."""
     ex = thesis.example("5.1a-2")
     calls = count_jacobians(monkeypatch, mt.SEARCH_RTOL)
