@@ -74,7 +74,7 @@ from ._validation import as_vector
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError
 from .optimize import SwitchingTimeResult, solve_switching_times
-from .optimize._kkt import solve_kkt
+from .optimize._kkt import kkt_multipliers, solve_kkt
 from .optimize._problem import OutOfTime, SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, simulate
@@ -785,7 +785,9 @@ def _shortest(
         jacobian = None if last is None else last[1]
         if removed and converged:  # the same KKT point, on the smaller structure
             if last is not None:
-                jacobian = _without_void_columns(system, last, target, minimised, merge_tol)
+                jacobian = _without_void_columns(
+                    system, last, target, minimised, simplified, merge_tol
+                )
             minimised = simplified
         elif removed:  # a smaller structure: reach the target again and minimise anew
             repaired = solve_switching_times(
@@ -812,14 +814,14 @@ def _without_void_columns(
     evaluation: Evaluation,
     target: Vector,
     schedule: Schedule,
+    simplified: Schedule,
     merge_tol: float,
 ) -> NDArray[np.float64]:
-    """The terminal Jacobian of ``schedule.without_void_switches(merge_tol)`` from the
-    residual and Jacobian of ``schedule``: a void switch moves nothing, so the other
-    columns hold, except that of t_f after a switch at t_f, where x'(t_f) takes the
-    control before it: recomputed at x(t_f) = target + residual."""
+    """The terminal Jacobian of ``simplified``, ``schedule.without_void_switches(merge_tol)``,
+    from the residual and Jacobian of ``schedule``: a void switch moves nothing, so the
+    other columns hold, except that of t_f after a switch at t_f, where x'(t_f) takes
+    the control before it: recomputed at x(t_f) = target + residual."""
     residual, jacobian = evaluation
-    simplified, _ = schedule.without_void_switches(merge_tol)
     kept = jacobian[:, ~schedule.void_switches(merge_tol)]
     final_time = schedule.final_time
     if any(t.size and t[-1] >= final_time - merge_tol for t in schedule.switch_times):
@@ -944,13 +946,10 @@ def _exact_kkt_point(T: Vector, J: NDArray[np.float64], N: NDArray[np.float64], 
     (more unknowns than conditions, Ex. 5.1) the projected gradient only
     vanishes to the integration's noise, which is far above the tolerance.
     """
-    active = b - N @ T <= KKT_TOL * T[-1]
-    span = np.hstack([J.T, N[active].T])
-    gradient = np.zeros(T.size)
-    gradient[-1] = 1.0
-    multipliers = np.linalg.lstsq(span, -gradient, rcond=None)[0]
-    stationarity = float(np.linalg.norm(gradient + span @ multipliers))
-    return stationarity <= KKT_TOL and bool((multipliers[J.shape[0] :] >= -KKT_TOL).all())
+    multipliers, stationarity, _ = kkt_multipliers(T, J, N, b, KKT_TOL)
+    return float(np.linalg.norm(stationarity)) <= KKT_TOL and bool(
+        (multipliers[J.shape[0] :] >= -KKT_TOL).all()
+    )
 
 
 def _evaluation(result: SwitchingTimeResult) -> Evaluation | None:

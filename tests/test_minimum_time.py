@@ -384,7 +384,7 @@ def test_void_switches_keep_the_other_columns_of_the_terminal_jacobian(switches)
     assert removed
     expected = simulate(system, ex.x0, reduced, sensitivities=True, rtol=1e-11).jacobian
     carried = mt._without_void_columns(
-        system, (sim.terminal_state - target, sim.jacobian), target, full, 1e-6
+        system, (sim.terminal_state - target, sim.jacobian), target, full, reduced, 1e-6
     )
     np.testing.assert_allclose(carried, expected, rtol=1e-7, atol=1e-9)
 

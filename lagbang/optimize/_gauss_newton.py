@@ -129,10 +129,9 @@ def solve_gauss_newton(
     T = T0.copy()
     history = [T.copy()]
     try:
-        r = problem.residual(T) if jacobian is not None else None
-        if r is not None and jacobian is not None and np.isfinite(r).all():
-            J = jacobian  # the first step from the given Jacobian
-        else:
+        if jacobian is not None:  # the first step from the given Jacobian
+            r, J = problem.residual(T), jacobian
+        if jacobian is None or not np.isfinite(r).all():  # (a diverging start: simulate it)
             r, J = problem.residual_and_jacobian(T)
             jacobian = None
     except FloatingPointError as error:

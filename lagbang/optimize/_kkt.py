@@ -34,6 +34,7 @@ import numpy as np
 import scipy.linalg
 from numpy.typing import NDArray
 
+from ._active_set import active_constraints, step_limit
 from ._gauss_newton import solve_gauss_newton
 from ._problem import Outcome, SwitchingTimeProblem
 
@@ -42,13 +43,45 @@ Matrix = NDArray[np.float64]
 
 #: Newton iterations at most.
 KKT_ITERATIONS = 3
-#: Stationarity :math:`\|e_p + A^T \lambda\|_\infty` (dimensionless: jumps of H) at which
-#: the iterations stop.
+#: Stationarity :math:`\|e_p + J^T \nu + N_a^T \mu\|_\infty` (dimensionless: jumps of H)
+#: at which the iterations stop.
 KKT_STATIONARITY = 1e-11
 #: Gauss-Newton iterations allowed to restore the terminal condition after a step.
 RESTORATION_ITERATIONS = 5
 #: A constraint counts as active when its slack is below this times t_f.
 ACTIVE_SLACK = 1e-9
+
+
+def kkt_multipliers(
+    T: Vector, jacobian: Matrix, normals: Matrix, offsets: Vector, slack_tol: float
+) -> tuple[Vector, Vector, list[int]]:
+    r"""Least-squares multipliers of :math:`e_p + J^T \nu + N_a^T \mu = 0`.
+
+    Parameters
+    ----------
+    T : ndarray, shape (p,)
+    jacobian : ndarray, shape (n, p)
+        Terminal Jacobian at ``T``.
+    normals, offsets
+        The constraints :math:`N T \le b`.
+    slack_tol
+        Constraints with slack below ``slack_tol`` :math:`t_f` are active (:math:`N_a`).
+
+    Returns
+    -------
+    multipliers : ndarray, shape (n + a,)
+        :math:`\nu`, then :math:`\mu` of the active constraints.
+    residual : ndarray, shape (p,)
+        :math:`e_p + J^T \nu + N_a^T \mu` (zero at a KKT point).
+    active : list of int
+        The active constraints.
+    """
+    active = active_constraints(normals, offsets, T, slack_tol * float(T[-1]))
+    A = np.vstack([jacobian, normals[active]])
+    objective = np.zeros(T.size)
+    objective[-1] = 1.0
+    multipliers = np.linalg.lstsq(A.T, -objective, rcond=None)[0]
+    return multipliers, objective + A.T @ multipliers, active
 
 
 def solve_kkt(
@@ -85,24 +118,20 @@ def solve_kkt(
         minimum), or a step whose terminal error cannot be restored.
     """
     N, b = problem.normals, problem.offsets
-    objective = np.zeros(T.size)
-    objective[-1] = 1.0
     history = [T.copy()]
     r, J = residual, jacobian
     for iteration in range(iterations):
-        slack = b - N @ T
-        active = slack <= ACTIVE_SLACK * T[-1]
-        A = np.vstack([J, N[active]])
-        multipliers = np.linalg.lstsq(A.T, -objective, rcond=None)[0]
-        if float(abs(objective + A.T @ multipliers).max()) <= KKT_STATIONARITY:
+        multipliers, stationarity, active = kkt_multipliers(T, J, N, b, ACTIVE_SLACK)
+        if float(abs(stationarity).max()) <= KKT_STATIONARITY:
             return Outcome(T, r, "converged", "stationary", iteration, history, J)
-        Z = scipy.linalg.null_space(A)
+        Z = scipy.linalg.null_space(np.vstack([J, N[active]]))
         if Z.shape[1] == 0:
             return None
+        inactive = [i for i in range(N.shape[0]) if i not in active]
         nu = multipliers[: J.shape[0]]
         hessian = np.empty((Z.shape[1], Z.shape[1]))
         for i, z in enumerate(Z.T):
-            h = _difference_step(T, z, slack, active, N, problem.rtol)
+            h = _difference_step(T, z, N, b, inactive, problem.rtol)
             if h is None:
                 return None
             _, J_h = problem.residual_and_jacobian(T + h * z)
@@ -111,8 +140,9 @@ def solve_kkt(
             factor = scipy.linalg.cho_factor(0.5 * (hessian + hessian.T))
         except np.linalg.LinAlgError:
             return None
-        step = -Z @ scipy.linalg.cho_solve(factor, Z.T @ objective)
-        step *= _fraction_to_boundary(step, slack, active, N)
+        step = -Z @ scipy.linalg.cho_solve(factor, Z[-1])  # Z[-1] = Z^T e_p
+        limit, _ = step_limit(N, b, T, step, inactive)
+        step *= min(1.0, 0.99 * limit)  # keep 1 % of the nearest inactive constraint's slack
         restored = solve_gauss_newton(
             problem, problem.feasible(T + step), tol, 1e-14, RESTORATION_ITERATIONS
         )
@@ -124,27 +154,14 @@ def solve_kkt(
 
 
 def _difference_step(
-    T: Vector, z: Vector, slack: Vector, active: NDArray[np.bool_], N: Matrix, rtol: float
+    T: Vector, z: Vector, N: Matrix, b: Vector, inactive: list[int], rtol: float
 ) -> float | None:
     """Signed difference step [s] along ``z``: ``sqrt(rtol) t_f`` (the Jacobian's
     relative noise is about ``rtol``), shortened to half the room to the nearest
     inactive constraint on the side with more room; None when there is none."""
-    rate = N[~active] @ z
-    room = slack[~active]
-    ahead = float(np.min(room[rate > 0] / rate[rate > 0], initial=math.inf))
-    behind = float(np.min(room[rate < 0] / -rate[rate < 0], initial=math.inf))
+    ahead, _ = step_limit(N, b, T, z, inactive)
+    behind, _ = step_limit(N, b, T, -z, inactive)
     h = math.sqrt(rtol) * float(T[-1])
     if max(ahead, behind) < 1e-3 * h:
         return None
     return min(h, 0.5 * ahead) if ahead >= behind else -min(h, 0.5 * behind)
-
-
-def _fraction_to_boundary(
-    step: Vector, slack: Vector, active: NDArray[np.bool_], N: Matrix
-) -> float:
-    """The largest fraction (at most 1) of ``step`` that keeps 1 % of every inactive
-    constraint's slack."""
-    rate = N[~active] @ step
-    room = slack[~active]
-    limits = 0.99 * room[rate > 0] / rate[rate > 0]
-    return float(min(1.0, np.min(limits, initial=1.0)))
