@@ -29,6 +29,7 @@ certificate's tolerance.
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 import scipy.linalg
@@ -80,7 +81,7 @@ def kkt_multipliers(
     A = np.vstack([jacobian, normals[active]])
     objective = np.zeros(T.size)
     objective[-1] = 1.0
-    multipliers = np.linalg.lstsq(A.T, -objective, rcond=None)[0]
+    multipliers = cast(Vector, np.linalg.lstsq(A.T, -objective, rcond=None)[0])  # stubs
     return multipliers, objective + A.T @ multipliers, active
 
 
