@@ -79,6 +79,49 @@ def test_an_isolated_point_is_stationary_without_a_simulation() -> None:
     np.testing.assert_array_equal(outcome.T, T)
 
 
+class _Parabola:
+    """T = (t, t_f), 0 <= t <= t_f, one terminal condition r = t_f - 1 - k (t - 0.5)^2:
+    on r = 0, t_f = 1 + k (t - 0.5)^2, a strict minimum at t = 0.5 for k > 0 and a
+    maximum for k < 0 (a reduced Hessian of 2 k z_t^2)."""
+
+    normals = np.array([[-1.0, 0.0], [1.0, -1.0], [0.0, -1.0]])
+    offsets = np.array([0.0, 0.0, -1e-9])
+    target = np.zeros(1)
+    rtol = 1e-10
+
+    def __init__(self, k: float) -> None:
+        self.k = k
+
+    def feasible(self, T):
+        return np.asarray(T, dtype=float)
+
+    def residual(self, T):
+        return np.array([T[1] - 1.0 - self.k * (T[0] - 0.5) ** 2])
+
+    def residual_and_jacobian(self, T):
+        return self.residual(T), np.array([[-2.0 * self.k * (T[0] - 0.5), 1.0]])
+
+    def on_target(self, t: float) -> np.ndarray:
+        return np.array([t, 1.0 + self.k * (t - 0.5) ** 2])
+
+
+def test_newton_finds_the_minimum_and_refuses_a_maximum() -> None:
+    """On the parabola the Newton iterations reach the minimum t = 0.5, t_f = 1; where
+    t_f has a maximum along the zero-error set the reduced Hessian is negative and
+    solve_kkt declines (None) rather than step towards it."""
+    minimum = _Parabola(1.0)
+    T = minimum.on_target(0.8)
+    r, J = minimum.residual_and_jacobian(T)
+    outcome = solve_kkt(minimum, T, r, J, tol=1e-12, iterations=6)
+    assert outcome is not None and outcome.status == "converged"
+    assert outcome.iterations <= 5  # 0.3 off, then 2e-3, 2e-8, ...: quadratic
+    np.testing.assert_allclose(outcome.T, [0.5, 1.0], atol=1e-12)
+    maximum = _Parabola(-1.0)
+    T = maximum.on_target(0.8)
+    r, J = maximum.residual_and_jacobian(T)
+    assert solve_kkt(maximum, T, r, J, tol=1e-12) is None
+
+
 def test_a_slightly_failing_certificate_is_refined_and_certified() -> None:
     """A feasible schedule 1e-4 s off the optimum fails the certificate by little
     (switches off sigma's zeros); the refinement certifies it at the analytic t_f."""

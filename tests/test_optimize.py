@@ -239,6 +239,12 @@ def test_a_start_whose_simulation_diverges_is_a_status_not_an_exception():
     assert not result.success
     assert result.status == "stalled"
     assert "diverge" in result.message
+    # with a given Jacobian the start is simulated state only, diverges (inf), and is
+    # simulated again with sensitivities: the same failure
+    given = solve_switching_times(
+        system, [1.0], [0.0], Schedule([1], [[1.0]], 1.5), jacobian=np.ones((1, 2))
+    )
+    assert (given.status, given.message) == (result.status, result.message)
 
 
 def test_a_state_only_trial_that_diverges_has_an_infinite_residual():
