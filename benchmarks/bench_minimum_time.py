@@ -195,6 +195,7 @@ def timed_runs(
     while len(walls) < MAX_REPEATS and (
         not walls
         or (len(walls) < REPEATS and sum(walls) + statistics.median(walls) <= ROW_BUDGET)
+        # elapsed + one more turn of the average length (both methods' runs)
         or (time.perf_counter() - loop_start) * (1.0 + 1.0 / len(walls)) <= ROW_BUDGET
     ):
         if companion is not None and walls:
