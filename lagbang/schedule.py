@@ -1,8 +1,13 @@
-r"""Bang-bang schedules: initial signs, switch times per control and final time.
+r"""Control schedules: initial signs, switch times per control and final time.
 
 A :class:`Schedule` is the thesis's pair of vectors T and S (eq. 3.1) in a form
 that cannot be misread: ``initial[j]`` is ``+1`` when control ``j`` starts at
 its upper bound and ``-1`` at its lower bound, and every switch flips it.
+
+With state bounds (:class:`lagbang.StateBounds`) an arc may instead *hold* a
+bound: each control then has an explicit kind per arc (:data:`UPPER`,
+:data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`), and its switch times
+are the instants where the kind changes (switches and junctions).
 """
 
 from __future__ import annotations
@@ -20,10 +25,15 @@ from .exceptions import InvalidScheduleError
 
 Vector = NDArray[np.float64]
 
+#: Arc kinds: the control at its upper or lower bound, or holding the upper or lower
+#: bound of its state component (:class:`lagbang.StateBounds`).
+UPPER, LOWER, HOLD_UPPER, HOLD_LOWER = 1, -1, 2, -2
+KIND_NAMES = {UPPER: "+", LOWER: "-", HOLD_UPPER: "V+", HOLD_LOWER: "V-"}
+
 
 @dataclass(frozen=True, eq=False)
 class Schedule:
-    r"""A bang-bang control schedule on :math:`[0, t_f]`.
+    r"""A control schedule on :math:`[0, t_f]`: bang-bang, or with arcs that hold state bounds.
 
     Parameters
     ----------
@@ -35,20 +45,32 @@ class Schedule:
         may sit at 0 or at :math:`t_f` and may coincide, eq. 3.2).
     final_time : float
         :math:`t_f` [s], ``> 0``.
+    kinds : sequence of m array_like of int, optional
+        ``kinds[j]``: the kind of each of control ``j``'s ``ns_j + 1`` arcs
+        (:data:`UPPER`, :data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`;
+        consecutive kinds differ), for schedules that hold state bounds. The
+        sign of ``kinds[j][0]`` must be ``initial[j]``. None (default), or
+        kinds that only alternate between the bounds, is a bang-bang schedule.
 
     Raises
     ------
     InvalidScheduleError
         On non-finite values, signs other than +-1, unordered switch times,
-        switch times outside ``[0, t_f]`` or ``t_f <= 0``.
+        switch times outside ``[0, t_f]``, ``t_f <= 0`` or inconsistent kinds.
     """
 
     initial: NDArray[np.int64]
     switch_times: tuple[Vector, ...]
     final_time: float
+    #: the arc kinds per control, or None for a bang-bang schedule
+    kinds: tuple[NDArray[np.int64], ...] | None
 
     def __init__(
-        self, initial: ArrayLike, switch_times: Sequence[ArrayLike], final_time: float
+        self,
+        initial: ArrayLike,
+        switch_times: Sequence[ArrayLike],
+        final_time: float,
+        kinds: Sequence[ArrayLike] | None = None,
     ) -> None:
         signs = np.atleast_1d(np.asarray(initial))
         if signs.ndim != 1 or not np.all(np.abs(signs) == 1):
@@ -90,6 +112,7 @@ class Schedule:
         object.__setattr__(self, "initial", signs)
         object.__setattr__(self, "switch_times", tuple(times))
         object.__setattr__(self, "final_time", tf)
+        object.__setattr__(self, "kinds", _checked_kinds(kinds, signs, times))
 
     # -- sizes -------------------------------------------------------------
     @property
@@ -101,6 +124,17 @@ class Schedule:
     def switch_counts(self) -> tuple[int, ...]:
         """Number of switches of each control, ``(ns_1, ..., ns_m)``."""
         return tuple(t.size for t in self.switch_times)
+
+    @property
+    def holds(self) -> bool:
+        """Whether some arc holds a state bound (:data:`HOLD_UPPER` or :data:`HOLD_LOWER`)."""
+        return self.kinds is not None
+
+    def arc_kinds(self, j: int) -> NDArray[np.int64]:
+        """The kind of each of control ``j``'s ``ns_j + 1`` arcs, shape (ns_j + 1,)."""
+        if self.kinds is not None:
+            return self.kinds[j]
+        return _alternating(int(self.initial[j]), self.switch_times[j].size)
 
     # -- thesis vectors (eq. 3.1) -----------------------------------------
     def to_vector(self) -> Vector:
@@ -146,7 +180,7 @@ class Schedule:
         for count in self.switch_counts:
             times.append(T[start : start + count])
             start += count
-        return Schedule(self.initial, times, float(T[-1]))
+        return Schedule(self.initial, times, float(T[-1]), self.kinds)
 
     def constraint_matrix(self) -> NDArray[np.float64]:
         r"""The normalised constraint matrix :math:`B^T` of eq. (3.3), with :math:`B^T T \le 0`.
@@ -193,6 +227,8 @@ class Schedule:
         :math:`t_f` is removed; two switches of one control closer than ``tol``
         cancel and are both removed (:meth:`void_switches` says which).
         """
+        if self.kinds is not None:
+            return self._without_short_arcs(tol)
         void = self.void_switches(tol)
         removed = int(void.sum())
         if not removed:  # nothing void: this (immutable) schedule itself
@@ -202,6 +238,32 @@ class Schedule:
         initial = np.where(flips % 2 == 1, -self.initial, self.initial)
         kept = [times[~mask] for times, mask in zip(self.switch_times, blocks)]
         return Schedule(initial, kept, self.final_time), removed
+
+    def _without_short_arcs(self, tol: float) -> tuple[Schedule, int]:
+        """:meth:`without_void_switches` of a schedule with kinds: arcs of at most ``tol``
+        [s] are dropped and neighbours of one kind merged."""
+        kinds, times, removed = [], [], 0
+        for j, switches in enumerate(self.switch_times):
+            ends = np.concatenate([[0.0], switches, [self.final_time]])
+            kept_kinds: list[int] = []
+            kept_starts: list[float] = []
+            for kind, start, end in zip(self.arc_kinds(j), ends[:-1], ends[1:]):
+                if end - start <= tol and len(ends) > 2:
+                    continue
+                if kept_kinds and kept_kinds[-1] == kind:
+                    continue
+                kept_kinds.append(int(kind))
+                kept_starts.append(float(start))
+            if not kept_kinds:  # every arc short: keep the first
+                kept_kinds, kept_starts = [int(self.arc_kinds(j)[0])], [0.0]
+            kept_starts[0] = 0.0
+            removed += switches.size - (len(kept_kinds) - 1)
+            kinds.append(np.array(kept_kinds))
+            times.append(np.array(kept_starts[1:]))
+        if not removed:
+            return self, 0
+        initial = [int(np.sign(k[0])) for k in kinds]
+        return Schedule(initial, times, self.final_time, kinds), removed
 
     # -- sampling ----------------------------------------------------------
     def signs(self, t: ArrayLike) -> NDArray[np.int64]:
@@ -216,27 +278,43 @@ class Schedule:
         flips = np.stack(
             [np.searchsorted(s, flat, side="right") for s in self.switch_times], axis=-1
         )
-        out = self.initial * np.where(flips % 2 == 0, 1, -1)
+        if self.kinds is None:
+            out = self.initial * np.where(flips % 2 == 0, 1, -1)
+        else:
+            out = np.stack([k[flips[:, j]] for j, k in enumerate(self.kinds)], axis=-1)
         return out[0] if times.ndim == 0 else out
 
     def controls(self, t: ArrayLike, lower: ArrayLike, upper: ArrayLike) -> Vector:
-        """Control values ``u(t)`` for bounds ``lower``/``upper``, shape like :meth:`signs`."""
+        """Control values ``u(t)`` for bounds ``lower``/``upper``, shape like :meth:`signs`.
+
+        On an arc that holds a state bound the control depends on the state
+        (:func:`lagbang.simulate.sample_controls`); here it is NaN.
+        """
+        if self.kinds is not None:
+            signs = self.signs(t)
+            values = np.where(signs > 0, np.asarray(upper, float), np.asarray(lower, float))
+            return np.where(np.abs(signs) == 2, np.nan, values)
         return np.where(self.signs(t) > 0, np.asarray(upper, float), np.asarray(lower, float))
 
     # -- serialisation -----------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         """A JSON-ready dict; floats are kept exactly (``repr`` round-trips)."""
-        return {
+        out: dict[str, Any] = {
             "initial": [int(s) for s in self.initial],
             "switch_times": [[float(v) for v in t] for t in self.switch_times],
             "final_time": self.final_time,
         }
+        if self.kinds is not None:
+            out["kinds"] = [[int(k) for k in kinds] for kinds in self.kinds]
+        return out
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Schedule:
         """Inverse of :meth:`to_dict`."""
         try:
-            return cls(data["initial"], data["switch_times"], data["final_time"])
+            return cls(
+                data["initial"], data["switch_times"], data["final_time"], data.get("kinds")
+            )
         except KeyError as exc:
             raise InvalidScheduleError("schedule", f"missing field {exc.args[0]!r}") from exc
 
@@ -257,16 +335,58 @@ class Schedule:
             and self.final_time == other.final_time
             and len(self.switch_times) == len(other.switch_times)
             and all(np.array_equal(a, b) for a, b in zip(self.switch_times, other.switch_times))
+            and all(
+                np.array_equal(self.arc_kinds(j), other.arc_kinds(j))
+                for j in range(self.n_controls)
+            )
         )
 
     def __repr__(self) -> str:
         times = ", ".join(
             np.array2string(t, precision=6, separator=", ") for t in self.switch_times
         )
+        kinds = "" if self.kinds is None else f", kinds={[k.tolist() for k in self.kinds]}"
         return (
             f"Schedule(initial={self.initial.tolist()}, switch_times=[{times}], "
-            f"final_time={self.final_time:.9g})"
+            f"final_time={self.final_time:.9g}{kinds})"
         )
+
+
+def _alternating(initial: int, switches: int) -> NDArray[np.int64]:
+    """Bang-bang kinds: ``initial`` flipped at each of ``switches`` switches."""
+    return initial * (1 - 2 * (np.arange(switches + 1, dtype=np.int64) & 1))
+
+
+def _checked_kinds(
+    kinds: Sequence[ArrayLike] | None, initial: NDArray[np.int64], times: list[Vector]
+) -> tuple[NDArray[np.int64], ...] | None:
+    """The validated, read-only kinds of a schedule; None when they are bang-bang."""
+    if kinds is None:
+        return None
+    if len(kinds) != initial.size:
+        raise InvalidScheduleError(
+            "kinds", f"expected one sequence of arc kinds per control ({initial.size})"
+        )
+    out, bang_bang = [], True
+    for j, (values, switches) in enumerate(zip(kinds, times)):
+        k = np.asarray(values).reshape(-1)
+        if k.size != switches.size + 1 or not np.isin(k, list(KIND_NAMES)).all():
+            raise InvalidScheduleError(
+                "kinds",
+                f"control {j}: expected {switches.size + 1} arc kinds from "
+                f"{sorted(KIND_NAMES)} (one per arc), got {values!r}",
+            )
+        k = k.astype(np.int64)
+        if (k[1:] == k[:-1]).any() or np.sign(k[0]) != initial[j]:
+            raise InvalidScheduleError(
+                "kinds",
+                f"control {j}: consecutive arcs must differ in kind and the first must have "
+                f"the sign of initial ({int(initial[j])}), got {k.tolist()}",
+            )
+        k.setflags(write=False)
+        out.append(k)
+        bang_bang &= bool(np.array_equal(k, _alternating(int(initial[j]), switches.size)))
+    return None if bang_bang else tuple(out)
 
 
 @functools.cache

@@ -56,7 +56,8 @@ class Arcs:
         Arc boundaries [s]: 0, every switch time in ascending order, t_f.
         Coincident switches give zero-length arcs.
     signs : ndarray of int, shape (K, m)
-        Bang-bang signs on each arc.
+        The kind of every control on each arc: bang-bang signs +-1, or +-2 where
+        the control holds a state bound (:data:`lagbang.schedule.HOLD_UPPER`).
     switch_node : ndarray of int, shape (sum(ns),)
         For entry ``i`` of the T vector (eq. 3.1), the node at which it switches.
     switch_control : ndarray of int, shape (sum(ns),)
@@ -72,10 +73,16 @@ class Arcs:
     def of(cls, schedule: Schedule) -> Arcs:
         """Split ``schedule`` into arcs."""
         controls = np.repeat(np.arange(schedule.n_controls), schedule.switch_counts)
-        return cls.of_vector(schedule.initial, controls, schedule.to_vector())
+        return cls.of_vector(schedule.initial, controls, schedule.to_vector(), schedule.kinds)
 
     @classmethod
-    def of_vector(cls, initial: NDArray[np.int64], controls: NDArray[np.int64], T: Vector) -> Arcs:
+    def of_vector(
+        cls,
+        initial: NDArray[np.int64],
+        controls: NDArray[np.int64],
+        T: Vector,
+        kinds: tuple[NDArray[np.int64], ...] | None = None,
+    ) -> Arcs:
         """The arcs of the T vector (eq. 3.1) of a valid schedule, unchecked.
 
         Parameters
@@ -86,6 +93,8 @@ class Arcs:
             The (0-based) control of each switch entry of ``T``.
         T : ndarray, shape (sum(ns) + 1,)
             Switch times grouped by control (each group ascending), then t_f.
+        kinds : tuple of m ndarray of int, optional
+            Each control's arc kinds (:attr:`lagbang.Schedule.kinds`); None: bang-bang.
         """
         times = T[:-1]
         order = np.argsort(times, kind="stable")
@@ -94,7 +103,11 @@ class Arcs:
         # the sign of control j on arc k flips with every switch of j before node k
         flips = np.zeros((T.size, initial.size), dtype=np.int64)
         flips[np.arange(1, T.size), controls[order]] = 1
-        signs = initial * (1 - 2 * (np.cumsum(flips, axis=0) & 1))
+        counts = np.cumsum(flips, axis=0)
+        if kinds is None:
+            signs = initial * (1 - 2 * (counts & 1))
+        else:
+            signs = np.stack([k[counts[:, j]] for j, k in enumerate(kinds)], axis=-1)
         switch_node = np.empty(times.size, dtype=np.int64)
         switch_node[order] = np.arange(1, times.size + 1)
         return cls(nodes, signs, switch_node, controls)
