@@ -7,6 +7,7 @@ supplying robot dynamics and their analytic derivatives.
 
 import logging
 
+from .bounded import BoundedCertificate, StateBounds, certify_bounded, minimum_time_bounded
 from .certificate import Certificate, ControlCertificate, certify
 from .exceptions import (
     InvalidInputError,
@@ -28,6 +29,7 @@ from .system import ControlAffineSystem
 logging.getLogger(__name__).addHandler(logging.NullHandler())
 
 __all__ = [
+    "BoundedCertificate",
     "Certificate",
     "ControlAffineSystem",
     "ControlCertificate",
@@ -44,9 +46,12 @@ __all__ = [
     "RobotModelError",
     "Schedule",
     "Simulation",
+    "StateBounds",
     "SwitchingTimeResult",
     "certify",
+    "certify_bounded",
     "minimum_time",
+    "minimum_time_bounded",
     "plan",
     "sample_states",
     "simulate",

@@ -63,7 +63,7 @@ import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Any, TypedDict
+from typing import Any, Generic, TypedDict, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -178,8 +178,12 @@ OBJECTIVE_SCALE = 3.0
 NEAR_EXTREMAL = 1e-3
 
 
+#: The certificate type of a :class:`MinimumTimeResult`.
+CertificateT = TypeVar("CertificateT")
+
+
 @dataclass(frozen=True)
-class MinimumTimeResult:
+class MinimumTimeResult(Generic[CertificateT]):
     """Outcome of :func:`minimum_time`.
 
     Attributes
@@ -190,8 +194,10 @@ class MinimumTimeResult:
         ``terminal_error`` says how near; infinite if no start was simulated).
     final_time : float
         :math:`t_f` [s].
-    certificate : Certificate or None
-        Pontryagin check of ``schedule`` (None only if no schedule reached the target).
+    certificate : Certificate, BoundedCertificate or None
+        Pontryagin check of ``schedule`` (None only if no schedule reached the
+        target); a :class:`lagbang.bounded.BoundedCertificate` from
+        :func:`lagbang.minimum_time_bounded`.
     success : bool
         True only when the target is reached and the certificate is ``ok``.
     status : str
@@ -213,7 +219,7 @@ class MinimumTimeResult:
 
     schedule: Schedule
     final_time: float
-    certificate: Certificate | None
+    certificate: CertificateT | None
     success: bool
     status: str
     message: str
@@ -256,7 +262,7 @@ def minimum_time(
     progress: Callable[[str], None] | None = None,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
-) -> MinimumTimeResult:
+) -> MinimumTimeResult[Certificate]:
     r"""Minimum-time bang-bang schedule from ``x0`` to ``target``, certified.
 
     Parameters

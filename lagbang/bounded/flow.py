@@ -1,0 +1,264 @@
+r"""Arcs that hold state bounds: the closed-loop field and its sensitivities.
+
+On an arc, control ``j`` is at a bound (kind +-1) or holds bound ``b`` (kind
++-2): with ``I`` the held components and ``J`` their controls,
+
+.. math::
+
+    u_J(x) = -F_{IJ}(x)^{-1} \big(G_I(x) + F_{IA}(x) u_A\big), \qquad
+    f(x) = G(x) + F(x) u(x),
+
+so that :math:`\dot x_I = 0`: a bound holds exactly on the arc once it holds
+at its entry. For a robot, ``F = [0; M^{-1}]`` and this is the partitioned
+solve of :math:`M \ddot q + h = \tau` with :math:`\ddot q_B = 0`. The
+closed-loop Jacobian follows from differentiating :math:`\dot x_I = 0`:
+
+.. math::
+
+    \frac{\partial f}{\partial x} = \Big(I - F_J F_{IJ}^{-1} E_I\Big) A_0, \qquad
+    A_0 = \frac{\partial G}{\partial x} + \sum_k u_k \frac{\partial F_k}{\partial x},
+
+with :math:`A_0` the system's own analytic state Jacobian at the frozen
+control (Pinocchio's ABA derivatives for a robot) and :math:`E_I` the rows
+``I``. The terminal sensitivities keep the jump rule's form, with the
+controls on both sides of an event evaluated at its state:
+:math:`\partial X(t_f)/\partial t_i = \Phi(t_f, t_i) F(x_i) (u^-(x_i) - u^+(x_i))`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..simulate import Arcs
+from ..system import ControlAffineSystem
+from .bounds import StateBounds
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Junction:
+    """Control ``control`` enters the bound ``bound`` at node ``node``: a condition
+    :math:`x_i(t) = s c_i` of the switching-time problem."""
+
+    node: int
+    bound: int
+    sign: int
+
+
+class ArcField:
+    """The closed-loop vector field of one arc (its kinds per control).
+
+    Parameters
+    ----------
+    system, bounds
+        The system and its state bounds.
+    kinds : ndarray of int, shape (m,)
+        The kind of every control on the arc.
+    """
+
+    def __init__(self, system: ControlAffineSystem, bounds: StateBounds, kinds: NDArray[np.int64]):
+        self.system = system
+        held = np.flatnonzero(np.abs(kinds) == 2)
+        self.held = held
+        self.rows = np.array([bounds.states[bounds.of_control(int(j))] for j in held], dtype=int)
+        base = system.control(np.sign(kinds))
+        base[held] = 0.0
+        self.base = base
+
+    def control(self, x: Vector, F: Matrix | None = None) -> Vector:
+        """The arc's control at ``x``, shape (m,): the bounds, and the holding values."""
+        if not self.held.size:
+            return self.base
+        if F is None:
+            F = self.system.input_matrix(x)
+        u = self.base.copy()
+        f0 = self.system.dynamics(x, u)
+        u[self.held] = -np.linalg.solve(F[np.ix_(self.rows, self.held)], f0[self.rows])
+        return u
+
+    def velocity(self, x: Vector) -> Vector:
+        r""":math:`f(x)`, shape (n,)."""
+        return self.system.dynamics(x, self.control(x))
+
+    def velocity_and_jacobian(self, x: Vector) -> tuple[Vector, Matrix]:
+        r""":math:`f(x)` (n,) and :math:`\partial f/\partial x` (n, n)."""
+        if not self.held.size:
+            return self.system.dynamics_and_jacobian(x, self.base)
+        F = self.system.input_matrix(x)
+        u = self.control(x, F)
+        f, A0 = self.system.dynamics_and_jacobian(x, u)
+        FJ = F[:, self.held]
+        correction = np.linalg.solve(F[np.ix_(self.rows, self.held)], A0[self.rows])
+        return f, A0 - FJ @ correction
+
+    def propagate(
+        self, x: Vector, duration: float, transition: bool, rtol: float, atol: float
+    ) -> tuple[Vector, Matrix | None]:
+        """The arc from ``x`` for ``duration`` [s]; with ``transition`` its :math:`\\Phi`."""
+        if not self.held.size:
+            return self.system.propagate(x, self.base, duration, transition, rtol, atol)
+        n = self.system.n_states
+        if duration <= 0.0:
+            return x.copy(), (np.eye(n) if transition else None)
+        y0 = np.concatenate([x, np.eye(n).ravel()]) if transition else np.array(x, dtype=float)
+        y = self.system._integrate(self.rhs(transition), y0, duration, rtol, atol)
+        return (y[:n], y[n:].reshape(n, n)) if transition else (y, None)
+
+    def rhs(self, transition: bool) -> Callable[[float, Vector], Vector]:
+        r"""Right-hand side ``f(t, y)`` of the state, or of state and :math:`\Phi` stacked."""
+        n = self.system.n_states
+        if not transition:
+            return lambda _t, y: self.velocity(y)
+
+        def rhs(_t: float, y: Vector) -> Vector:
+            f, jac = self.velocity_and_jacobian(y[:n])
+            out = np.empty_like(y)
+            out[:n] = f
+            out[n:] = (jac @ y[n:].reshape(n, n)).ravel()
+            return out
+
+        return rhs
+
+
+@dataclass(frozen=True)
+class BoundedSimulation:
+    """Result of :func:`simulate_bounded`.
+
+    Attributes
+    ----------
+    terminal_state : ndarray, shape (n,)
+    node_states : ndarray, shape (K + 1, n)
+    arcs : Arcs
+    junctions : tuple of Junction
+    junction_error : ndarray, shape (J,)
+        :math:`x_i(t_e) - s c_i` at each junction.
+    jacobian : ndarray, shape (n, p), or None
+        :math:`\\partial X(t_f)/\\partial T`, columns in the order of T.
+    junction_jacobian : ndarray, shape (J, p), or None
+        The gradient of each junction error with respect to T.
+    transitions : ndarray, shape (K, n, n), or None
+    """
+
+    terminal_state: Vector
+    node_states: Matrix
+    arcs: Arcs
+    junctions: tuple[Junction, ...]
+    junction_error: Vector
+    jacobian: Matrix | None
+    junction_jacobian: Matrix | None
+    transitions: NDArray[np.float64] | None
+
+
+def junctions(arcs: Arcs, bounds: StateBounds) -> tuple[Junction, ...]:
+    """The entries into held arcs after t = 0, in node order."""
+    out = []
+    for k in range(1, arcs.signs.shape[0]):
+        before, after = arcs.signs[k - 1], arcs.signs[k]
+        for j in np.flatnonzero((np.abs(after) == 2) & (after != before)):
+            out.append(Junction(k, bounds.of_control(int(j)), int(np.sign(after[j]))))
+    return tuple(out)
+
+
+def arc_fields(system: ControlAffineSystem, bounds: StateBounds, arcs: Arcs) -> list[ArcField]:
+    """One :class:`ArcField` per arc."""
+    return [ArcField(system, bounds, kinds) for kinds in arcs.signs]
+
+
+def simulate_bounded(
+    system: ControlAffineSystem,
+    bounds: StateBounds,
+    x0: Vector,
+    arcs: Arcs,
+    sensitivities: bool,
+    rtol: float,
+    atol: float,
+    fields: list[ArcField] | None = None,
+) -> BoundedSimulation:
+    """Integrate ``arcs`` (kinds per control, :attr:`Arcs.signs`) from ``x0``.
+
+    Returns
+    -------
+    BoundedSimulation
+        With the terminal and junction Jacobians when ``sensitivities``.
+
+    Raises
+    ------
+    FloatingPointError
+        When an arc's integration fails or its sensitivities overflow.
+    """
+    if fields is None:
+        fields = arc_fields(system, bounds, arcs)
+    K, n = arcs.signs.shape[0], system.n_states
+    nodes = np.empty((K + 1, n))
+    nodes[0] = x0
+    phis = np.empty((K, n, n)) if sensitivities else None
+    for k, field in enumerate(fields):
+        nodes[k + 1], phi = field.propagate(
+            nodes[k], arcs.nodes[k + 1] - arcs.nodes[k], sensitivities, rtol, atol
+        )
+        if phis is not None:
+            phis[k] = phi
+    found = junctions(arcs, bounds)
+    error = np.array(
+        [nodes[e.node, bounds.states[e.bound]] - e.sign * bounds.limits[e.bound] for e in found]
+    )
+    if phis is None:
+        return BoundedSimulation(nodes[-1], nodes, arcs, found, error, None, None, None)
+    jac, jjac = _jacobians(system, bounds, arcs, fields, nodes, phis, found)
+    if not (np.isfinite(jac).all() and np.isfinite(jjac).all()):
+        raise FloatingPointError(
+            "the terminal Jacobian overflows: the trajectory diverges so fast that its "
+            "sensitivities leave floating point; shorten t_f or change the switches"
+        )
+    return BoundedSimulation(nodes[-1], nodes, arcs, found, error, jac, jjac, phis)
+
+
+def _jacobians(
+    system: ControlAffineSystem,
+    bounds: StateBounds,
+    arcs: Arcs,
+    fields: list[ArcField],
+    nodes: Matrix,
+    phis: NDArray[np.float64],
+    found: tuple[Junction, ...],
+) -> tuple[Matrix, Matrix]:
+    """:math:`\\partial X(t_f)/\\partial T` (n, p) and the junction gradients (J, p)."""
+    K, n = phis.shape[0], nodes.shape[1]
+    S = arcs.switch_node.size
+    # the jump of the velocity at every switch node, F(x_k) (u_{k-1}(x_k) - u_k(x_k))
+    drives = np.empty((S, n))
+    for s, k in enumerate(arcs.switch_node):
+        F = system.input_matrix(nodes[k])
+        drives[s] = F @ (fields[k - 1].control(nodes[k], F) - fields[k].control(nodes[k], F))
+    jac = np.empty((n, S + 1))
+    with np.errstate(over="ignore", invalid="ignore"):  # the caller checks for overflow
+        to_final = np.eye(n)
+        columns = {}
+        for k in range(K - 1, 0, -1):
+            to_final = to_final @ phis[k]
+            columns[k] = to_final
+        for s, k in enumerate(arcs.switch_node):
+            jac[:, s] = columns[k] @ drives[s] if k < K else drives[s]
+        jac[:, -1] = fields[-1].velocity(nodes[-1])
+        jjac = np.zeros((len(found), S + 1))
+        for r, e in enumerate(found):
+            i = bounds.states[e.bound]
+            row = np.zeros(n)
+            row[i] = 1.0
+            rows = {}
+            for k in range(e.node - 1, 0, -1):  # e_i^T Phi(t_e, t_k)
+                row = row @ phis[k]
+                rows[k] = row
+            before = fields[e.node - 1].velocity(nodes[e.node])[i]
+            for s, k in enumerate(arcs.switch_node):
+                if k < e.node:
+                    jjac[r, s] = rows[k] @ drives[s]
+                elif k == e.node:
+                    jjac[r, s] = before
+    return jac, jjac

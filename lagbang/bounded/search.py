@@ -1,0 +1,346 @@
+r"""Minimum time with state bounds: insert held arcs where a bang arc crosses a bound.
+
+The search starts from the torque-only optimum (:func:`lagbang.minimum_time`)
+or a given schedule and repeats, at most ``max_rounds`` times:
+
+1. sample the trajectory; where a bounded component :math:`x_i` leaves
+   :math:`[-c_i, c_i]` on an arc of its control ``j`` (the first such
+   stretch per control), replace the arcs of ``j`` over that stretch by one
+   arc holding the bound (entry and exit at the crossings, the arc after it
+   towards the other bound);
+2. reach the target with the junction conditions (Gauss-Newton), minimise
+   :math:`t_f` (SLSQP) and polish at the caller's tolerance; held arcs of zero
+   length are dropped;
+
+until no bang arc crosses a bound. The result is then certified
+(:func:`lagbang.bounded.certify_bounded`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .._validation import as_vector
+from ..exceptions import InvalidInputError
+from ..minimum_time import MinimumTimeResult, _slsqp, minimum_time
+from ..optimize._gauss_newton import solve_gauss_newton
+from ..optimize._problem import OutOfTime
+from ..schedule import KIND_NAMES, Schedule
+from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+from .bounds import StateBounds
+from .certificate import BoundedCertificate, certify_bounded
+from .problem import BoundedProblem
+from .sampling import sample_bounded
+
+Vector = NDArray[np.float64]
+
+#: Relative excess :math:`|x_i|/c_i - 1` above which a bang arc crosses its bound.
+CROSSING_TOL = 1e-6
+#: Samples of the trajectory per round when looking for crossings.
+CROSSING_SAMPLES = 2001
+#: Relative tolerance of the search's integrations (as :func:`lagbang.minimum_time`'s).
+SEARCH_RTOL = 1e-6
+#: Largest ratio by which one continuation step lowers a bound.
+CONTINUATION_STEP = 1.1
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Control ``control``'s component leaves its bound on ``[start, end]`` [s], sign ``sign``."""
+
+    control: int
+    start: float
+    end: float
+    sign: int
+
+
+def crossings(
+    bounds: StateBounds, schedule: Schedule, times: Vector, states: Vector, tol: float
+) -> list[Crossing]:
+    """The first stretch per bounded control where a non-held arc leaves the bound."""
+    signs = schedule.signs(times)
+    out = []
+    for b in range(bounds.size):
+        j, i, c = int(bounds.controls[b]), int(bounds.states[b]), float(bounds.limits[b])
+        x = states[:, i]
+        over = (np.abs(x) > c * (1.0 + tol)) & (np.abs(signs[:, j]) != 2)
+        if not over.any():
+            continue
+        first = int(np.argmax(over))
+        sign = int(np.sign(x[first]))
+        inside = np.flatnonzero(sign * x[first:] <= c)
+        last = first + int(inside[0]) if inside.size else times.size - 1
+        # linear interpolation of the crossings between samples
+        start = _interpolate(times, sign * x - c, first - 1, first) if first else 0.0
+        end = _interpolate(times, sign * x - c, last - 1, last)
+        out.append(Crossing(j, start, end, sign))
+    return out
+
+
+def _interpolate(t: Vector, g: Vector, a: int, b: int) -> float:
+    if g[a] == g[b]:
+        return float(t[b])
+    return float(t[a] + (t[b] - t[a]) * g[a] / (g[a] - g[b]))
+
+
+def with_hold(schedule: Schedule, crossing: Crossing) -> Schedule:
+    """``schedule`` with control ``crossing.control`` holding its bound over the stretch."""
+    j, tf = crossing.control, schedule.final_time
+    hold = 2 * crossing.sign
+    kinds, times = [], []
+    for c in range(schedule.n_controls):
+        k, s = schedule.arc_kinds(c), schedule.switch_times[c]
+        if c != j:
+            kinds.append(k)
+            times.append(s)
+            continue
+        ends = np.concatenate([[0.0], s, [tf]])
+        arcs = [(int(kind), a, b) for kind, a, b in zip(k, ends[:-1], ends[1:])]
+        before = [(kind, a, min(b, crossing.start)) for kind, a, b in arcs if a < crossing.start]
+        after = [(kind, max(a, crossing.end), b) for kind, a, b in arcs if b > crossing.end]
+        if after and after[0][0] == crossing.sign:  # leave the bound towards the other one
+            after[0] = (-crossing.sign, after[0][1], after[0][2])
+        merged: list[tuple[int, float, float]] = []
+        for arc in [*before, (hold, crossing.start, crossing.end), *after]:
+            if merged and merged[-1][0] == arc[0]:
+                merged[-1] = (arc[0], merged[-1][1], arc[2])
+            else:
+                merged.append(arc)
+        kinds.append(np.array([arc[0] for arc in merged]))
+        times.append(np.array([arc[1] for arc in merged[1:]]))
+    initial = [int(np.sign(k[0])) for k in kinds]
+    return Schedule(initial, times, tf, kinds)
+
+
+@dataclass
+class _Search:
+    """One bounded minimum-time search: the problem's data and what it has spent."""
+
+    system: ControlAffineSystem
+    bounds: StateBounds
+    x0: Vector
+    target: Vector
+    deadline: float
+    rtol: float
+    atol: float
+    iterations: int = 0
+    structures: list[tuple[tuple[int, ...], tuple[int, ...], float]] = field(default_factory=list)
+
+    def problem(self, schedule: Schedule, rtol: float, atol: float) -> BoundedProblem:
+        return BoundedProblem(
+            self.system,
+            self.x0,
+            self.target,
+            schedule,
+            np.ones(self.x0.size),
+            rtol=rtol,
+            atol=atol,
+            deadline=self.deadline,
+            bounds=self.bounds,
+        )
+
+    def solve(self, schedule: Schedule) -> Schedule | None:
+        """Reach the target, minimise t_f and polish; None if the target is not reached."""
+        search_atol = self.atol * SEARCH_RTOL / self.rtol
+        problem = self.problem(schedule, SEARCH_RTOL, search_atol)
+        T = schedule.to_vector()
+        reach = solve_gauss_newton(problem, T, 1e-8, 1e-14, 60, step_memory=True)
+        self.iterations += reach.iterations
+        if not np.isfinite(reach.residual).all() or abs(reach.residual).max() > 1e-4:
+            return None
+        T, nit, _, _ = _slsqp(problem, reach.T, 100)
+        self.iterations += nit
+        polished = problem.schedule(T).without_void_switches(1e-9)[0]
+        tight = self.problem(polished, self.rtol, self.atol)
+        final = solve_gauss_newton(tight, polished.to_vector(), 1e-10, 1e-16, 30)
+        self.iterations += final.iterations
+        if not np.isfinite(final.residual).all() or abs(final.residual).max() > 1e-8:
+            return None
+        result = tight.schedule(final.T).without_void_switches(1e-9)[0]
+        self.structures.append(
+            (tuple(int(s) for s in result.initial), result.switch_counts, result.final_time)
+        )
+        return result
+
+
+def minimum_time_bounded(
+    system: ControlAffineSystem,
+    x0: ArrayLike,
+    target: ArrayLike,
+    bounds: StateBounds,
+    guess: Schedule | None = None,
+    *,
+    max_time: float | None = None,
+    max_rounds: int = 12,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+) -> MinimumTimeResult[BoundedCertificate]:
+    r"""Minimum :math:`t_f` from ``x0`` to ``target`` subject to :math:`|x_i| \le c_i`.
+
+    The state-bounded counterpart of :func:`lagbang.minimum_time` (module
+    docstring: how the held arcs are found).
+
+    Parameters
+    ----------
+    system
+        Any control-affine system (a :class:`lagbang.Robot` included).
+    x0, target : array_like, shape (n,)
+        Initial and final state, both within ``bounds``.
+    bounds
+        The state bounds and the controls that hold them.
+    guess
+        A schedule to start from (kinds allowed); default the torque-only optimum.
+    max_time
+        Wall-time budget [s] of the whole search (checked before every simulation).
+    max_rounds
+        Limit on insert-and-solve rounds per continuation step.
+    rtol, atol
+        Integrator tolerances of the polish and certificate.
+
+    Returns
+    -------
+    MinimumTimeResult
+        ``certificate`` is a :class:`BoundedCertificate`; ``status``
+        ``"certified"``, ``"not_certified"`` or ``"unreachable"``.
+
+    Raises
+    ------
+    InvalidInputError
+        On bad states, bounds out of range or ``x0``/``target`` outside the bounds.
+    """
+    x0 = as_vector(x0, "x0", system.n_states)
+    target = as_vector(target, "target", system.n_states)
+    if not isinstance(bounds, StateBounds):
+        raise InvalidInputError("bounds", "must be a lagbang.StateBounds")
+    bounds.check(system)
+    bounds.check_state(x0, "x0")
+    bounds.check_state(target, "target")
+    started = time.perf_counter()
+    deadline = math.inf if max_time is None else started + max_time
+    search = _Search(system, bounds, x0, target, deadline, rtol, atol)
+    if guess is None:
+        unbounded = minimum_time(system, x0, target, max_time=max_time, rtol=rtol, atol=atol)
+        search.iterations += unbounded.iterations
+        if unbounded.terminal_error is None or not np.isfinite(unbounded.terminal_error).all():
+            return _failed(unbounded, started, search, "unreachable", unbounded.message)
+        schedule: Schedule | None = unbounded.schedule
+    else:
+        schedule = guess
+    assert schedule is not None
+    message = ""
+    try:
+        for scaled in _continuation(system, bounds, x0, schedule):
+            search.bounds = scaled
+            schedule, message = _rounds(search, schedule, max_rounds)
+            if message:
+                break
+    except OutOfTime:
+        message = f"max_time={max_time} s spent; raise it"
+    certificate = certify_bounded(
+        system, bounds, x0, schedule, target=target, rtol=rtol, atol=atol
+    )
+    error = certificate.terminal_error
+    reached = error is not None and float(abs(error).max()) <= 1e-6
+    ok = certificate.ok and reached and not message
+    status = "certified" if ok else ("not_certified" if reached else "unreachable")
+    text = message or certificate.message
+    result: MinimumTimeResult[BoundedCertificate] = MinimumTimeResult(
+        schedule,
+        schedule.final_time,
+        certificate,
+        ok,
+        status,
+        text,
+        error if error is not None else np.full(x0.size, np.inf),
+        search.iterations,
+        len(search.structures),
+        time.perf_counter() - started,
+        search.structures,
+    )
+    return result
+
+
+def _continuation(
+    system: ControlAffineSystem, bounds: StateBounds, x0: Vector, schedule: Schedule
+) -> list[StateBounds]:
+    """Bounds from just below the peaks of ``schedule``'s trajectory down to ``bounds``.
+
+    Each step lowers every limit by at most :data:`CONTINUATION_STEP` (a
+    ratio), so that the held arcs of one step start the next one near its
+    solution; the last step is ``bounds`` itself.
+    """
+    times = np.linspace(0.0, schedule.final_time, CROSSING_SAMPLES)
+    states, _ = sample_bounded(system, bounds, x0, schedule, times, SEARCH_RTOL)
+    peaks = np.abs(states[:, bounds.states]).max(axis=0) / bounds.limits
+    ratio = float(peaks.max(initial=1.0))
+    if ratio <= 1.0:
+        return [bounds]
+    steps = int(np.ceil(np.log(ratio) / np.log(CONTINUATION_STEP)))
+    return [
+        StateBounds(
+            bounds.states,
+            bounds.limits * np.maximum(1.0, peaks ** (1.0 - k / steps) / CONTINUATION_STEP**0.5)
+            if k < steps
+            else bounds.limits,
+            bounds.controls,
+        )
+        for k in range(1, steps + 1)
+    ]
+
+
+def _rounds(search: _Search, schedule: Schedule, max_rounds: int) -> tuple[Schedule, str]:
+    """Insert held arcs where ``schedule`` crosses ``search.bounds`` and re-solve, until
+    it crosses none; the schedule and an empty message, or the last one and why not."""
+    for _ in range(max_rounds):
+        times = np.linspace(0.0, schedule.final_time, CROSSING_SAMPLES)
+        states, _ = sample_bounded(
+            search.system, search.bounds, search.x0, schedule, times, SEARCH_RTOL
+        )
+        found = crossings(search.bounds, schedule, times, states, CROSSING_TOL)
+        candidate = schedule
+        for crossing in found:
+            candidate = with_hold(candidate, crossing)
+        if not found and not candidate.holds:
+            return schedule, ""
+        solved = search.solve(candidate)
+        if solved is None:
+            return schedule, (
+                f"no schedule with held arcs of the structure {describe_kinds(candidate)} "
+                "reaches the target; give a guess"
+            )
+        schedule = solved
+        if not found:
+            return schedule, ""
+    return schedule, f"still crossing a bound after {max_rounds} rounds; raise max_rounds"
+
+
+def describe_kinds(schedule: Schedule) -> str:
+    """The arc kinds per control, e.g. ``"u1: + V+ - | u2: -+"``."""
+    return " | ".join(
+        f"u{j + 1}: " + " ".join(KIND_NAMES[int(k)] for k in schedule.arc_kinds(j))
+        for j in range(schedule.n_controls)
+    )
+
+
+def _failed(
+    unbounded: MinimumTimeResult[Any], started: float, search: _Search, status: str, message: str
+) -> MinimumTimeResult[BoundedCertificate]:
+    return MinimumTimeResult(
+        unbounded.schedule,
+        unbounded.final_time,
+        None,
+        False,
+        status,
+        message,
+        unbounded.terminal_error,
+        search.iterations,
+        0,
+        time.perf_counter() - started,
+        search.structures,
+    )
