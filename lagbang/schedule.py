@@ -6,8 +6,10 @@ its upper bound and ``-1`` at its lower bound, and every switch flips it.
 
 With state bounds (:class:`lagbang.StateBounds`) an arc may instead *hold* a
 bound: each control then has an explicit kind per arc (:data:`UPPER`,
-:data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`), and its switch times
-are the instants where the kind changes (switches and junctions).
+:data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`), or *coast*
+(:data:`COAST`: hold its state component at the value it has, a singular arc
+of a control that does not limit :math:`t_f`), and its switch times are the
+instants where the kind changes (switches and junctions).
 """
 
 from __future__ import annotations
@@ -27,8 +29,8 @@ Vector = NDArray[np.float64]
 
 #: Arc kinds: the control at its upper or lower bound, or holding the upper or lower
 #: bound of its state component (:class:`lagbang.StateBounds`).
-UPPER, LOWER, HOLD_UPPER, HOLD_LOWER = 1, -1, 2, -2
-KIND_NAMES = {UPPER: "+", LOWER: "-", HOLD_UPPER: "V+", HOLD_LOWER: "V-"}
+UPPER, LOWER, HOLD_UPPER, HOLD_LOWER, COAST = 1, -1, 2, -2, 3
+KIND_NAMES = {UPPER: "+", LOWER: "-", HOLD_UPPER: "V+", HOLD_LOWER: "V-", COAST: "C"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -47,8 +49,8 @@ class Schedule:
         :math:`t_f` [s], ``> 0``.
     kinds : sequence of m array_like of int, optional
         ``kinds[j]``: the kind of each of control ``j``'s ``ns_j + 1`` arcs
-        (:data:`UPPER`, :data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`;
-        consecutive kinds differ), for schedules that hold state bounds. The
+        (:data:`UPPER`, :data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`,
+        :data:`COAST`; consecutive kinds differ), for schedules that hold state bounds. The
         sign of ``kinds[j][0]`` must be ``initial[j]``. None (default), or
         kinds that only alternate between the bounds, is a bang-bang schedule.
 
@@ -127,7 +129,7 @@ class Schedule:
 
     @property
     def holds(self) -> bool:
-        """Whether some arc holds a state bound (:data:`HOLD_UPPER` or :data:`HOLD_LOWER`)."""
+        """Whether some arc holds a state component (a bound, or :data:`COAST`)."""
         return self.kinds is not None
 
     def arc_kinds(self, j: int) -> NDArray[np.int64]:
@@ -293,7 +295,7 @@ class Schedule:
         if self.kinds is not None:
             signs = self.signs(t)
             values = np.where(signs > 0, np.asarray(upper, float), np.asarray(lower, float))
-            return np.where(np.abs(signs) == 2, np.nan, values)
+            return np.where(np.abs(signs) >= 2, np.nan, values)
         return np.where(self.signs(t) > 0, np.asarray(upper, float), np.asarray(lower, float))
 
     # -- serialisation -----------------------------------------------------

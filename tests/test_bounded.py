@@ -76,12 +76,19 @@ def test_holding_torque_is_the_partitioned_inverse_dynamics() -> None:
     np.testing.assert_allclose(f, [v[0], v[1], a1, 0.0], rtol=1e-10, atol=1e-10)
 
 
-@pytest.mark.parametrize("case", ["double_integrator", "double_pendulum"])
+@pytest.mark.parametrize("case", ["double_integrator", "double_pendulum", "saturating_exit"])
 def test_terminal_and_junction_jacobians_match_finite_differences(case: str) -> None:
     if case == "double_integrator":
         system, bounds = double_integrator(), di_bounds()
         schedule = lagbang.Schedule([1], [[0.55, 2.9]], 3.57, kinds=[[1, 2, -1]])
         x0 = np.zeros(2)
+    elif case == "saturating_exit":  # joint 2 leaves its bound tangentially onto +100 N·m
+        system = lagbang.Robot.from_urdf("robots/double_pendulum.urdf")
+        bounds = velocity_bounds(2, [0, 1], [4.0, 6.0])
+        schedule = lagbang.Schedule(
+            [-1, 1], [[0.054], [0.08, 0.14, 0.32, 0.455]], 0.462, kinds=[[-1, 1], [1, 2, 1, -1, 1]]
+        )
+        x0 = np.zeros(4)
     else:  # both joints held at once on one arc
         system = lagbang.Robot.from_urdf("robots/double_pendulum.urdf")
         bounds = velocity_bounds(2, [0, 1], [4.0, 6.0])
@@ -196,6 +203,22 @@ def test_r_theta_with_a_binding_angular_speed_limit() -> None:
     np.testing.assert_array_equal(result.schedule.arc_kinds(0), [1, 2, -1])
     assert result.certificate is not None and result.certificate.singular_controls == (1,)
     assert result.final_time > 1.964415  # slower than the torque-only optimum
+    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
+    np.testing.assert_allclose(x, goal, atol=1e-6)
+    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+
+
+def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
+    """Ex. 5.4's arm rest to rest to (-60 deg, 120 deg) with |v| <= (4, 6) rad/s (the
+    torque-only optimum peaks at 3.2 and 6.1 rad/s): joint 2 rides +6 rad/s until its
+    holding torque reaches +100 N·m, then stays there (a tangential exit)."""
+    robot = lagbang.Robot.from_urdf("robots/double_pendulum.urdf")
+    vmax = np.array([4.0, 6.0])
+    x0, goal = np.zeros(4), np.array([-np.pi / 3, 2 * np.pi / 3, 0, 0])
+    result = minimum_time_bounded(robot, x0, goal, velocity_bounds(2, [0, 1], vmax))
+    assert result.status == "certified", result.message
+    np.testing.assert_array_equal(result.schedule.arc_kinds(1), [1, 2, 1, -1, 1])
+    assert result.final_time > 0.4599741  # the torque-only optimum
     x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
     np.testing.assert_allclose(x, goal, atol=1e-6)
     assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6

@@ -28,7 +28,8 @@ satisfies the adjoint equation above with :math:`\mu_b = -s_b \dot\beta_b`
 
 **Checks.** Stationarity (the KKT residual), the sign of every
 :math:`\sigma_j` on bang arcs (normalised by its scale), :math:`\mu_b \ge 0`
-(:math:`s_b \beta_b` non-increasing on every held arc), :math:`\eta \ge 0`
+(:math:`s_b \beta_b` non-increasing on every held arc), :math:`\sigma_j = 0`
+where ``j`` coasts (a singular arc: its control is interior), :math:`\eta \ge 0`
 at every junction, :math:`H \equiv 0`, the holding controls strictly inside
 their bounds, the bounds respected on bang arcs, the target reached, and no
 switching function near zero over a stretch of a bang arc is *reported*: there
@@ -48,7 +49,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from .._validation import as_vector
-from ..schedule import Schedule
+from ..schedule import COAST, Schedule
 from ..simulate import Arcs
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
@@ -77,11 +78,15 @@ class BoundedCertificate:
         Worst normalised :math:`\\sigma_j` of the wrong sign on bang arcs.
     multiplier_violation : float
         Worst normalised decrease of :math:`\\mu`'s integral (negative :math:`\\mu`).
+    coast_violation : float
+        Largest normalised :math:`|\\sigma_j|` where control ``j`` coasts (it must vanish
+        there: the control is interior).
     jump_violation : float
         Worst negative junction jump :math:`\\eta` (normalised).
     hamiltonian_deviation : float
     holding_margin : float
-        Smallest distance of a holding control to its bounds, relative to the range.
+        Smallest distance of a holding control to its bounds, relative to the range
+        (0 where a held arc ends because its control reaches a bound).
     singular_controls : tuple of int
         Controls whose :math:`\\sigma_j` vanishes over a stretch of a bang arc: the
         conditions hold for any control there (it does not limit :math:`t_f`); not
@@ -99,6 +104,7 @@ class BoundedCertificate:
     stationarity: float
     sign_violation: Vector
     multiplier_violation: float
+    coast_violation: float
     jump_violation: float
     hamiltonian_deviation: float
     holding_margin: float
@@ -185,17 +191,19 @@ def certify_bounded(
         costates = np.linalg.solve(np.transpose(phis, (0, 2, 1)), end_lam[None, :, None])[..., 0]
         F = system.input_matrices(states)
         controls = np.array([field.control(s, f) for s, f in zip(states, F)])
-        if field.held.size:
-            FJ = F[:, :, field.held]
-            sigma_cl = np.einsum("kn,knj->kj", costates, FJ)
-            FIJ = FJ[:, field.rows, :]
+        bound = np.abs(arcs.signs[k, field.held]) == 2  # held at a bound, not coasting
+        if bound.any():
+            held, rows = field.held[bound], field.rows[bound]
+            sigma_cl = np.einsum("kn,knj->kj", costates, F[:, :, held])
+            FIJ = F[:, rows][:, :, held]
             beta = -np.linalg.solve(np.transpose(FIJ, (0, 2, 1)), sigma_cl[..., None])[..., 0]
             costates = costates.copy()
-            costates[:, field.rows] += beta
-            signs = np.sign(arcs.signs[k, field.held])
+            costates[:, rows] += beta
+            signs = np.sign(arcs.signs[k, held])
             beta_scale = max(float(abs(beta).max()), 1e-300)
             rise = np.diff(signs * beta, axis=0) / beta_scale  # mu >= 0: s beta non-increasing
             multiplier_violation = max(multiplier_violation, float(rise.max(initial=0.0)))
+        if field.held.size:
             held_u = controls[:, field.held]
             lo, hi = system.lower[field.held], system.upper[field.held]
             margin = np.minimum(held_u - lo, hi - held_u) / (hi - lo)
@@ -224,6 +232,8 @@ def certify_bounded(
     scale = np.where(scale > 0.0, scale, 1.0)
     wrong = np.where(bang, np.sign(kinds) * sigma / scale, -np.inf)
     sign_violation = np.maximum(wrong.max(axis=0), 0.0)
+    # a coasting control is interior: its switching function must vanish (a singular arc)
+    coast_violation = float(np.where(kinds == COAST, abs(sigma) / scale, 0.0).max(initial=0.0))
     # junction jumps: lambda(t-) - lambda(t+) = eta s e_i with eta >= 0
     jump_violation = 0.0
     lam_scale = max(float(abs(costates).max()), 1e-300)
@@ -250,9 +260,10 @@ def certify_bounded(
         "stationarity": stationarity > tol,
         "sign": bool((sign_violation > tol).any()),
         "state_multiplier": multiplier_violation > tol,
+        "coast": coast_violation > tol,
         "junction_jump": jump_violation > tol,
         "hamiltonian": h_dev > tol,
-        "holding_control": bool(holding_margin <= 0.0),
+        "holding_control": bool(holding_margin < -tol),
         "state_bound": excess > tol,
         "target": error is not None and float(abs(error).max()) > target_tol,
     }
@@ -274,6 +285,7 @@ def certify_bounded(
         stationarity=stationarity,
         sign_violation=sign_violation,
         multiplier_violation=multiplier_violation,
+        coast_violation=coast_violation,
         jump_violation=jump_violation,
         hamiltonian_deviation=h_dev,
         holding_margin=float(holding_margin),

@@ -1,7 +1,8 @@
 r"""Arcs that hold state bounds: the closed-loop field and its sensitivities.
 
-On an arc, control ``j`` is at a bound (kind +-1) or holds bound ``b`` (kind
-+-2): with ``I`` the held components and ``J`` their controls,
+On an arc, control ``j`` is at a bound (kind +-1), holds bound ``b`` (kind
++-2) or coasts (kind 3: holds its component at the value it has, with no
+junction condition): with ``I`` the held components and ``J`` their controls,
 
 .. math::
 
@@ -43,12 +44,18 @@ Matrix = NDArray[np.float64]
 
 @dataclass(frozen=True)
 class Junction:
-    """Control ``control`` enters the bound ``bound`` at node ``node``: a condition
-    :math:`x_i(t) = s c_i` of the switching-time problem."""
+    """An equality condition of the switching-time problem at node ``node``.
+
+    ``exit`` False: the control of bound ``bound`` enters it there,
+    :math:`x_i(t) - s c_i = 0`. ``exit`` True: it leaves the bound onto the
+    bang arc of the same sign (the holding control has reached that bound, it
+    saturates): the exit is tangential, :math:`f_i(x(t)) = 0` on the arc after.
+    """
 
     node: int
     bound: int
     sign: int
+    exit: bool = False
 
 
 class ArcField:
@@ -64,7 +71,7 @@ class ArcField:
 
     def __init__(self, system: ControlAffineSystem, bounds: StateBounds, kinds: NDArray[np.int64]):
         self.system = system
-        held = np.flatnonzero(np.abs(kinds) == 2)
+        held = np.flatnonzero(np.abs(kinds) >= 2)  # holding a bound, or coasting
         self.held = held
         self.rows = np.array([bounds.states[bounds.of_control(int(j))] for j in held], dtype=int)
         base = system.control(np.sign(kinds))
@@ -156,13 +163,28 @@ class BoundedSimulation:
 
 
 def junctions(arcs: Arcs, bounds: StateBounds) -> tuple[Junction, ...]:
-    """The entries into held arcs after t = 0, in node order."""
+    """The entries into held bounds after t = 0 and the saturating exits, in node order."""
     out = []
     for k in range(1, arcs.signs.shape[0]):
         before, after = arcs.signs[k - 1], arcs.signs[k]
         for j in np.flatnonzero((np.abs(after) == 2) & (after != before)):
             out.append(Junction(k, bounds.of_control(int(j)), int(np.sign(after[j]))))
+        for j in np.flatnonzero((np.abs(before) == 2) & (after == np.sign(before))):
+            out.append(Junction(k, bounds.of_control(int(j)), int(after[j]), exit=True))
     return tuple(out)
+
+
+def junction_condition(
+    bounds: StateBounds, junction: Junction, x: Vector, after: ArcField
+) -> tuple[float, Vector]:
+    """The junction's residual at its state ``x`` and its gradient with respect to ``x``."""
+    i = int(bounds.states[junction.bound])
+    if not junction.exit:
+        gradient = np.zeros(x.size)
+        gradient[i] = 1.0
+        return float(x[i] - junction.sign * bounds.limits[junction.bound]), gradient
+    f, jac = after.velocity_and_jacobian(x)
+    return float(f[i]), jac[i]
 
 
 def arc_fields(system: ControlAffineSystem, bounds: StateBounds, arcs: Arcs) -> list[ArcField]:
@@ -205,12 +227,12 @@ def simulate_bounded(
         if phis is not None:
             phis[k] = phi
     found = junctions(arcs, bounds)
-    error = np.array(
-        [nodes[e.node, bounds.states[e.bound]] - e.sign * bounds.limits[e.bound] for e in found]
-    )
+    conditions = [junction_condition(bounds, e, nodes[e.node], fields[e.node]) for e in found]
+    error = np.array([value for value, _ in conditions])
     if phis is None:
         return BoundedSimulation(nodes[-1], nodes, arcs, found, error, None, None, None)
-    jac, jjac = _jacobians(system, bounds, arcs, fields, nodes, phis, found)
+    gradients = [gradient for _, gradient in conditions]
+    jac, jjac = _jacobians(system, arcs, fields, nodes, phis, found, gradients)
     if not (np.isfinite(jac).all() and np.isfinite(jjac).all()):
         raise FloatingPointError(
             "the terminal Jacobian overflows: the trajectory diverges so fast that its "
@@ -221,14 +243,17 @@ def simulate_bounded(
 
 def _jacobians(
     system: ControlAffineSystem,
-    bounds: StateBounds,
     arcs: Arcs,
     fields: list[ArcField],
     nodes: Matrix,
     phis: NDArray[np.float64],
     found: tuple[Junction, ...],
+    gradients: list[Vector],
 ) -> tuple[Matrix, Matrix]:
-    """:math:`\\partial X(t_f)/\\partial T` (n, p) and the junction gradients (J, p)."""
+    """:math:`\\partial X(t_f)/\\partial T` (n, p) and the junction gradients (J, p):
+    a junction's gradient ``w`` in the state at its node ``e`` gives
+    :math:`w^T \\Phi(t_e, t_k)` times the jump at every earlier node and
+    :math:`w^T f_{e-1}(x_e)` for the node's own instant."""
     K, n = phis.shape[0], nodes.shape[1]
     S = arcs.switch_node.size
     # the jump of the velocity at every switch node, F(x_k) (u_{k-1}(x_k) - u_k(x_k))
@@ -247,15 +272,12 @@ def _jacobians(
             jac[:, s] = columns[k] @ drives[s] if k < K else drives[s]
         jac[:, -1] = fields[-1].velocity(nodes[-1])
         jjac = np.zeros((len(found), S + 1))
-        for r, e in enumerate(found):
-            i = bounds.states[e.bound]
-            row = np.zeros(n)
-            row[i] = 1.0
+        for r, (e, row) in enumerate(zip(found, gradients)):
             rows = {}
-            for k in range(e.node - 1, 0, -1):  # e_i^T Phi(t_e, t_k)
+            before = row @ fields[e.node - 1].velocity(nodes[e.node])
+            for k in range(e.node - 1, 0, -1):  # w^T Phi(t_e, t_k)
                 row = row @ phis[k]
                 rows[k] = row
-            before = fields[e.node - 1].velocity(nodes[e.node])[i]
             for s, k in enumerate(arcs.switch_node):
                 if k < e.node:
                     jjac[r, s] = rows[k] @ drives[s]

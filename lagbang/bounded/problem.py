@@ -75,7 +75,9 @@ class BoundedProblem(SwitchingTimeProblem):
         kinds = self.template.kinds
         if kinds is None:
             return 0
-        return sum(int(((np.abs(k[1:]) == 2) & (k[1:] != k[:-1])).sum()) for k in kinds)
+        entries = sum(int(((np.abs(k[1:]) == 2) & (k[1:] != k[:-1])).sum()) for k in kinds)
+        exits = sum(int(((np.abs(k[:-1]) == 2) & (k[1:] == np.sign(k[:-1]))).sum()) for k in kinds)
+        return entries + exits
 
     def _bounded_arcs(self, T: Vector) -> tuple[Arcs, list[ArcField]]:
         """The arcs of T and their fields (kept per order of the switch times)."""

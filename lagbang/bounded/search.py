@@ -31,7 +31,7 @@ from ..exceptions import InvalidInputError
 from ..minimum_time import MinimumTimeResult, _slsqp, minimum_time
 from ..optimize._gauss_newton import solve_gauss_newton
 from ..optimize._problem import OutOfTime
-from ..schedule import KIND_NAMES, Schedule
+from ..schedule import COAST, KIND_NAMES, Schedule
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
 from .certificate import BoundedCertificate, certify_bounded
@@ -69,7 +69,7 @@ def crossings(
     for b in range(bounds.size):
         j, i, c = int(bounds.controls[b]), int(bounds.states[b]), float(bounds.limits[b])
         x = states[:, i]
-        over = (np.abs(x) > c * (1.0 + tol)) & (np.abs(signs[:, j]) != 2)
+        over = (np.abs(x) > c * (1.0 + tol)) & (np.abs(signs[:, j]) != 2)  # coasts too
         if not over.any():
             continue
         first = int(np.argmax(over))
@@ -89,25 +89,60 @@ def _interpolate(t: Vector, g: Vector, a: int, b: int) -> float:
     return float(t[a] + (t[b] - t[a]) * g[a] / (g[a] - g[b]))
 
 
-def with_hold(schedule: Schedule, crossing: Crossing) -> Schedule:
-    """``schedule`` with control ``crossing.control`` holding its bound over the stretch."""
-    j, tf = crossing.control, schedule.final_time
-    hold = 2 * crossing.sign
+def saturations(
+    system: ControlAffineSystem, schedule: Schedule, times: Vector, controls: Vector
+) -> list[Crossing]:
+    """The first stretch per control where its holding value leaves the control bounds
+    (``sign``: the bound it exceeds), on arcs where a bang arc of that sign is the
+    repair: a coast, or a bound held with that sign (the bound cannot be held there, the
+    control saturates and the component falls back inside). Holding an upper bound
+    with a control below its lower bound has no such repair (the certificate fails)."""
+    signs = schedule.signs(times)
+    out = []
+    for j in range(system.n_controls):
+        u = controls[:, j]
+        held = np.abs(signs[:, j]) >= 2
+        coast = signs[:, j] == COAST
+        above = held & (u > system.upper[j]) & (coast | (signs[:, j] > 0))
+        below = held & (u < system.lower[j]) & (coast | (signs[:, j] < 0))
+        if not (above.any() or below.any()):
+            continue
+        first = int(np.argmax(above | below))
+        sign = 1 if above[first] else -1
+        limit = system.upper[j] if sign > 0 else system.lower[j]
+        g = sign * (u - limit)
+        inside = np.flatnonzero((g[first:] <= 0.0) | ~held[first:])
+        last = first + int(inside[0]) if inside.size else times.size - 1
+        start = (
+            _interpolate(times, g, first - 1, first) if first and held[first - 1] else times[first]
+        )
+        end = _interpolate(times, g, last - 1, last) if held[last] else times[last]
+        out.append(Crossing(j, float(start), float(end), sign))
+    return out
+
+
+def with_arc(schedule: Schedule, control: int, start: float, end: float, kind: int) -> Schedule:
+    """``schedule`` with ``control`` on an arc of ``kind`` over ``[start, end]`` [s].
+
+    After a new held arc, an arc that would drive the component further out (the
+    bound's own sign) is turned towards the other bound.
+    """
+    tf = schedule.final_time
     kinds, times = [], []
     for c in range(schedule.n_controls):
         k, s = schedule.arc_kinds(c), schedule.switch_times[c]
-        if c != j:
+        if c != control:
             kinds.append(k)
             times.append(s)
             continue
         ends = np.concatenate([[0.0], s, [tf]])
-        arcs = [(int(kind), a, b) for kind, a, b in zip(k, ends[:-1], ends[1:])]
-        before = [(kind, a, min(b, crossing.start)) for kind, a, b in arcs if a < crossing.start]
-        after = [(kind, max(a, crossing.end), b) for kind, a, b in arcs if b > crossing.end]
-        if after and after[0][0] == crossing.sign:  # leave the bound towards the other one
-            after[0] = (-crossing.sign, after[0][1], after[0][2])
+        arcs = [(int(kind_), a, b) for kind_, a, b in zip(k, ends[:-1], ends[1:])]
+        before = [(kind_, a, min(b, start)) for kind_, a, b in arcs if a < start]
+        after = [(kind_, max(a, end), b) for kind_, a, b in arcs if b > end]
+        if abs(kind) == 2 and after and after[0][0] == np.sign(kind):
+            after[0] = (-int(np.sign(kind)), after[0][1], after[0][2])
         merged: list[tuple[int, float, float]] = []
-        for arc in [*before, (hold, crossing.start, crossing.end), *after]:
+        for arc in [*before, (kind, start, end), *after]:
             if merged and merged[-1][0] == arc[0]:
                 merged[-1] = (arc[0], merged[-1][1], arc[2])
             else:
@@ -294,29 +329,41 @@ def _continuation(
     ]
 
 
-def _rounds(search: _Search, schedule: Schedule, max_rounds: int) -> tuple[Schedule, str]:
-    """Insert held arcs where ``schedule`` crosses ``search.bounds`` and re-solve, until
-    it crosses none; the schedule and an empty message, or the last one and why not."""
+def _rounds(
+    search: _Search, schedule: Schedule, max_rounds: int, solved: bool = True
+) -> tuple[Schedule, str]:
+    """Repair ``schedule`` against ``search.bounds`` and re-solve, until nothing is left
+    to repair; the schedule and an empty message, or the last one and why not.
+
+    A repair puts a held arc where a bang (or coasting) arc crosses a bound, and a
+    bang arc of the exceeded bound where a holding control leaves its bounds.
+    ``solved``: whether ``schedule`` is already a solution of its structure.
+    """
     for _ in range(max_rounds):
         times = np.linspace(0.0, schedule.final_time, CROSSING_SAMPLES)
-        states, _ = sample_bounded(
+        states, controls = sample_bounded(
             search.system, search.bounds, search.x0, schedule, times, SEARCH_RTOL
         )
-        found = crossings(search.bounds, schedule, times, states, CROSSING_TOL)
         candidate = schedule
+        found = crossings(search.bounds, schedule, times, states, CROSSING_TOL)
         for crossing in found:
-            candidate = with_hold(candidate, crossing)
-        if not found and not candidate.holds:
+            candidate = with_arc(
+                candidate, crossing.control, crossing.start, crossing.end, 2 * crossing.sign
+            )
+        saturated = saturations(search.system, schedule, times, controls)
+        for crossing in saturated:
+            candidate = with_arc(
+                candidate, crossing.control, crossing.start, crossing.end, crossing.sign
+            )
+        if not found and not saturated and (solved or not candidate.holds):
             return schedule, ""
-        solved = search.solve(candidate)
-        if solved is None:
+        result = search.solve(candidate)
+        if result is None:
             return schedule, (
                 f"no schedule with held arcs of the structure {describe_kinds(candidate)} "
                 "reaches the target; give a guess"
             )
-        schedule = solved
-        if not found:
-            return schedule, ""
+        schedule, solved = result, True
     return schedule, f"still crossing a bound after {max_rounds} rounds; raise max_rounds"
 
 
