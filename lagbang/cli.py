@@ -124,6 +124,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="symmetric torque limits [N·m or N]: one for all actuated joints or one each "
         "(default: the URDF effort limits)",
     )
+    planner.add_argument(
+        "--velocity-limit",
+        nargs="+",
+        metavar="V",
+        help="joint speed limits the motion must hold [rad/s or m/s]: 'urdf' for the URDF's "
+        "<limit velocity>, or one number per joint ('inf': unbounded); default: torque "
+        "limits only, the URDF speed limits are only checked",
+    )
     planner.add_argument("--json", type=Path, metavar="FILE", help="write the plan as JSON")
     planner.add_argument("--csv", type=Path, metavar="FILE", help="write sampled t, q, v, tau")
     planner.add_argument(
@@ -229,6 +237,20 @@ def _progress(label: str, stream: TextIO) -> Iterator[Callable[[str], None]]:
         thread.join()
 
 
+def _velocity_limits(values: list[str] | None) -> str | list[float] | None:
+    """``--velocity-limit``'s value for :func:`lagbang.plan`'s ``velocity_limits``."""
+    if values is None:
+        return None
+    if values == ["urdf"]:
+        return "urdf"
+    try:
+        return [float(v) for v in values]
+    except ValueError:
+        raise _UsageError(
+            f"--velocity-limit: expected 'urdf' or one number per joint, got {' '.join(values)}"
+        ) from None
+
+
 def _format_times(times: np.ndarray) -> str:
     return ", ".join(f"{t:.6g}" for t in times) if times.size else "(none)"
 
@@ -258,9 +280,15 @@ def summary(plan: Plan) -> str:
         f"robot: {robot.name} ({robot.urdf_path})",
         f"final time{nearest}: {plan.final_time:.9g} s",
         solver,
-        f"torques (bang-bang){nearest}:",
     ]
-    for name, torque in plan.initial_torque.items():
+    if plan.schedule.holds:
+        lines.append(f"arcs (+/-: torque limit, V+/V-: speed limit, C: coasting){nearest}:")
+        for name, arcs in plan.arcs.items():
+            listing = ", ".join(f"{kind} until {end:.6g}" for kind, _, end in arcs)
+            lines.append(f"  {name:<{width}}  {listing} s")
+    else:
+        lines.append(f"torques (bang-bang){nearest}:")
+    for name, torque in ({} if plan.schedule.holds else plan.initial_torque).items():
         unit = "N" if units[name] == "m" else "N·m"
         lines.append(
             f"  {name:<{width}}  starts at {torque:+.6g} {unit}, switches at "
@@ -278,7 +306,10 @@ def summary(plan: Plan) -> str:
     if plan.limit_violations:
         lines.append(f"limits: VIOLATED: {limit_message(plan)}")
     else:
-        lines.append("limits: every joint position and velocity stays within its URDF limits")
+        held = "" if plan.velocity_bounds is None else " (speeds: the limits it holds)"
+        lines.append(
+            f"limits: every joint position and velocity stays within its URDF limits{held}"
+        )
     lines.append(f"status: {plan.status}")
     return "\n".join(lines)
 
@@ -294,6 +325,7 @@ def _run_plan(args: argparse.Namespace) -> int:
                 args.goal,
                 args.start_velocity,
                 args.goal_velocity,
+                velocity_limits=_velocity_limits(args.velocity_limit),
                 strict_limits=args.strict_limits,
                 progress=report,
                 max_time=args.max_time,

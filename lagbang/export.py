@@ -1,9 +1,10 @@
 """Plan files: lossless JSON, sampled CSV, and ROS ``trajectory_msgs/JointTrajectory`` dicts.
 
-JSON format ``lagbang.plan/1`` (one object; floats are written with ``repr``,
+JSON format ``lagbang.plan/2`` (one object; floats are written with ``repr``,
 so they read back bit for bit)::
 
-    format          "lagbang.plan/1"
+    format          "lagbang.plan/2" (``lagbang.plan/1`` files, without the
+                    kinds and velocity_limits fields, are still read)
     robot           name, source ("urdf" or "example-robot-data"), urdf (path),
                     gravity [m/s²] (3,), actuated (joint names, control order),
                     torque_lower, torque_upper [N·m or N] (m,)
@@ -12,7 +13,10 @@ so they read back bit for bit)::
     start, goal     {"q": (nv,), "v": (nv,)}
     final_time      t_f [s]
     controls        per actuated joint: joint, lower, upper, initial (+1/-1),
-                    switch_times [s]
+                    switch_times [s], kinds (one per arc: "+", "-", "V+", "V-",
+                    "C"; ``lagbang.schedule.KIND_NAMES``)
+    velocity_limits the joint speed limits the plan holds, (nv,) with null where
+                    unbounded, or null for a torque-only plan
     terminal_error  X(t_f) - X_d, (2 nv,)
     certificate     ok, worst_violation, message (null: no schedule reached the goal)
     solver          status, message, success, iterations, wall_time [s]
@@ -37,14 +41,23 @@ import numpy as np
 
 from ._files import atomic_write
 from .exceptions import InvalidInputError
-from .planning import CertificateSummary, LimitViolation, Plan, joint_units
+from .planning import (
+    CertificateSummary,
+    LimitViolation,
+    Plan,
+    joint_speed_limits,
+    joint_units,
+    velocity_limit_bounds,
+)
 from .robot import EXAMPLE_ROBOTS, Robot
-from .schedule import Schedule
+from .schedule import KIND_NAMES, Schedule
 
 logger = logging.getLogger(__name__)
 
 #: Version string in the ``format`` field of plan files.
-FORMAT = "lagbang.plan/1"
+FORMAT = "lagbang.plan/2"
+#: Earlier formats that are still read.
+READABLE_FORMATS = (FORMAT, "lagbang.plan/1")
 
 
 def _bound(value: float) -> float | None:
@@ -100,9 +113,13 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
                 "upper": float(robot.upper[j]),
                 "initial": int(plan.schedule.initial[j]),
                 "switch_times": _floats(plan.schedule.switch_times[j]),
+                "kinds": [KIND_NAMES[int(k)] for k in plan.schedule.arc_kinds(j)],
             }
             for j, name in enumerate(robot.actuated_joint_names)
         ],
+        "velocity_limits": None
+        if plan.velocity_bounds is None
+        else [_bound(v) for v in joint_speed_limits(robot, plan.velocity_bounds)],
         "terminal_error": _floats(plan.terminal_error),
         "certificate": None
         if certificate is None
@@ -159,7 +176,7 @@ def plan_from_dict(data: dict[str, Any], robot: Robot | None = None) -> Plan:
     RobotModelError
         If the robot cannot be rebuilt (e.g. the URDF has moved: pass ``robot=``).
     """
-    if not isinstance(data, dict) or data.get("format") != FORMAT:
+    if not isinstance(data, dict) or data.get("format") not in READABLE_FORMATS:
         found = data.get("format") if isinstance(data, dict) else type(data).__name__
         raise InvalidInputError(
             "plan file", f"expected format {FORMAT!r}, got {found!r}; write it with Plan.to_json"
@@ -186,11 +203,26 @@ def _plan_from_fields(data: dict[str, Any], robot: Robot | None) -> Plan:
             f"the robot has {robot.joint_names} (actuated {robot.actuated_joint_names}); "
             "pass the robot the plan was made for",
         )
+    codes = {name: code for code, name in KIND_NAMES.items()}
+    kinds = None
+    if any("kinds" in c for c in controls):
+        try:
+            kinds = [[codes[k] for k in c["kinds"]] for c in controls]
+        except (KeyError, TypeError) as exc:
+            raise InvalidInputError(
+                "controls", f"arc kinds must be among {sorted(codes)}; write it with Plan.to_json"
+            ) from exc
     schedule = Schedule(
         [c["initial"] for c in controls],
         [c["switch_times"] for c in controls],
         data["final_time"],
+        kinds,
     )
+    limits = data.get("velocity_limits")
+    bounds = None
+    if limits is not None:
+        speeds = np.array([np.inf if v is None else v for v in limits], dtype=float)
+        bounds = velocity_limit_bounds(robot, speeds)
     summary = data["certificate"]
     solver = data["solver"]
     return Plan(
@@ -206,6 +238,7 @@ def _plan_from_fields(data: dict[str, Any], robot: Robot | None) -> Plan:
         iterations=solver["iterations"],
         wall_time=solver["wall_time"],
         limit_violations=[LimitViolation(**item) for item in data["limit_violations"]],
+        velocity_bounds=bounds,
     )
 
 
@@ -293,7 +326,7 @@ def joint_trajectory(plan: Plan, dt: float, frame_id: str = "") -> dict[str, Any
     """
     robot = plan.robot
     times, q, v, tau = plan.sample(dt)
-    controls = np.atleast_2d(plan.schedule.controls(times, robot.lower, robot.upper))
+    controls = tau[:, [robot.joint_names.index(name) for name in robot.actuated_joint_names]]
     n = robot.n_joints
     points = []
     for k, t in enumerate(times):

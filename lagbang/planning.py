@@ -26,9 +26,11 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._validation import as_vector
+from .bounded.bounds import StateBounds, velocity_bounds
+from .bounded.sampling import sample_bounded
 from .exceptions import InvalidInputError, LimitViolationError
 from .robot import _PRISMATIC, Robot
-from .schedule import Schedule
+from .schedule import KIND_NAMES, Schedule
 from .simulate import sample_states
 
 logger = logging.getLogger(__name__)
@@ -97,7 +99,11 @@ class LimitViolation:
 
 
 def check_limits(
-    robot: Robot, times: Vector, states: Matrix, tol: float = DEFAULT_LIMIT_TOL
+    robot: Robot,
+    times: Vector,
+    states: Matrix,
+    tol: float = DEFAULT_LIMIT_TOL,
+    velocity_limit: Vector | None = None,
 ) -> list[LimitViolation]:
     """Every stretch of samples on which a joint position or velocity leaves its limits.
 
@@ -112,6 +118,8 @@ def check_limits(
         States ``[q, v]`` at ``times``.
     tol
         A sample violates a limit when it exceeds it by more than ``tol``.
+    velocity_limit : ndarray, shape (nv,), optional
+        Speed limits [rad/s or m/s] instead of the URDF's.
 
     Returns
     -------
@@ -120,10 +128,11 @@ def check_limits(
     """
     n = robot.n_joints
     q, v = states[:, :n], states[:, n:]
+    speed = robot.velocity_limit if velocity_limit is None else velocity_limit
     checks = (
         ("position_lower", robot.position_lower - q, q, robot.position_lower),
         ("position_upper", q - robot.position_upper, q, robot.position_upper),
-        ("velocity", np.abs(v) - robot.velocity_limit, v, robot.velocity_limit),
+        ("velocity", np.abs(v) - speed, v, speed),
     )
     found: list[tuple[float, int, LimitViolation]] = []
     for kind, excess, values, bounds in checks:
@@ -181,7 +190,11 @@ class Plan:
     wall_time : float
         Solve time [s].
     limit_violations : list of LimitViolation
-        Every stretch on which a joint leaves its URDF position or velocity limits.
+        Every stretch on which a joint leaves its URDF position or velocity limits
+        (velocity: the limits the plan was made with, when it was).
+    velocity_bounds : StateBounds or None
+        The joint velocity limits the plan holds (:func:`plan`'s ``velocity_limits``),
+        or None for a torque-only plan.
     """
 
     robot: Robot
@@ -196,6 +209,7 @@ class Plan:
     iterations: int
     wall_time: float
     limit_violations: list[LimitViolation]
+    velocity_bounds: StateBounds | None = None
 
     # -- summary -------------------------------------------------------------
     @property
@@ -229,8 +243,34 @@ class Plan:
     @property
     def initial_torque(self) -> dict[str, float]:
         """Torque [N·m, or N for prismatic joints] of each actuated joint at t = 0."""
-        values = self.schedule.controls(0.0, self.robot.lower, self.robot.upper)
+        values = self._controls(np.zeros(1))[0]
         return {name: float(u) for name, u in zip(self.robot.actuated_joint_names, values)}
+
+    @property
+    def arcs(self) -> dict[str, list[tuple[str, float, float]]]:
+        """Each actuated joint's arcs ``(kind, start, end)`` [s], in time order.
+
+        Kinds: ``"+"``/``"-"`` at the upper/lower torque limit, ``"V+"``/``"V-"``
+        riding the upper/lower velocity limit, ``"C"`` coasting (constant velocity).
+        """
+        out = {}
+        tf = self.final_time
+        for j, name in enumerate(self.robot.actuated_joint_names):
+            ends = np.concatenate([[0.0], self.schedule.switch_times[j], [tf]])
+            kinds = self.schedule.arc_kinds(j)
+            out[name] = [
+                (KIND_NAMES[int(k)], float(a), float(b))
+                for k, a, b in zip(kinds, ends[:-1], ends[1:])
+            ]
+        return out
+
+    def _controls(self, times: Vector) -> Matrix:
+        """Actuated torques (N, m) at ``times``: the limits, and the holding torques."""
+        if self.schedule.holds and self.velocity_bounds is not None:
+            return sample_bounded(
+                self.robot, self.velocity_bounds, self.start, self.schedule, times
+            )[1]
+        return np.atleast_2d(self.schedule.controls(times, self.robot.lower, self.robot.upper))
 
     # -- trajectory ----------------------------------------------------------
     def torque(self, t: ArrayLike) -> Vector:
@@ -242,7 +282,7 @@ class Plan:
             [N·m or N], in joint order; zero on unactuated joints.
         """
         times = np.asarray(t, dtype=float)
-        controls = np.atleast_2d(self.schedule.controls(times, self.robot.lower, self.robot.upper))
+        controls = self._controls(np.atleast_1d(times))
         names = self.robot.joint_names
         columns = [names.index(name) for name in self.robot.actuated_joint_names]
         out = np.zeros((controls.shape[0], self.robot.n_joints))
@@ -257,7 +297,12 @@ class Plan:
         ndarray, shape (len(t), 2 nv) (or (2 nv,) for scalar ``t``)
         """
         times = np.asarray(t, dtype=float)
-        states = sample_states(self.robot, self.start, self.schedule, np.atleast_1d(times))
+        if self.schedule.holds and self.velocity_bounds is not None:
+            states = sample_bounded(
+                self.robot, self.velocity_bounds, self.start, self.schedule, np.atleast_1d(times)
+            )[0]
+        else:
+            states = sample_states(self.robot, self.start, self.schedule, np.atleast_1d(times))
         return states[0] if times.ndim == 0 else states
 
     def sample(self, dt: float) -> tuple[Vector, Matrix, Matrix, Matrix]:
@@ -382,6 +427,44 @@ def _joint_state(
     return np.concatenate((q, v))
 
 
+def velocity_limit_bounds(robot: Robot, limits: ArrayLike | str | None) -> StateBounds | None:
+    """The :class:`StateBounds` of :func:`plan`'s ``velocity_limits``, or None."""
+    if limits is None:
+        return None
+    n = robot.n_joints
+    if isinstance(limits, str):
+        if limits != "urdf":
+            raise InvalidInputError(
+                "velocity_limits",
+                f'must be "urdf", an array of {n} speeds or None, got {limits!r}',
+            )
+        values = robot.velocity_limit.copy()
+        actuated = [robot.joint_names.index(name) for name in robot.actuated_joint_names]
+        missing = [robot.joint_names[i] for i in actuated if not np.isfinite(values[i])]
+        if missing:
+            raise InvalidInputError(
+                "velocity_limits",
+                f"the URDF gives no <limit velocity> for {missing}: add one, or pass "
+                "velocity_limits=[...] with inf for the joints to leave unbounded",
+            )
+    else:
+        values = np.asarray(limits, dtype=float).reshape(-1)
+        if values.size != n or np.isnan(values).any() or (values <= 0.0).any():
+            raise InvalidInputError(
+                "velocity_limits",
+                f"expected {n} speeds > 0 [rad/s or m/s] (inf: unbounded), got {limits!r}",
+            )
+    actuated = [robot.joint_names.index(name) for name in robot.actuated_joint_names]
+    return velocity_bounds(n, actuated, values)
+
+
+def joint_speed_limits(robot: Robot, bounds: StateBounds) -> Vector:
+    """The speed limit of every joint [rad/s or m/s] under ``bounds`` (inf where none)."""
+    out = np.full(robot.n_joints, np.inf)
+    out[bounds.states - robot.n_joints] = bounds.limits
+    return out
+
+
 def joint_space_guess(robot: Robot, x0: Vector, target: Vector) -> Schedule:
     r"""A starting schedule from each joint seen as a double integrator.
 
@@ -414,6 +497,7 @@ def plan(
     start_velocity: ArrayLike | None = None,
     goal_velocity: ArrayLike | None = None,
     *,
+    velocity_limits: ArrayLike | str | None = None,
     strict_limits: bool = False,
     limit_samples: int = DEFAULT_LIMIT_SAMPLES,
     limit_tol: float = DEFAULT_LIMIT_TOL,
@@ -430,6 +514,12 @@ def plan(
         URDF position limits.
     start_velocity, goal_velocity : array_like, shape (nv,), optional
         Joint velocities [rad/s or m/s]; default rest.
+    velocity_limits : "urdf", array_like of shape (nv,), or None
+        Joint speed limits [rad/s or m/s] the motion holds (arcs riding them,
+        :func:`lagbang.minimum_time_bounded`): ``"urdf"`` takes the URDF's
+        ``<limit velocity>`` (every actuated joint must have one), an array
+        overrides them (``inf``: unbounded joint); None (default) plans with
+        the torque limits only, and the velocity limits are only checked.
     strict_limits
         Raise :class:`~lagbang.exceptions.LimitViolationError` instead of warning
         when the trajectory leaves a joint position or velocity limit.
@@ -458,10 +548,19 @@ def plan(
         raise InvalidInputError("limit_samples", f"must be at least 2, got {limit_samples!r}")
     x0 = _joint_state(robot, start, start_velocity, "start")
     target = _joint_state(robot, goal, goal_velocity, "goal")
+    bounds = velocity_limit_bounds(robot, velocity_limits)
     from .minimum_time import minimum_time  # imports the optimiser only when planning
 
-    options = {"guess": joint_space_guess(robot, x0, target), **solver_options}
-    result = minimum_time(robot, x0, target, **options)
+    result: Any
+    if bounds is None:
+        options = {"guess": joint_space_guess(robot, x0, target), **solver_options}
+        result = minimum_time(robot, x0, target, **options)
+    else:
+        from .bounded.search import minimum_time_bounded
+
+        bounds.check_state(x0, "start_velocity")
+        bounds.check_state(target, "goal_velocity")
+        result = minimum_time_bounded(robot, x0, target, bounds, **solver_options)
     schedule: Schedule = result.schedule
     times = np.union1d(
         np.linspace(0.0, schedule.final_time, int(limit_samples)),
@@ -469,8 +568,12 @@ def plan(
     )
     violations: list[LimitViolation] = []
     if result.certificate is not None:  # otherwise there is no trajectory to check
-        states = sample_states(robot, x0, schedule, times)
-        violations = check_limits(robot, times, states, limit_tol)
+        if bounds is not None and schedule.holds:
+            states = sample_bounded(robot, bounds, x0, schedule, times)[0]
+        else:
+            states = sample_states(robot, x0, schedule, times)
+        velocity_limit = None if bounds is None else joint_speed_limits(robot, bounds)
+        violations = check_limits(robot, times, states, limit_tol, velocity_limit)
     made = Plan(
         robot=robot,
         start=x0,
@@ -484,6 +587,7 @@ def plan(
         iterations=int(result.iterations),
         wall_time=float(result.wall_time),
         limit_violations=violations,
+        velocity_bounds=bounds,
     )
     logger.info("planned %s: t_f = %.6g s, status %s", robot.name, made.final_time, made.status)
     if violations:

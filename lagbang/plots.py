@@ -253,6 +253,10 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
     for i, name in enumerate(robot.joint_names):
         axes[0].plot(times, states[:, i], label=f"{name} [{units[i]}]")
         axes[1].plot(times, states[:, n + i], label=f"{name} [{units[i]}/s]")
+    if plan.velocity_bounds is not None:  # the speed limits the plan holds
+        for limit in plan.velocity_bounds.limits:
+            for side in (-1.0, 1.0):
+                axes[1].axhline(side * limit, color="0.4", linestyle="--", linewidth=0.8)
     for ax, what in zip(axes[:2], ("position", "velocity")):
         ax.set_ylabel(what)
         ax.legend(loc="best", fontsize="small")
@@ -262,7 +266,8 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
     torque_unit = (
         "[" + ", ".join(sorted({"rad": "N·m", "m": "N"}[u] for u in actuated_units)) + "]"
     )
-    controls = schedule.controls(times, robot.lower, robot.upper)
+    columns = [robot.joint_names.index(name) for name in names]
+    controls = plan.torque(times)[:, columns]
     _draw_controls(axes[2], times, controls, names, torque_unit)
     if has_phi:
         _draw_switching_functions(

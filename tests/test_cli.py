@@ -141,7 +141,7 @@ def test_plan_writes_every_output(monkeypatch, tmp_path, capsys):
     assert "final time: 0.4599" in printed.out
     assert "joint1  starts at -350 N·m, switches at 0.0541" in printed.out
     assert "limits: every joint position and velocity stays within" in printed.out
-    assert json.loads(out["json"].read_text())["format"] == "lagbang.plan/1"
+    assert json.loads(out["json"].read_text())["format"] == "lagbang.plan/2"
     assert out["csv"].read_text().startswith("t,q_joint1,q_joint2,v_joint1")
     assert out["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -334,3 +334,23 @@ def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
     assert "certificate: none" in text and "status: unreachable" in text
     text = summary(nothing)
     assert "final time: none (no start was simulated)" in text and "torques" not in text
+
+
+def test_plan_with_velocity_limits_prints_the_arcs(tmp_path):
+    path = tmp_path / "plan.json"
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "-60deg", "120deg",
+        "--velocity-limit", "4", "6", "--json", str(path),
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    assert "joint2  + until 0.083" in result.stdout and "V+ until 0.1406" in result.stdout
+    assert "status: certified" in result.stdout
+    assert json.loads(path.read_text())["velocity_limits"] == [4.0, 6.0]
+
+
+def test_bad_velocity_limit_is_one_line():
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0.1", "0.1",
+        "--velocity-limit", "4", "-1",
+    )  # fmt: skip
+    assert_clean_failure(result, "velocity_limits")

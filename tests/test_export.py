@@ -58,7 +58,7 @@ def test_json_holds_the_documented_fields(pendulum_plan, tmp_path):
     path = tmp_path / "plan.json"
     pendulum_plan.to_json(path)
     data = json.loads(path.read_text())
-    assert data["format"] == FORMAT == "lagbang.plan/1"
+    assert data["format"] == FORMAT == "lagbang.plan/2"
     assert data["robot"]["name"] == "double_pendulum" and data["robot"]["source"] == "urdf"
     assert data["robot"]["gravity"] == [0.0, 0.0, -9.81]
     assert [joint["name"] for joint in data["joints"]] == ["joint1", "joint2"]
@@ -68,10 +68,23 @@ def test_json_holds_the_documented_fields(pendulum_plan, tmp_path):
         "upper": 350.0,
         "initial": -1,
         "switch_times": [float(t) for t in pendulum_plan.switch_times["joint1"]],
+        "kinds": ["-", "+"],
     }
+    assert data["velocity_limits"] is None
     assert data["final_time"] == pendulum_plan.final_time
     assert set(data["certificate"]) == {"ok", "worst_violation", "message"}
     assert data["start"] == {"q": [0.0, 0.0], "v": [0.0, 0.0]}
+
+
+def test_format_1_files_are_still_read(pendulum_plan, tmp_path):
+    """A lagbang.plan/1 file (no arc kinds, no velocity limits) reads as the same plan."""
+    data = export_module.plan_to_dict(pendulum_plan)
+    data["format"] = "lagbang.plan/1"
+    del data["velocity_limits"]
+    for control in data["controls"]:
+        del control["kinds"]
+    loaded = plan_from_dict(data)
+    assert loaded.schedule == pendulum_plan.schedule and loaded.velocity_bounds is None
 
 
 def test_json_of_an_example_robot_rebuilds_it_by_name(tmp_path):
@@ -92,7 +105,7 @@ def test_from_json_rejects_other_files(tmp_path, pendulum_plan):
     with pytest.raises(InvalidInputError, match="is not valid JSON"):
         Plan.from_json(path)
     path.write_text('{"format": "other/2"}')
-    with pytest.raises(InvalidInputError, match="expected format 'lagbang.plan/1'"):
+    with pytest.raises(InvalidInputError, match="expected format 'lagbang.plan/2'"):
         Plan.from_json(path)
     data = export_module.plan_to_dict(pendulum_plan)
     del data["controls"]

@@ -192,3 +192,65 @@ def test_plan_double_pendulum_with_minimum_time():
     assert made.success, made.message
     assert made.final_time < 0.4601  # Ex. 5.4 (a): 0.45997 s
     np.testing.assert_allclose(made.state(made.final_time), made.goal, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def speed_limited_plan():
+    """The Ex. 5.4 motion holding |v| <= (4, 6) rad/s (the torque-only plan peaks at 6.1)."""
+    return plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, velocity_limits=[4.0, 6.0])
+
+
+def test_plan_with_velocity_limits_holds_them(speed_limited_plan, tmp_path):
+    made = speed_limited_plan
+    assert made.status == "certified" and made.success, made.message
+    kinds = [kind for kind, _, _ in made.arcs["joint2"]]
+    assert kinds == ["+", "V+", "+", "-", "+"]
+    _, start, end = made.arcs["joint2"][1]
+    times = np.linspace(start, end, 7)[1:-1]
+    np.testing.assert_allclose(made.state(times)[:, 3], 6.0, atol=1e-9)
+    tau = made.torque(times)[:, 1]  # the holding torque, inside the elbow's 100 N·m
+    assert np.all(np.abs(tau) < 100.0) and np.ptp(tau) > 0.0
+    t, _, v, _ = made.sample(1e-3)
+    assert np.abs(v[:, 1]).max() == pytest.approx(6.0, abs=1e-9)
+    assert (np.abs(v) <= [4.0 + 1e-9, 6.0 + 1e-9]).all()
+    path = tmp_path / "plan.json"
+    made.to_json(path)
+    loaded = type(made).from_json(path)
+    assert loaded.schedule == made.schedule
+    np.testing.assert_array_equal(loaded.velocity_bounds.limits, [4.0, 6.0])
+    np.testing.assert_allclose(loaded.torque(times), made.torque(times), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    ("limits", "match"),
+    [
+        ([4.0, 0.0], "speeds > 0"),
+        ([4.0, -1.0], "speeds > 0"),
+        ([4.0, np.nan], "speeds > 0"),
+        ([4.0], "expected 2 speeds"),
+        ("fast", '"urdf"'),
+    ],
+)
+def test_plan_rejects_bad_velocity_limits(limits, match):
+    with pytest.raises(InvalidInputError, match=match):
+        plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, velocity_limits=limits)
+
+
+def test_plan_rejects_a_start_velocity_outside_the_velocity_limits():
+    with pytest.raises(InvalidInputError, match="start_velocity"):
+        plan(
+            pendulum_robot(),
+            PENDULUM_START,
+            PENDULUM_GOAL,
+            start_velocity=[5.0, 0.0],
+            velocity_limits=[4.0, 6.0],
+        )
+
+
+def test_plan_needs_urdf_velocity_limits_when_asked_for_them(tmp_path):
+    text = (R_THETA_URDF.parent / "double_pendulum.urdf").read_text()
+    path = tmp_path / "no_speed.urdf"
+    path.write_text(text.replace('velocity="20"', 'velocity="0"'))
+    robot = Robot.from_urdf(path)
+    with pytest.raises(InvalidInputError, match="no <limit velocity>"):
+        plan(robot, PENDULUM_START, PENDULUM_GOAL, velocity_limits="urdf")

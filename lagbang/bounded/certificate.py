@@ -116,6 +116,16 @@ class BoundedCertificate:
     switching_functions: Matrix
     terminal_error: Vector | None
 
+    @property
+    def worst_violation(self) -> float:
+        """The largest normalised violation of a sign, multiplier or coast condition."""
+        return max(
+            float(self.sign_violation.max(initial=0.0)),
+            self.multiplier_violation,
+            self.coast_violation,
+            self.jump_violation,
+        )
+
 
 def certify_bounded(
     system: ControlAffineSystem,
@@ -234,17 +244,21 @@ def certify_bounded(
     sign_violation = np.maximum(wrong.max(axis=0), 0.0)
     # a coasting control is interior: its switching function must vanish (a singular arc)
     coast_violation = float(np.where(kinds == COAST, abs(sigma) / scale, 0.0).max(initial=0.0))
-    # junction jumps: lambda(t-) - lambda(t+) = eta s e_i with eta >= 0
+    # junction jumps: lambda(t-) - lambda(t+) = eta s e_i with eta >= 0 along the bounds
+    # entered or left there, and no jump in any other component
     jump_violation = 0.0
     lam_scale = max(float(abs(costates).max()), 1e-300)
     for k in range(1, K):
-        jump = pmp_end[k - 1] - pmp_start[k]
+        jump = (pmp_end[k - 1] - pmp_start[k]) / lam_scale
+        free = np.ones(n, dtype=bool)
         for b in range(bounds.size):
             j, i = int(bounds.controls[b]), int(bounds.states[b])
             held = [arcs.signs[k - 1, j], arcs.signs[k, j]]
-            s = int(np.sign(held[0] if abs(held[0]) == 2 else held[1]))
             if max(abs(held[0]), abs(held[1])) == 2:
-                jump_violation = max(jump_violation, float(-s * jump[i] / lam_scale))
+                s = int(np.sign(held[0] if abs(held[0]) == 2 else held[1]))
+                jump_violation = max(jump_violation, float(-s * jump[i]))
+                free[i] = False
+        jump_violation = max(jump_violation, float(abs(jump[free]).max(initial=0.0)))
     # bounds respected on bang arcs
     excess: float = 0.0
     for b in range(bounds.size):

@@ -73,6 +73,7 @@ def sample_bounded(
         inside = np.empty_like(y[:-1])
         inside[order] = y[:-1]
         states[mask] = inside
-        controls[mask] = [field.control(s) for s in inside]
+        if inside.size:
+            controls[mask] = [field.control(s) for s in inside]
         x = y[-1]
     return states, controls

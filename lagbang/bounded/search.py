@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -213,6 +214,7 @@ def minimum_time_bounded(
     *,
     max_time: float | None = None,
     max_rounds: int = 12,
+    progress: Callable[[str], None] | None = None,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
 ) -> MinimumTimeResult[BoundedCertificate]:
@@ -235,6 +237,8 @@ def minimum_time_bounded(
         Wall-time budget [s] of the whole search (checked before every simulation).
     max_rounds
         Limit on insert-and-solve rounds per continuation step.
+    progress
+        Called with a one-line status after each continuation step (e.g. to print).
     rtol, atol
         Integrator tolerances of the polish and certificate.
 
@@ -273,6 +277,11 @@ def minimum_time_bounded(
         for scaled in _continuation(system, bounds, x0, schedule):
             search.bounds = scaled
             schedule, message = _rounds(search, schedule, max_rounds)
+            if progress is not None:
+                progress(
+                    f"speed limits x{float((scaled.limits / bounds.limits).max()):.3g}: "
+                    f"t_f {schedule.final_time:.6g} s"
+                )
             if message:
                 break
     except OutOfTime:
