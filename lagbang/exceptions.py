@@ -57,3 +57,27 @@ class LimitViolationError(LagbangError):
 
 class MeshcatServerError(LagbangError):
     """The meshcat server subprocess failed to start, died, or stopped answering."""
+
+
+class OutputFileError(LagbangError, OSError):
+    """An output file cannot be created or written (no space left, no permission, ...).
+
+    Parameters
+    ----------
+    path
+        The file named by the caller.
+    error
+        The ``OSError`` that stopped the write; its ``errno`` is kept.
+    """
+
+    def __init__(self, path: str, error: OSError) -> None:
+        self.path = path
+        reason = error.strerror or str(error)
+        super().__init__(
+            error.errno,
+            f"cannot write {path}: {reason}; free space, fix the permissions or choose "
+            "another path",
+        )
+
+    def __str__(self) -> str:
+        return str(self.strerror)
