@@ -10,6 +10,9 @@ Python path of :class:`lagbang.ControlAffineSystem` (Hairer's DOP853) to
 about ``rtol``.
 :class:`lagbang.LinearSystem` holds ``lagbang._equations.LinearFlow``, the same
 calls by the matrix exponential (exact; the tolerances are unused).
+Every call is given the seconds left to the deadline of the enclosing
+:func:`lagbang._budget.time_budget`, which the compiled integrator checks before
+each step (it raises :class:`lagbang.exceptions.OutOfTime`).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ._budget import remaining
 from .system import DEFAULT_ATOL, DEFAULT_RTOL
 
 Vector = NDArray[np.float64]
@@ -91,7 +95,7 @@ class CompiledArcs:
         Phi : ndarray, shape (n, n), or None when ``transition`` is False
         """
         return self._flow.propagate(
-            x, self._compiled_controls(u), duration, transition, rtol, atol
+            x, self._compiled_controls(u), duration, transition, rtol, atol, remaining()
         )
 
     def propagate_arcs(
@@ -116,6 +120,7 @@ class CompiledArcs:
             transition,
             rtol,
             atol,
+            remaining(),
         )
 
     def sample_arc(
@@ -132,4 +137,6 @@ class CompiledArcs:
         The contract of :meth:`lagbang.ControlAffineSystem.sample_arc` (the
         ends of ``samples`` equal sub-intervals, from 0 to ``duration``).
         """
-        return self._flow.sample_arc(x, self._compiled_controls(u), duration, samples, rtol, atol)
+        return self._flow.sample_arc(
+            x, self._compiled_controls(u), duration, samples, rtol, atol, remaining()
+        )

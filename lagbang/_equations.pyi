@@ -8,7 +8,11 @@ from numpy.typing import ArrayLike, NDArray
 _Array = NDArray[np.float64]
 
 class _Arcs:
-    """The arc calls of src/arc_integrator.hpp (LinearFlow: exact, tolerances unused)."""
+    """The arc calls of src/arc_integrator.hpp (LinearFlow: exact, tolerances unused).
+
+    ``max_time`` [s] is a wall-time budget, checked before every step (LinearFlow: every
+    arc of propagate_arcs); past it they raise :class:`lagbang.exceptions.OutOfTime`.
+    """
 
     def propagate(
         self,
@@ -18,6 +22,7 @@ class _Arcs:
         transition: bool,
         rtol: float,
         atol: float,
+        max_time: float = ...,
     ) -> tuple[_Array, _Array | None]: ...
     def propagate_arcs(
         self,
@@ -27,6 +32,7 @@ class _Arcs:
         transition: bool,
         rtol: float,
         atol: float,
+        max_time: float = ...,
     ) -> tuple[_Array, _Array | None]: ...
     def terminal_jacobian(
         self,
@@ -43,6 +49,7 @@ class _Arcs:
         samples: int,
         rtol: float,
         atol: float,
+        max_time: float = ...,
     ) -> tuple[_Array, _Array, _Array]: ...
 
 class LinearFlow(_Arcs):

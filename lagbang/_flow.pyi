@@ -40,6 +40,7 @@ class ArcFlow:
         transition: bool,
         rtol: float,
         atol: float,
+        max_time: float = ...,
     ) -> tuple[_Array, _Array | None]: ...
     def propagate_arcs(
         self,
@@ -49,6 +50,7 @@ class ArcFlow:
         transition: bool,
         rtol: float,
         atol: float,
+        max_time: float = ...,
     ) -> tuple[_Array, _Array | None]: ...
     def input_matrices(self, states: ArrayLike) -> _Array: ...
     def velocities(self, states: ArrayLike, torques: ArrayLike) -> _Array: ...
@@ -67,4 +69,5 @@ class ArcFlow:
         samples: int,
         rtol: float,
         atol: float,
+        max_time: float = ...,
     ) -> tuple[_Array, _Array, _Array]: ...

@@ -59,6 +59,26 @@ class MeshcatServerError(LagbangError):
     """The meshcat server subprocess failed to start, died, or stopped answering."""
 
 
+class OutOfTime(LagbangError):
+    """A wall-time budget (``max_time``) ran out before a computation ended.
+
+    The solvers catch it and report a ``"time_limit"`` status with their best
+    point; it reaches the caller only from work that has no partial result
+    (sampling a trajectory for a file, for instance).
+
+    Parameters
+    ----------
+    message
+        What ran out of time, and what to change.
+    max_time
+        The budget [s] that was left when the computation started.
+    """
+
+    def __init__(self, message: str, max_time: float) -> None:
+        self.max_time = max_time
+        super().__init__(message)
+
+
 class OutputFileError(LagbangError, OSError):
     """An output file cannot be created or written (no space left, no permission, ...).
 

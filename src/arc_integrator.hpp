@@ -12,11 +12,13 @@
 // output (three extra stages per step that holds a sample); propagate_arcs integrates
 // consecutive arcs in one call, each started with the step the previous arc's controller
 // proposed. Boost.Odeint has no DOP853 and no 8th-order method with dense output.
+// Every call takes a wall-time budget `max_time` [s], checked before every attempted step;
+// failures are the C++ exceptions of src/integration_errors.hpp (IntegrationFailed,
+// OutOfTime), which the bindings translate (src/bindings.hpp).
 #pragma once
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -29,6 +31,7 @@
 #include <pybind11/pybind11.h>
 
 #include "dop853_coefficients.hpp"
+#include "integration_errors.hpp"
 
 namespace lagbang {
 
@@ -37,23 +40,6 @@ namespace py = pybind11;
 using Vector = Eigen::VectorXd;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 using State = std::vector<double>;  // [x (n); Phi row-major (n*n)] or just x
-
-/// Raise Python's FloatingPointError with the arc's start state.
-[[noreturn]] inline void integration_failed(double duration, const double *x, long n) {
-  std::string state = "[";
-  char buffer[32];
-  for (long i = 0; i < n; ++i) {
-    std::snprintf(buffer, sizeof buffer, i ? " %.8g" : "%.8g", x[i]);
-    state += buffer;
-  }
-  char head[64];
-  std::snprintf(head, sizeof head, "%.6g", duration);
-  const std::string message = std::string("integration failed over an interval of ") + head +
-                              " s from x=" + state +
-                              "]: the dynamics diverge or are singular on this arc";
-  PyErr_SetString(PyExc_FloatingPointError, message.c_str());
-  throw py::error_already_set();
-}
 
 inline bool all_finite(const State &y) {
   for (double value : y)
@@ -215,15 +201,17 @@ class Dop853Step {
 template <class Derived>
 class ArcIntegrator {
  public:
-  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u.
+  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u, within `max_time`
+  /// [s] of wall time (else OutOfTime).
   py::tuple propagate(const Vector &x, const Vector &u, double duration, bool transition,
-                      double rtol, double atol) {
+                      double rtol, double atol, double max_time) {
     self().check_arc(x, u);
+    const Deadline deadline(max_time);
     const long n = self().states();
     State y = initial(x, transition);
     if (duration > 0.0) {
       Dop853Step stepper(y.size());
-      integrate(stepper, y, u, duration, rtol, atol, nullptr);
+      integrate(stepper, y, u, duration, rtol, atol, deadline, nullptr);
     }
     py::array_t<double> x_end(n, y.data());
     if (!transition) return py::make_tuple(x_end, py::none());
@@ -233,12 +221,14 @@ class ArcIntegrator {
   /// Consecutive arcs from x: row k of `controls` (K, m) held for durations[k] [s] (>= 0).
   /// Returns (node states (K + 1, n), transition matrices (K, n, n) or None). Each arc
   /// starts with the step the previous one would have taken next, not with a fresh
-  /// initial-step guess: short arcs then take one or two steps.
+  /// initial-step guess: short arcs then take one or two steps. All arcs within `max_time` [s]
+  /// of wall time (else OutOfTime).
   py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
-                           bool transition, double rtol, double atol) {
+                           bool transition, double rtol, double atol, double max_time) {
     const long n = self().states(), arcs = durations.size();
     if (controls.rows() != arcs)
       throw std::invalid_argument("controls need one row per duration");
+    const Deadline deadline(max_time);
     py::array_t<double> nodes(std::vector<py::ssize_t>{arcs + 1, n});
     py::array_t<double> phis(std::vector<py::ssize_t>{transition ? arcs : 0, n, n});
     double *node = nodes.mutable_data();
@@ -250,8 +240,10 @@ class ArcIntegrator {
     for (long k = 0; k < arcs; ++k) {
       u = controls.row(k).transpose();
       self().check_arc(start, u);
+      deadline.check();
       State y = initial(start, transition);
-      if (durations[k] > 0.0) integrate(stepper, y, u, durations[k], rtol, atol, nullptr, &step);
+      if (durations[k] > 0.0)
+        integrate(stepper, y, u, durations[k], rtol, atol, deadline, nullptr, &step);
       std::copy(y.begin(), y.begin() + n, node + (k + 1) * n);
       if (transition) std::copy(y.begin() + n, y.end(), phi + k * n * n);
       start = Eigen::Map<const Vector>(y.data(), n);
@@ -309,10 +301,12 @@ class ArcIntegrator {
 
   /// (times (samples + 1,), states, transitions (samples + 1, n, n)) at the ends of `samples`
   /// equal sub-intervals of the arc: the arc's ends from the steps, the others from the
-  /// dense output of the step that holds them.
+  /// dense output of the step that holds them; within `max_time` [s] of wall time (else
+  /// OutOfTime).
   py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples,
-                       double rtol, double atol) {
+                       double rtol, double atol, double max_time) {
     self().check_arc(x, u);
+    const Deadline deadline(max_time);
     if (!(duration > 0.0) || samples < 1)
       throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
     const long n = self().states(), width = n + n * n;
@@ -334,7 +328,7 @@ class ArcIntegrator {
         std::copy(y_new.begin(), y_new.end(), values.data() + samples * width);
     };
     Dop853Step stepper(y.size());
-    integrate(stepper, y, u, duration, rtol, atol, observe);
+    integrate(stepper, y, u, duration, rtol, atol, deadline, observe);
     double *xs = x_out.mutable_data();
     double *phis = phi_out.mutable_data();
     for (long k = 0; k <= samples; ++k) {
@@ -399,14 +393,16 @@ class ArcIntegrator {
   }
 
   /// Integrate y from t = 0 to duration on `stepper` (of y's size, reused across arcs), as
-  /// SciPy's RungeKutta._step_impl steps (no max_step). After each accepted step from t to
+  /// SciPy's RungeKutta._step_impl steps (no max_step), checking `deadline` before every
+  /// attempted step. After each accepted step from t to
   /// t_new, observe(t, t_new, y_new, dense) may call dense(theta, out) for y at
   /// t + theta (t_new - t) (y is still the step's start then). With `step`, *step > 0 is the first step tried (else SciPy's
   /// guess), and on return *step is the step the controller proposed before the last one
   /// was cut to end at `duration`.
   template <class Observe>
   void integrate(Dop853Step &stepper, State &y, const Vector &u, double duration, double rtol,
-                 double atol, Observe observe, double *step = nullptr) {
+                 double atol, const Deadline &deadline, Observe observe,
+                 double *step = nullptr) {
     const long n = self().states();
     const State start(y.begin(), y.begin() + n);
     auto rhs = [this, &u](const State &state, State &derivative) {
@@ -429,7 +425,8 @@ class ArcIntegrator {
       double h = 0.0, t_new = 0.0, factor = 1.0;
       for (;;) {
         if (++attempts > kMaxAttempts || !(h_abs >= min_step))
-          integration_failed(duration, start.data(), n);
+          throw IntegrationFailed(duration, start.data(), n);
+        deadline.check();
         proposed = h_abs;
         t_new = std::min(t + h_abs, duration);
         h = t_new - t;
@@ -446,7 +443,7 @@ class ArcIntegrator {
         h_abs *= shrink > kMinFactor ? shrink : kMinFactor;
         rejected = true;
       }
-      if (!all_finite(stepper.next())) integration_failed(duration, start.data(), n);
+      if (!all_finite(stepper.next())) throw IntegrationFailed(duration, start.data(), n);
       if (duration - t_new <= round_off) t_new = duration;
       if constexpr (!std::is_same_v<Observe, std::nullptr_t>) {
         bool prepared = false;

@@ -26,6 +26,7 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "arc_integrator.hpp"
+#include "bindings.hpp"
 
 namespace py = pybind11;
 
@@ -276,9 +277,10 @@ class LinearFlow {
     augmented_.topRightCorner(n_, m_) = B;
   }
 
-  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u (tolerances unused).
+  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u (tolerances and
+  /// budget unused: one exponential).
   py::tuple propagate(const Vector &x, const Vector &u, double duration, bool transition,
-                      double, double) const {
+                      double, double, double) const {
     check(x.size(), u.size());
     const Eigen::MatrixXd flow = exponential(duration);
     const Vector x_end = flow.topLeftCorner(n_, n_) * x + flow.topRightCorner(n_, m_) * u;
@@ -304,11 +306,13 @@ class LinearFlow {
   }
 
   /// (node states (K + 1, n), transitions (K, n, n) or None): row k of `controls` (K, m)
-  /// held for durations[k] [s] (tolerances unused).
+  /// held for durations[k] [s] (tolerances unused), within `max_time` [s] of wall time (checked
+  /// before every arc; else OutOfTime).
   py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
-                           bool transition, double, double) const {
+                           bool transition, double, double, double max_time) const {
     const long arcs = durations.size();
     if (controls.rows() != arcs) throw std::invalid_argument("controls need one row per duration");
+    const lagbang::Deadline deadline(max_time);
     py::array_t<double> nodes(std::vector<py::ssize_t>{arcs + 1, n_});
     py::array_t<double> phis(std::vector<py::ssize_t>{transition ? arcs : 0, n_, n_});
     Eigen::Map<RowMatrix> node(nodes.mutable_data(), arcs + 1, n_);
@@ -316,6 +320,7 @@ class LinearFlow {
     check(x.size(), controls.cols());
     node.row(0) = x.transpose();
     for (long k = 0; k < arcs; ++k) {
+      deadline.check();
       u = controls.row(k).transpose();
       const Eigen::MatrixXd flow = exponential(durations[k]);
       node.row(k + 1) = (flow.topLeftCorner(n_, n_) * node.row(k).transpose() +
@@ -330,9 +335,9 @@ class LinearFlow {
   }
 
   /// (times (samples + 1,), states, transitions from the arc's start) at `samples` equal
-  /// sub-intervals of one arc: one exponential, repeated.
+  /// sub-intervals of one arc: one exponential, repeated (tolerances and budget unused).
   py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples, double,
-                       double) const {
+                       double, double) const {
     check(x.size(), u.size());
     if (!(duration > 0.0) || samples < 1)
       throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
@@ -392,10 +397,12 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
            "dF/dx, shape (n, m, n), [i, j, k] = dF[i, j]/dx[k].")
       .def("propagate", &F::propagate, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget,
            "(x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u; "
            "FloatingPointError when the solution stops being finite.")
       .def("propagate_arcs", &F::propagate_arcs, py::arg("x"), py::arg("controls"),
            py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget,
            "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
            "controls (K, m) held for durations (K,) [s]; each arc starts with the step "
            "the previous one would have taken next.")
@@ -406,6 +413,7 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
            "x'(t_f).")
       .def("sample_arc", &F::sample_arc, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget,
            "(times (samples + 1,), states, transitions (samples + 1, n, n)) at "
            "numpy.linspace(0, duration, samples + 1), from DOP853's dense output.");
 }
@@ -414,15 +422,18 @@ py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *d
 
 PYBIND11_MODULE(_equations, m) {
   m.doc() = "The thesis's closed-form systems (eqs. 5.4-5.6), compiled, with their arcs";
+  lagbang::register_integration_errors();
   py::class_<LinearFlow>(m, "LinearFlow",
                          "x' = A x + B u, arcs by the matrix exponential (exact up to round-off).")
       .def(py::init<const RowMatrix &, const RowMatrix &>(), py::arg("A"), py::arg("B"))
       .def("propagate", &LinearFlow::propagate, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget,
            "(x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u; the "
            "tolerances are accepted and unused.")
       .def("propagate_arcs", &LinearFlow::propagate_arcs, py::arg("x"), py::arg("controls"),
            py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget,
            "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
            "controls (K, m) held for durations (K,) [s].")
       .def("terminal_jacobian", &LinearFlow::terminal_jacobian, py::arg("nodes"),
@@ -431,6 +442,7 @@ PYBIND11_MODULE(_equations, m) {
            "Phi(t_f, t_k) B (u_{k-1} - u_k) at node k = switch_node[i], the last x'(t_f).")
       .def("sample_arc", &LinearFlow::sample_arc, py::arg("x"), py::arg("u"),
            py::arg("duration"), py::arg("samples"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget,
            "(times (samples + 1,), states, transitions from the arc's start) at `samples` "
            "equal sub-intervals.");
   bind<RTheta>(m, "RTheta", "Eq. (5.4), the r-theta manipulator.").def(py::init([] {

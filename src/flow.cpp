@@ -30,6 +30,7 @@
 #include <pybind11/stl.h>
 
 #include "arc_integrator.hpp"
+#include "bindings.hpp"
 
 namespace lagbang {
 
@@ -270,6 +271,7 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
 
 PYBIND11_MODULE(_flow, m) {
   m.doc() = "Compiled constant-torque arcs of a fixed-base robot (Pinocchio ABA + DOP853)";
+  lagbang::register_integration_errors();
   py::dict kinds;
   for (const JointKind &known : kJointKinds)
     kinds[known.name] = py::make_tuple(known.family, known.needs_axis);
@@ -303,13 +305,16 @@ gravity (3,) [m/s^2].
            py::arg("v"), py::arg("tau"),
            "(d qdd/dq, d qdd/dv), each of shape (nv, nv), from computeABADerivatives.")
       .def("propagate", &ArcFlow::propagate, py::arg("x"), py::arg("tau"), py::arg("duration"),
-           py::arg("transition"), py::arg("rtol"), py::arg("atol"), R"doc(
+           py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget, R"doc(
 State after `duration` [s] at constant joint torques `tau` (nv,), and the transition
 matrix Phi (2 nv, 2 nv) when `transition` (else None). A duration <= 0 returns (x, I).
-Raises FloatingPointError when the solution stops being finite.
+Raises FloatingPointError when the solution stops being finite, lagbang.exceptions.OutOfTime
+when `max_time` [s] of wall time pass first (checked before every step).
 )doc")
       .def("propagate_arcs", &ArcFlow::propagate_arcs, py::arg("x"), py::arg("torques"),
-           py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"), R"doc(
+           py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget, R"doc(
 (node states (K + 1, 2 nv), transitions (K, 2 nv, 2 nv) or None) of consecutive arcs: the
 joint torques of row k of `torques` (K, nv) held for durations[k] [s]; each arc starts with
 the step the previous one would have taken next.
@@ -325,7 +330,8 @@ dX(t_f)/dT (2 nv, S + 1) of arcs from propagate_arcs: column i is
 Phi(t_f, t_k) [0; M^-1(q_k)] (tau_{k-1} - tau_k) at node k = switch_node[i], the last x'(t_f).
 )doc")
       .def("sample_arc", &ArcFlow::sample_arc, py::arg("x"), py::arg("tau"), py::arg("duration"),
-           py::arg("samples"), py::arg("rtol"), py::arg("atol"), R"doc(
+           py::arg("samples"), py::arg("rtol"), py::arg("atol"),
+           py::arg("max_time") = lagbang::kNoBudget, R"doc(
 (times (samples + 1,), states (samples + 1, 2 nv), transitions (samples + 1, 2 nv, 2 nv)) at
 numpy.linspace(0, duration, samples + 1): the arc's ends from the steps, the others from
 DOP853's dense output.

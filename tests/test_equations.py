@@ -192,3 +192,22 @@ def test_batched_calls_refuse_wrong_shapes_with_the_expected_sizes():
         system.velocities(np.ones((2, 4)), np.zeros((3, 2)))
     with pytest.raises(ValueError, match="u m = 2"):
         system.velocities(np.ones((2, 4)), np.zeros((2, 3)))
+
+
+def test_compiled_equations_and_linear_arcs_stop_at_a_spent_budget():
+    """With no time left, the first step (equations) or arc (matrix exponential) raises
+    the library's OutOfTime; without a budget the same calls run."""
+    from lagbang._equations import LinearFlow, RTheta
+    from lagbang.exceptions import OutOfTime
+
+    flow = RTheta()
+    x, u = np.array([1.0, 0.0, 0.0, 0.0]), np.array([1.0, 1.0])
+    with pytest.raises(OutOfTime):
+        flow.propagate(x, u, 1.0, False, 1e-10, 1e-12, 0.0)
+    with pytest.raises(OutOfTime):
+        flow.sample_arc(x, u, 1.0, 4, 1e-10, 1e-12, 0.0)
+    linear = LinearFlow(np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [1.0]]))
+    with pytest.raises(OutOfTime):
+        linear.propagate_arcs(np.zeros(2), np.ones((2, 1)), np.ones(2), False, 0.0, 0.0, 0.0)
+    nodes, _ = linear.propagate_arcs(np.zeros(2), np.ones((2, 1)), np.ones(2), False, 0.0, 0.0)
+    np.testing.assert_allclose(nodes[-1], [2.0, 2.0], atol=1e-12)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -334,3 +335,41 @@ def test_every_joint_kind_of_the_table_is_the_joint_pinocchio_builds(kind: str) 
         q = np.ravel(np.column_stack([np.cos(angles), np.sin(angles)]))
     expected = pin.aba(model, model.createData(), q, v, tau)
     np.testing.assert_allclose(flow.acceleration(angles, v, tau), expected, rtol=1e-12, atol=1e-12)
+
+
+#: Time [s] a budgeted call may run past its budget in these tests (a loaded CI machine).
+BUDGET_MARGIN = 3.0
+
+
+@pytest.mark.parametrize("call", ["propagate", "propagate_arcs", "sample_arc"])
+def test_a_compiled_arc_stops_at_its_budget_inside_the_integration(
+    robots: dict[str, Robot], call: str
+) -> None:
+    """A 1e6 s arc of the pendulum (millions of steps) under a 0.3 s budget: the compiled
+    integrator checks the deadline at every step and raises the library's OutOfTime."""
+    from lagbang._budget import time_budget
+    from lagbang.exceptions import OutOfTime
+
+    robot = robots["double_pendulum"]
+    x, u = np.zeros(4), robot.upper
+    calls = {
+        "propagate": lambda: robot.propagate(x, u, 1e6, True),
+        "propagate_arcs": lambda: robot.propagate_arcs(x, np.array([u, u]), np.array([1.0, 1e6])),
+        "sample_arc": lambda: robot.sample_arc(x, u, 1e6, 10),
+    }
+    started = time.perf_counter()
+    with pytest.raises(OutOfTime, match="ran past its wall-time budget") as info:
+        with time_budget(0.3):
+            calls[call]()
+    assert time.perf_counter() - started < 0.3 + BUDGET_MARGIN
+    assert 0.0 <= info.value.max_time <= 0.3
+
+
+def test_a_budget_left_unset_is_no_budget(robots: dict[str, Robot]) -> None:
+    robot = robots["double_pendulum"]
+    flow = robot._flow
+    x_end, _ = flow.propagate(np.zeros(4), np.ones(2), 0.1, False, 1e-10, 1e-12)
+    budgeted, _ = flow.propagate(np.zeros(4), np.ones(2), 0.1, False, 1e-10, 1e-12, 1e9)
+    np.testing.assert_array_equal(x_end, budgeted)
+    with pytest.raises(ValueError, match="max_time must be a duration"):
+        flow.propagate(np.zeros(4), np.ones(2), 0.1, False, 1e-10, 1e-12, -1.0)

@@ -1,5 +1,7 @@
 """Systems: validation, Jacobian fallback, exact linear propagation."""
 
+import time
+
 import numpy as np
 import pytest
 
@@ -198,3 +200,28 @@ def test_linear_arcs_refuse_bad_arguments():
         system.sample_arc(np.zeros(2), np.zeros(1), 1.0, 0)
     nodes, phis = system.propagate_arcs(np.ones(2), np.zeros((0, 1)), np.zeros(0), True)
     assert nodes.shape == (1, 2) and phis.shape == (0, 2, 2)
+
+
+def test_the_scipy_integrator_stops_at_its_budget_inside_an_arc():
+    """x' = x^2 from x = 1 escapes at t = 1: with the numerical Jacobian (tens of drift
+    calls per step) SciPy's DOP853 took more than 100 s to give up on the arc. Under a
+    0.5 s budget it stops after the first step past the deadline, for the state alone,
+    with the transition matrix, and sampled."""
+    from lagbang._budget import time_budget
+    from lagbang.exceptions import OutOfTime
+
+    system = ControlAffineSystem(lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0])
+    x, u = np.ones(1), np.zeros(1)
+    calls = [
+        lambda: system.propagate(x, u, 1.0, True),
+        lambda: system.propagate_arcs(x, np.zeros((2, 1)), np.array([0.5, 0.5]), True),
+        lambda: system.sample_arc(x, u, 1.0, 8),
+    ]
+    for call in calls:
+        started = time.perf_counter()
+        with pytest.raises(OutOfTime, match="ran past its wall-time budget"):
+            with time_budget(0.5):
+                call()
+        assert time.perf_counter() - started < 0.5 + 3.0  # the budget, and a margin
+    x_end, _ = system.propagate(np.array([0.5]), u, 1.0)  # no budget: x = 1 / (1/x0 - t)
+    np.testing.assert_allclose(x_end, [1.0], rtol=1e-8)
