@@ -69,13 +69,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
+from ._budget import time_budget
 from ._threads import single_threaded_blas
 from ._validation import as_vector
 from .certificate import Certificate, certify
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, OutOfTime
 from .optimize import SwitchingTimeResult, solve_switching_times
 from .optimize._kkt import kkt_multipliers, solve_kkt
-from .optimize._problem import OutOfTime, SwitchingTimeProblem
+from .optimize._problem import SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, simulate
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
@@ -287,10 +288,11 @@ def minimum_time(
         Starting schedules that reach the target to try when none gives a
         certified result (the guess first, then generated ones).
     max_time
-        Wall-time budget [s], checked before every simulation of the search
-        (one simulation in progress, the polish and certificate of the round in
-        progress are finished): when it is spent the best schedule so far is
-        returned, with a message that says so. Default: no budget.
+        Wall-time budget [s] of the whole call, checked before every simulation
+        and at every integrator step (the start generator's, the polish's and
+        the certificate's included): when it is spent the best schedule
+        certified-checked so far is returned, with a message that says so.
+        Default: no budget.
     maxiter
         SLSQP iteration limit per round.
     certificate_options
@@ -345,47 +347,54 @@ def minimum_time(
     iterations, feasible_starts = 0, 0
     chatter: str | None = None
     best: tuple[Schedule, Certificate, list[Structure]] | None = None
-    nearest: SwitchingTimeResult | None = None  # of the starts that miss the target
-    for candidate in starts:
-        if time.perf_counter() > deadline:
-            break
-        reached = solve_switching_times(
-            system,
-            x0v,
-            target_v,
-            candidate,
-            maxiter=START_ITERATIONS,
-            max_time=_left(deadline),
-            step_memory=True,
-            **search_options,
-        )
-        iterations += reached.iterations
-        if not reached.success:
-            if nearest is None or reached.cost < nearest.cost:
-                nearest = reached
-            continue
-        feasible_starts += 1
-        schedule, certificate, structures, its, chattered = _rounds(
-            system,
-            x0v,
-            target_v,
-            reached,
-            max_rounds,
-            limit,
-            maxiter,
-            merge_tol,
-            (search_options, solve_options),
-            options,
-            notify,
-            deadline,
-        )
-        iterations += its
-        chatter = chattered or chatter
-        if best is None or _better(schedule, certificate, best[0], best[1]):
-            best = (schedule, certificate, structures)
-        if certificate.ok or feasible_starts >= max_starts:
-            break
-    out_of_time = (best is None or not best[1].ok) and time.perf_counter() > deadline
+    nearest: SwitchingTimeResult | None = None  # of the starts, when none is certified-checked
+    interrupted = False  # by the budget, inside a simulation
+    try:
+        with time_budget(max_time):
+            for candidate in starts:
+                if time.perf_counter() > deadline:
+                    break
+                reached = solve_switching_times(
+                    system,
+                    x0v,
+                    target_v,
+                    candidate,
+                    maxiter=START_ITERATIONS,
+                    max_time=_left(deadline),
+                    step_memory=True,
+                    **search_options,
+                )
+                iterations += reached.iterations
+                if nearest is None or reached.cost < nearest.cost:
+                    nearest = reached  # shown only if no start is certified-checked in time
+                if not reached.success:
+                    continue
+                feasible_starts += 1
+                schedule, certificate, structures, its, chattered = _rounds(
+                    system,
+                    x0v,
+                    target_v,
+                    reached,
+                    max_rounds,
+                    limit,
+                    maxiter,
+                    merge_tol,
+                    (search_options, solve_options),
+                    options,
+                    notify,
+                    deadline,
+                )
+                iterations += its
+                chatter = chattered or chatter
+                if best is None or _better(schedule, certificate, best[0], best[1]):
+                    best = (schedule, certificate, structures)
+                if certificate.ok or feasible_starts >= max_starts:
+                    break
+    except OutOfTime:
+        interrupted = True
+    out_of_time = (best is None or not best[1].ok) and (
+        interrupted or time.perf_counter() > deadline
+    )
     budget = (
         f"; stopped at the time budget max_time={max_time} s: raise it or pass a guess"
         if out_of_time
@@ -446,7 +455,9 @@ def _rounds(
     notify: Callable[[str], None],
     deadline: float,
 ) -> tuple[Schedule, Certificate, list[Structure], int, str | None]:
-    """Steps 3-5 from a start that reaches the target (until ``deadline``).
+    """Steps 3-5 from a start that reaches the target (until ``deadline``, or the
+    enclosing time budget, which ends a round inside a simulation: then the best
+    round so far, or :class:`OutOfTime` if the first round did not end).
 
     Returns the best schedule that was certified-checked (certified first,
     then the shortest), with its own certificate, the structures, the
@@ -460,62 +471,68 @@ def _rounds(
     chatter: str | None = None
     schedule, evaluated = reached.schedule, _evaluation(reached)
     for round_index in range(1, max_rounds + 1):
-        if round_index > 1 and time.perf_counter() > deadline:
-            break
-        schedule, its = _shortest(
-            system, x0, target, schedule, maxiter, merge_tol, options, deadline, evaluated
-        )
-        evaluated = None
-        iterations += its
-        certificate = certify(system, x0, schedule, target=target, **certificate_options)
-        if not certificate.ok and _near_extremal(certificate):
-            refined = _refine(system, x0, target, certificate.schedule, options[1])
-            if refined is not None:
-                checked = certify(system, x0, refined, target=target, **certificate_options)
-                if _better(refined, checked, schedule, certificate):
-                    schedule, certificate = refined, checked
-        if best is None or _better(schedule, certificate, *best):
-            best = (schedule, certificate)
-        structure = (
-            tuple(int(s) for s in schedule.initial),
-            schedule.switch_counts,
-            schedule.final_time,
-        )
-        if any(
-            seen[:2] == structure[:2] and abs(seen[2] - structure[2]) <= merge_tol
-            for seen in structures
-        ):
-            break  # back at a schedule already checked: the repairs go round in a cycle
-        structures.append(structure)
-        notify(
-            f"round {round_index}: t_f = {schedule.final_time:.9g} s, "
-            f"{describe_structure(schedule)}, certificate {'ok' if certificate.ok else 'fails'}"
-        )
-        if certificate.ok:
-            break
-        chatter = _chattering(structures)
-        if chatter is not None:
-            notify(f"stopped: {chatter}")
-            break
-        implied = _costate_schedule(certificate, limit)
-        if implied is not None:
-            repaired = solve_switching_times(
-                system,
-                x0,
-                target,
-                implied,
-                maxiter=START_ITERATIONS,
-                max_time=_left(deadline),
-                **options[0],
+        try:
+            if round_index > 1 and time.perf_counter() > deadline:
+                break
+            schedule, its = _shortest(
+                system, x0, target, schedule, maxiter, merge_tol, options, deadline, evaluated
             )
-            iterations += repaired.iterations
-            if repaired.success:
-                schedule, evaluated = repaired.schedule, _evaluation(repaired)
-                continue
-        grown = _grow(schedule, certificate, limit)
-        if grown is None:
+            evaluated = None
+            iterations += its
+            certificate = certify(system, x0, schedule, target=target, **certificate_options)
+            if not certificate.ok and _near_extremal(certificate):
+                refined = _refine(system, x0, target, certificate.schedule, options[1])
+                if refined is not None:
+                    checked = certify(system, x0, refined, target=target, **certificate_options)
+                    if _better(refined, checked, schedule, certificate):
+                        schedule, certificate = refined, checked
+            if best is None or _better(schedule, certificate, *best):
+                best = (schedule, certificate)
+            structure = (
+                tuple(int(s) for s in schedule.initial),
+                schedule.switch_counts,
+                schedule.final_time,
+            )
+            if any(
+                seen[:2] == structure[:2] and abs(seen[2] - structure[2]) <= merge_tol
+                for seen in structures
+            ):
+                break  # back at a schedule already checked: the repairs go round in a cycle
+            structures.append(structure)
+            verdict = "ok" if certificate.ok else "fails"
+            notify(
+                f"round {round_index}: t_f = {schedule.final_time:.9g} s, "
+                f"{describe_structure(schedule)}, certificate {verdict}"
+            )
+            if certificate.ok:
+                break
+            chatter = _chattering(structures)
+            if chatter is not None:
+                notify(f"stopped: {chatter}")
+                break
+            implied = _costate_schedule(certificate, limit)
+            if implied is not None:
+                repaired = solve_switching_times(
+                    system,
+                    x0,
+                    target,
+                    implied,
+                    maxiter=START_ITERATIONS,
+                    max_time=_left(deadline),
+                    **options[0],
+                )
+                iterations += repaired.iterations
+                if repaired.success:
+                    schedule, evaluated = repaired.schedule, _evaluation(repaired)
+                    continue
+            grown = _grow(schedule, certificate, limit)
+            if grown is None:
+                break
+            schedule = grown
+        except OutOfTime:
+            if best is None:  # nothing certified-checked: the caller keeps the start
+                raise
             break
-        schedule = grown
     assert best is not None  # max_rounds >= 1 and the first round always runs
     return best[0], best[1], structures, iterations, chatter
 

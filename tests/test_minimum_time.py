@@ -657,3 +657,33 @@ def test_chattering_rounds_end_the_start_with_the_reason(monkeypatch):
     assert len(calls) == result.rounds == mt.CHATTER_ROUNDS + 1 < 12
     assert lines[-1].startswith("stopped: it chatters")
     assert "the rounds of a start were stopped because it chatters" in result.message
+
+
+def _escaping_system() -> ControlAffineSystem:
+    """x' = x^2 + u, |u| <= 1, with the numerical drift Jacobian: from x = 4 the free
+    motion escapes at t = 0.25 s, the first generated horizon."""
+    return ControlAffineSystem(lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0])
+
+
+@pytest.mark.slow
+def test_the_budget_holds_inside_the_start_generators_pulse_simulation():
+    """Issue 23: the pulse simulation of the first horizon runs into the escape (SciPy's
+    DOP853 shrinking its steps for minutes), and the budget was read only between
+    simulations, so max_time=5 still ran after 250 s. Now it ends within the budget
+    plus 3 s, unreachable, and says that the budget stopped it."""
+    started = time.perf_counter()
+    result = minimum_time(_escaping_system(), [4.0], [1.0], max_time=5.0)
+    assert time.perf_counter() - started < 5.0 + 3.0
+    assert (result.success, result.status) == (False, "unreachable")
+    assert "stopped at the time budget max_time=5.0 s" in result.message
+
+
+def test_a_budget_ends_the_start_generator_inside_a_simulation():
+    """The generator's own simulations (pulse, ranking) stop at an enclosing budget."""
+    from lagbang._budget import time_budget
+    from lagbang.exceptions import OutOfTime
+
+    started = time.perf_counter()
+    with pytest.raises(OutOfTime), time_budget(0.5):
+        list(_generated_guesses(_escaping_system(), np.array([4.0]), np.array([1.0]), 2))
+    assert time.perf_counter() - started < 0.5 + 3.0

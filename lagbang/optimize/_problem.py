@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from ..exceptions import OutOfTime
 from ..schedule import Schedule
 from ..simulate import Arcs, simulate_arcs
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
@@ -18,10 +19,6 @@ Matrix = NDArray[np.float64]
 
 #: Tolerance factor of state-only simulations (see :meth:`SwitchingTimeProblem.residual`).
 STATE_ONLY_TIGHTENING = 1e-1
-
-
-class OutOfTime(Exception):
-    """Raised by :class:`SwitchingTimeProblem` instead of a simulation past its deadline."""
 
 
 @dataclass
@@ -41,7 +38,9 @@ class SwitchingTimeProblem:
         Residual scaling: the residual is ``weights * (X(t_f) - X_d)``.
     deadline : float
         :func:`time.perf_counter` value after which every simulation raises
-        :class:`OutOfTime` instead of running (default: none).
+        :class:`~lagbang.exceptions.OutOfTime` instead of running (default: none);
+        a simulation in progress stops at the deadline of the enclosing
+        :func:`lagbang._budget.time_budget`.
     simulations, jacobians : int
         Simulations run so far (a cost counter), and those with sensitivities.
     best : tuple of (T, residual, cost) or None
@@ -158,7 +157,7 @@ class SwitchingTimeProblem:
 
     def _count(self) -> None:
         if time.perf_counter() > self.deadline:
-            raise OutOfTime
+            raise OutOfTime("the deadline passed before this simulation", 0.0)
         self.simulations += 1
 
     def _record(self, T: Vector, r: Vector) -> Vector:

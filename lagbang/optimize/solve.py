@@ -9,14 +9,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._budget import time_budget
 from .._threads import single_threaded_blas
 from .._validation import as_vector
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, OutOfTime
 from ..schedule import Schedule
 from ..simulate import check_schedule
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from ._gauss_newton import solve_gauss_newton
-from ._problem import Outcome, OutOfTime, SwitchingTimeProblem
+from ._problem import Outcome, SwitchingTimeProblem
 from ._rosen import solve_rosen
 
 Vector = NDArray[np.float64]
@@ -131,8 +132,8 @@ def solve_switching_times(
     rtol, atol
         Integrator tolerances.
     max_time
-        Wall-time budget [s], checked before every simulation (one simulation
-        in progress is finished): when it is spent the solve stops with status
+        Wall-time budget [s], checked before every simulation and at every
+        integrator step: when it is spent the solve stops with status
         ``"time_limit"`` and the best schedule evaluated. Default: no budget.
     final_jacobian
         Gauss-Newton: whether a converged result carries ``terminal_jacobian``.
@@ -194,34 +195,36 @@ def solve_switching_times(
     )
     T0 = guess.to_vector()
     try:
-        if method == "gauss-newton":
-            outcome = solve_gauss_newton(
-                problem,
-                T0,
-                tol,
-                gtol,
-                100 if maxiter is None else maxiter,
-                final_jacobian,
-                step_memory,
-                start_jacobian,
-            )
-        else:
-            outcome = solve_rosen(
-                problem,
-                T0,
-                method == "seed",
-                tol,
-                gtol,
-                2000 if maxiter is None else maxiter,
-                active_tol,
-            )
+        with time_budget(max_time):  # also inside each simulation
+            if method == "gauss-newton":
+                outcome = solve_gauss_newton(
+                    problem,
+                    T0,
+                    tol,
+                    gtol,
+                    100 if maxiter is None else maxiter,
+                    final_jacobian,
+                    step_memory,
+                    start_jacobian,
+                )
+            else:
+                outcome = solve_rosen(
+                    problem,
+                    T0,
+                    method == "seed",
+                    tol,
+                    gtol,
+                    2000 if maxiter is None else maxiter,
+                    active_tol,
+                )
     except OutOfTime:
         T, r = problem.best[:2] if problem.best else (T0, np.full(target_v.size, np.inf))
+        budget = "the caller's time budget" if max_time is None else f"max_time={max_time} s"
         outcome = Outcome(
             T,
             r,
             "time_limit",
-            f"stopped at the time budget max_time={max_time} s after {problem.simulations} "
+            f"stopped at the time budget {budget} after {problem.simulations} "
             "simulations: raise it, or start nearer the target",
             max(problem.jacobians - 1, 0),  # one Jacobian per iteration, plus the start's
             [T0, T],
