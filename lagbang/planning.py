@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import os
+import time
 import warnings
 from dataclasses import dataclass
 from typing import Any
@@ -25,10 +26,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._budget import time_budget
 from ._validation import as_vector
 from .bounded.bounds import StateBounds, velocity_bounds
 from .bounded.sampling import sample_bounded
-from .exceptions import InvalidInputError, LimitViolationError
+from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
 from .robot import _PRISMATIC, Robot
 from .schedule import KIND_NAMES, Schedule
 from .simulate import sample_states
@@ -306,7 +308,8 @@ class Plan:
         return states[0] if times.ndim == 0 else states
 
     def sample(self, dt: float) -> tuple[Vector, Matrix, Matrix, Matrix]:
-        """The trajectory every ``dt`` [s] from 0, plus :math:`t_f` itself.
+        """The trajectory every ``dt`` [s] from 0, plus :math:`t_f` itself (at most
+        :data:`MAX_SAMPLES` samples, else :class:`InvalidInputError`).
 
         Returns
         -------
@@ -372,11 +375,52 @@ class CertificateSummary:
     message: str
 
 
-def sample_times(final_time: float, dt: float) -> Vector:
-    """``0, dt, 2 dt, ...`` below ``final_time`` [s], then ``final_time``; shape (N,)."""
+#: Most samples :func:`sample_times` makes (CSV rows, trajectory points, playback
+#: frames): a million rows of a 7-joint robot are ~0.5 GB of CSV, and each sample
+#: costs an integration stop. More is refused up front, naming the step to raise.
+MAX_SAMPLES = 1_000_000
+
+
+def sample_count(final_time: float, dt: float, name: str = "dt") -> int:
+    """Number of samples of :func:`sample_times`, at most :data:`MAX_SAMPLES`.
+
+    Parameters
+    ----------
+    final_time
+        Duration [s] of the trajectory, finite and >= 0.
+    dt
+        Sample step [s], > 0.
+    name
+        How the caller calls ``dt`` in the error (``"--dt"`` on the command line).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``dt`` is not a positive step, or gives more than :data:`MAX_SAMPLES` samples.
+    """
     if not (np.isfinite(dt) and dt > 0.0):
-        raise InvalidInputError("dt", f"must be a positive time step in [s], got {dt!r}")
-    count = int(np.ceil(final_time / dt))
+        raise InvalidInputError(name, f"must be a positive time step in [s], got {dt!r}")
+    if not (np.isfinite(final_time) and final_time >= 0.0):
+        raise InvalidInputError(
+            "final_time", f"must be a finite duration >= 0 s to sample, got {final_time!r}"
+        )
+    count = float(np.ceil(final_time / dt)) + 1.0
+    if count > MAX_SAMPLES:
+        raise InvalidInputError(
+            name,
+            f"a step of {dt:.6g} s over t_f = {final_time:.6g} s gives {count:.3g} samples, "
+            f"more than MAX_SAMPLES = {MAX_SAMPLES:,}: raise {name} to at least "
+            f"{final_time / (MAX_SAMPLES - 1):.3g} s",
+        )
+    return int(count)
+
+
+def sample_times(final_time: float, dt: float, name: str = "dt") -> Vector:
+    """``0, dt, 2 dt, ...`` below ``final_time`` [s], then ``final_time``; shape (N,).
+
+    Raises :class:`InvalidInputError` (naming ``name``) as :func:`sample_count`.
+    """
+    count = sample_count(final_time, dt, name) - 1
     times = dt * np.arange(count)
     times = times[times < final_time]
     return np.append(times, final_time)
@@ -529,7 +573,8 @@ def plan(
     limit_tol
         Excess over a limit [rad, m, rad/s or m/s] tolerated as round-off.
     **solver_options
-        Passed to :func:`lagbang.minimum_time` (``guess``, tolerances, ...).
+        Passed to :func:`lagbang.minimum_time` (``guess``, tolerances, ...); its
+        ``max_time`` [s] covers the limit check after the solve too.
 
     Returns
     -------
@@ -543,6 +588,8 @@ def plan(
         names the joint).
     LimitViolationError
         With ``strict_limits=True``, if the trajectory violates a limit.
+    OutOfTime
+        If ``max_time`` runs out while the limits are checked, after the solve.
     """
     if int(limit_samples) < 2:
         raise InvalidInputError("limit_samples", f"must be at least 2, got {limit_samples!r}")
@@ -552,9 +599,11 @@ def plan(
     from .minimum_time import minimum_time  # imports the optimiser only when planning
 
     result: Any
+    max_time = solver_options.get("max_time")
+    started = time.monotonic()
     if bounds is None:
         options = {"guess": joint_space_guess(robot, x0, target), **solver_options}
-        result = minimum_time(robot, x0, target, **options)
+        result = minimum_time(robot, x0, target, **options)  # which checks max_time
     else:
         from .bounded.search import minimum_time_bounded
 
@@ -568,10 +617,19 @@ def plan(
     )
     violations: list[LimitViolation] = []
     if result.certificate is not None:  # otherwise there is no trajectory to check
-        if bounds is not None and schedule.holds:
-            states = sample_bounded(robot, bounds, x0, schedule, times)[0]
-        else:
-            states = sample_states(robot, x0, schedule, times)
+        left = None if max_time is None else max(max_time - (time.monotonic() - started), 0.0)
+        try:
+            with time_budget(left):
+                if bounds is not None and schedule.holds:
+                    states = sample_bounded(robot, bounds, x0, schedule, times)[0]
+                else:
+                    states = sample_states(robot, x0, schedule, times)
+        except OutOfTime as error:
+            raise OutOfTime(
+                f"the time budget max_time={max_time} s ran out while checking the joint "
+                f"limits along the {schedule.final_time:.3g} s trajectory; raise max_time",
+                error.max_time,
+            ) from error
         velocity_limit = None if bounds is None else joint_speed_limits(robot, bounds)
         violations = check_limits(robot, times, states, limit_tol, velocity_limit)
     made = Plan(

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from lagbang import InvalidInputError, LimitViolationError, Robot
-from lagbang.planning import LimitViolation, check_limits, plan, sample_times
+from lagbang.planning import (
+    MAX_SAMPLES,
+    LimitViolation,
+    check_limits,
+    plan,
+    sample_count,
+    sample_times,
+)
 from tests.plans import (
     PENDULUM_GOAL,
     PENDULUM_GUESS,
@@ -99,6 +106,23 @@ def test_sample_steps_by_dt_and_ends_at_the_final_time(pendulum_plan):
 def test_sample_times_rejects_a_bad_step():
     with pytest.raises(InvalidInputError, match="dt: must be a positive"):
         sample_times(1.0, 0.0)
+
+
+def test_sample_count_is_the_length_of_sample_times():
+    for final_time, dt in ((1.0, 0.3), (1.0, 0.25), (0.0, 0.1), (2.0, 1.0), (0.46, 1e-3)):
+        assert sample_count(final_time, dt) == sample_times(final_time, dt).size
+
+
+def test_more_samples_than_the_bound_are_refused_before_any_is_made(pendulum_plan):
+    """Issue 23: --dt 1e-9 ran > 150 s, then MemoryError; t_f = 1.8e149 raised numpy's
+    'Maximum allowed size exceeded'. The refusal names the step and the one to use."""
+    with pytest.raises(InvalidInputError, match=r"dt: a step of 1e-09 s .* more than "):
+        pendulum_plan.sample(1e-9)
+    with pytest.raises(InvalidInputError, match=r"--dt: .* raise --dt to at least 1.8e\+143 s"):
+        sample_times(1.8e149, 1e-3, "--dt")
+    assert sample_count(MAX_SAMPLES - 1.0, 1.0) == MAX_SAMPLES  # the bound itself is fine
+    with pytest.raises(InvalidInputError, match="final_time: must be a finite duration"):
+        sample_count(np.inf, 1.0)
 
 
 def test_unactuated_joint_gets_zero_torque():
@@ -254,3 +278,33 @@ def test_plan_needs_urdf_velocity_limits_when_asked_for_them(tmp_path):
     robot = Robot.from_urdf(path)
     with pytest.raises(InvalidInputError, match="no <limit velocity>"):
         plan(robot, PENDULUM_START, PENDULUM_GOAL, velocity_limits="urdf")
+
+
+def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
+    """A 'solve' that returns a schedule of 1e6 s: sampling it for the limit check would
+    take minutes; plan(max_time=0.5) stops it with OutOfTime within the budget plus 3 s."""
+    import sys
+    import time
+    import types
+
+    from lagbang import Schedule
+    from lagbang.exceptions import OutOfTime
+    from lagbang.planning import CertificateSummary
+
+    result = types.SimpleNamespace(
+        schedule=Schedule([1, 1], [[3e5], [6e5]], 1e6),
+        certificate=CertificateSummary(True, 0.0, "a stand-in (test)"),
+        terminal_error=np.zeros(4),
+        status="certified",
+        message="",
+        success=True,
+        iterations=0,
+        wall_time=0.0,
+    )
+    module = types.ModuleType("lagbang.minimum_time")
+    module.minimum_time = lambda *args, **options: result  # type: ignore[attr-defined]
+    monkeypatch.setitem(sys.modules, "lagbang.minimum_time", module)
+    started = time.perf_counter()
+    with pytest.raises(OutOfTime, match="max_time=0.5 s ran out while checking the joint"):
+        plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], max_time=0.5)
+    assert time.perf_counter() - started < 0.5 + 3.0
