@@ -48,16 +48,12 @@ def atomic_write(path: str | os.PathLike[str], binary: bool = False) -> Iterator
     OutputFileError
         If the file cannot be created or written (no space, no permission, ...).
     """
-    name = _file_name(path)
+    name = check_path(path)
     if _special(name):
         with _written_through(name, binary) as stream:
             yield stream
         return
     target = Path(os.path.realpath(name))  # a symlink's target: the link stays
-    if not target.parent.is_dir():
-        raise InvalidInputError(
-            "path", f"directory {target.parent} does not exist; create it first"
-        )
     temporary = target.with_name(f".{target.name}.{secrets.token_hex(4)}.tmp")
     try:
         descriptor = os.open(temporary, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
@@ -83,20 +79,37 @@ def atomic_write(path: str | os.PathLike[str], binary: bool = False) -> Iterator
         raise
 
 
-def _file_name(path: str | os.PathLike[str]) -> str:
-    """``path`` as a string, or an error if it names no file."""
-    name = os.fspath(path)
-    if not isinstance(name, str) or not name.strip():
+def check_path(path: str | os.PathLike[str], name: str = "path") -> str:
+    """``path`` as a string, if it can name an output file (before any work is done).
+
+    Parameters
+    ----------
+    path
+        The output file.
+    name
+        How the caller calls it in the error (``"--json"`` on the command line).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``path`` is empty, a directory, ends with a slash, or its directory
+        (a symlink's: its target's) does not exist.
+    """
+    text = os.fspath(path)
+    if not isinstance(text, str) or not text.strip():
         raise InvalidInputError(
-            "path", f"{name!r} names no file; give a file name such as plan.json"
+            name, f"{text!r} names no file; give a file name such as plan.json"
         )
-    if name.endswith(("/", os.sep)) or Path(name).name in ("", ".", ".."):
+    if text.endswith(("/", os.sep)) or Path(text).name in ("", ".", ".."):
         raise InvalidInputError(
-            "path", f"{name!r} names a directory, not a file; add a file name such as plan.json"
+            name, f"{text!r} names a directory, not a file; add a file name such as plan.json"
         )
-    if os.path.isdir(name):
-        raise InvalidInputError("path", f"{name!r} is a directory; give a file inside it")
-    return name
+    if os.path.isdir(text):
+        raise InvalidInputError(name, f"{text!r} is a directory; give a file inside it")
+    directory = Path(os.path.realpath(text)).parent
+    if not directory.is_dir():
+        raise InvalidInputError(name, f"directory {directory} does not exist; create it first")
+    return text
 
 
 def _special(name: str) -> bool:

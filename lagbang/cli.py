@@ -13,28 +13,39 @@ Joint values are given one per joint in the robot's joint order, in radians or
 metres, or in degrees with a ``deg`` suffix: ``--goal -60deg 120deg``.
 
 Exit status: 0 on success; 1 when the plan fails (solver did not reach the
-goal, a joint limit is violated) or on an error; 2 on bad command-line usage.
+goal, a joint limit is violated) or on an error; 2 on bad command-line usage;
+130 on Ctrl-C and 143 on SIGTERM (an output being written is removed).
 Errors are one line on stderr, never a traceback.
+
+``--max-time`` is the budget of the whole command: the solve, the limit check,
+and sampling, plotting and writing the outputs (``play``: loading the plan and
+sampling its frames). Outputs whose sample count would exceed
+:data:`lagbang.planning.MAX_SAMPLES` are refused before anything is written.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import math
 import re
+import signal
 import sys
 import threading
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
+from types import FrameType
 from typing import Any, NoReturn, TextIO
 
 import numpy as np
 import pinocchio as pin
 
-from .exceptions import InvalidInputError, LagbangError, RobotModelError
-from .planning import Plan, joint_units, limit_message
+from ._budget import time_budget
+from ._files import check_path
+from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelError
+from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
 from .planning import plan as make_plan
 from .robot import EXAMPLE_ROBOTS, Robot
 
@@ -48,10 +59,22 @@ _SPINNER = "|/-\\"
 #: reaches otherwise sweeps for many minutes (a UR10 lift with its weak wrists ran
 #: 12 min without a result); the library's own default is no budget.
 DEFAULT_MAX_TIME = 60.0
+#: Frames per second [1/s] of ``play`` and ``--html`` (of the plan's time, at ``--speed 1``).
+FRAME_RATE = 60.0
 
 
 class _UsageError(Exception):
     """Bad command-line usage, reported in one line with exit status 2."""
+
+
+class _Terminated(BaseException):
+    """SIGTERM, raised where the program is so that cleanups run (an output's temporary
+    file is removed); a BaseException, as KeyboardInterrupt, so no ``except Exception``
+    swallows it."""
+
+
+def _terminate(signum: int, frame: FrameType | None) -> NoReturn:
+    raise _Terminated
 
 
 class _Parser(argparse.ArgumentParser):
@@ -132,24 +155,22 @@ def build_parser() -> argparse.ArgumentParser:
         "<limit velocity>, or one number per joint ('inf': unbounded); default: torque "
         "limits only, the URDF speed limits are only checked",
     )
-    planner.add_argument("--json", type=Path, metavar="FILE", help="write the plan as JSON")
-    planner.add_argument("--csv", type=Path, metavar="FILE", help="write sampled t, q, v, tau")
+    # outputs as typed (Path("") would be "."), checked by check_path before the solve
+    planner.add_argument("--json", metavar="FILE", help="write the plan as JSON")
+    planner.add_argument("--csv", metavar="FILE", help="write sampled t, q, v, tau")
     planner.add_argument(
         "--dt", type=float, default=0.001, metavar="DT", help="CSV sample step [s] (0.001)"
     )
-    planner.add_argument(
-        "--html", type=Path, metavar="FILE", help="write an offline meshcat animation"
-    )
-    planner.add_argument(
-        "--plot", type=Path, metavar="FILE", help="write a figure (states, torques, ...)"
-    )
+    planner.add_argument("--html", metavar="FILE", help="write an offline meshcat animation")
+    planner.add_argument("--plot", metavar="FILE", help="write a figure (states, torques, ...)")
     planner.add_argument(
         "--max-time",
         type=float,
         default=DEFAULT_MAX_TIME,
         metavar="S",
-        help=f"wall-time budget of the solve [s] (default {DEFAULT_MAX_TIME:g}); when it "
-        "is spent the best plan so far is reported, with a status that says so",
+        help=f"wall-time budget of the whole command [s] (default {DEFAULT_MAX_TIME:g}): "
+        "when the solve spends it the best plan so far is reported, with a status that says "
+        "so; outputs that cannot be written in what is left are an error",
     )
     planner.add_argument(
         "--strict-limits",
@@ -166,6 +187,14 @@ def build_parser() -> argparse.ArgumentParser:
     player.add_argument("plan", type=Path, metavar="PLAN.json")
     player.add_argument("--speed", type=float, default=1.0, help="playback rate (1 = real time)")
     player.add_argument("--once", action="store_true", help="play once instead of looping")
+    player.add_argument(
+        "--max-time",
+        type=float,
+        default=DEFAULT_MAX_TIME,
+        metavar="S",
+        help=f"wall-time budget of loading the plan and sampling its frames [s] (default "
+        f"{DEFAULT_MAX_TIME:g})",
+    )
     examples = commands.add_parser(
         "examples",
         help="solve the thesis's examples and print the comparison table",
@@ -315,6 +344,12 @@ def summary(plan: Plan) -> str:
 
 
 def _run_plan(args: argparse.Namespace) -> int:
+    started = time.monotonic()
+    for option in ("json", "csv", "plot", "html"):  # before the solve, not after it
+        if getattr(args, option) is not None:
+            check_path(getattr(args, option), f"--{option}")
+    if args.csv is not None:
+        sample_count(0.0, args.dt, "--dt")  # a positive step
     robot = load_robot(args.robot, args.gravity, args.torque_limit)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)  # limit violations: in the summary
@@ -331,20 +366,34 @@ def _run_plan(args: argparse.Namespace) -> int:
                 max_time=args.max_time,
             )
     print(summary(result))
-    if args.json is not None:
-        result.to_json(args.json)
-        print(f"wrote {args.json}")
+    # Refused up front, before anything is written: outputs with too many samples.
     if args.csv is not None:
-        result.to_csv(args.csv, args.dt)
-        print(f"wrote {args.csv}")
-    if args.plot is not None:
-        from .plots import plot_plan, save_figure
-
-        save_figure(plot_plan(result), args.plot)
-        print(f"wrote {args.plot}")
+        sample_count(result.final_time, args.dt, "--dt")
     if args.html is not None:
-        _write_html(result, args.html)
-        print(f"wrote {args.html}")
+        _frame_step(result, 1.0, "--html")
+    outputs: list[tuple[str, str, Callable[[], None]]] = []
+    if args.json is not None:
+        outputs.append(("--json", args.json, lambda: result.to_json(args.json)))
+    if args.csv is not None:
+        outputs.append(("--csv", args.csv, lambda: result.to_csv(args.csv, args.dt)))
+    if args.plot is not None:
+        outputs.append(("--plot", args.plot, lambda: _write_plot(result, args.plot)))
+    if args.html is not None:
+        outputs.append(("--html", args.html, lambda: _write_html(result, args.html)))
+    left = max(args.max_time - (time.monotonic() - started), 0.0)
+    for option, path, write in outputs:
+        try:
+            with time_budget(left):
+                write()
+        except OutOfTime as error:
+            raise OutOfTime(
+                f"the --max-time budget of {args.max_time:g} s ran out while writing "
+                f"{option} {path} (t_f = {result.final_time:.6g} s); raise --max-time"
+                + (" or --dt" if option == "--csv" else ""),
+                error.max_time,
+            ) from error
+        print(f"wrote {path}")
+        left = max(args.max_time - (time.monotonic() - started), 0.0)
     if not result.success:
         reason = f"the plan failed ({result.status}): {result.message}"
         print(f"lagbang plan: {reason}", file=sys.stderr)
@@ -352,9 +401,37 @@ def _run_plan(args: argparse.Namespace) -> int:
     return 0
 
 
-def _motion(plan: Plan) -> tuple[np.ndarray, np.ndarray]:
-    """Sample times [s] and Pinocchio configurations (N, nq) for playback."""
-    times, q, _, _ = plan.sample(min(1.0 / 60.0, plan.final_time / 100.0))
+def _write_plot(plan: Plan, path: str) -> None:
+    from .plots import plot_plan, save_figure
+
+    save_figure(plot_plan(plan), path)
+
+
+def _frame_step(plan: Plan, speed: float, option: str) -> float:
+    """The step [s] of plan time between frames of playback at ``speed``: 1/60 s of
+    screen time, at least 100 frames; an error naming ``option`` when the frames would
+    be more than :data:`MAX_SAMPLES`."""
+    step = speed / FRAME_RATE
+    if plan.final_time > 0.0:
+        step = min(step, plan.final_time / 100.0)
+    frames = plan.final_time / step
+    if not frames <= MAX_SAMPLES:
+        fix = (
+            f"raise --speed to at least {plan.final_time * FRAME_RATE / MAX_SAMPLES:.3g}"
+            if option == "--speed"
+            else f"plan a motion shorter than {MAX_SAMPLES / FRAME_RATE:.3g} s"
+        )
+        raise InvalidInputError(
+            option,
+            f"the plan lasts {plan.final_time:.6g} s: {frames:.3g} frames at "
+            f"{FRAME_RATE:g} per second, more than MAX_SAMPLES = {MAX_SAMPLES:,}; {fix}",
+        )
+    return step
+
+
+def _motion(plan: Plan, step: float) -> tuple[np.ndarray, np.ndarray]:
+    """Sample times [s] every ``step`` [s] and Pinocchio configurations (N, nq) for playback."""
+    times, q, _, _ = plan.sample(step)
     return times, np.array([plan.robot.configuration(row) for row in q])
 
 
@@ -368,16 +445,28 @@ def _visual_model(plan: Plan) -> pin.GeometryModel:
     return plan.robot.visual_model
 
 
-def _write_html(plan: Plan, path: Path) -> None:
+def _write_html(plan: Plan, path: str) -> None:
     from .playback import write_html
 
-    times, configurations = _motion(plan)
+    times, configurations = _motion(plan, _frame_step(plan, 1.0, "--html"))
     write_html(path, plan.robot.model, _visual_model(plan), times, configurations)
 
 
 def _run_play(args: argparse.Namespace) -> int:
-    loaded = Plan.from_json(args.plan)
-    times, configurations = _motion(loaded)
+    if not (math.isfinite(args.max_time) and args.max_time > 0.0):
+        raise InvalidInputError("--max-time", f"must be a duration > 0 s, got {args.max_time!r}")
+    if not (math.isfinite(args.speed) and args.speed > 0.0):
+        raise InvalidInputError("--speed", f"must be a playback rate > 0, got {args.speed!r}")
+    try:
+        with time_budget(args.max_time):
+            loaded = Plan.from_json(args.plan)
+            times, configurations = _motion(loaded, _frame_step(loaded, args.speed, "--speed"))
+    except OutOfTime as error:
+        raise OutOfTime(
+            f"the --max-time budget of {args.max_time:g} s ran out while loading {args.plan} "
+            "and sampling its frames; raise --max-time or --speed",
+            error.max_time,
+        ) from error
     from .playback import play  # meshcat: only once there is something to play
 
     def announce(url: str) -> None:
@@ -423,11 +512,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
     runner = {"plan": _run_plan, "play": _run_play, "examples": _run_examples}[args.command]
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:
         return runner(args)
-    except (LagbangError, OSError) as exc:
+    except (LagbangError, OSError, FloatingPointError) as exc:  # the last: a diverging arc
         print(f"lagbang {args.command}: error: {exc}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"lagbang {args.command}: interrupted", file=sys.stderr)
         return 130
+    except _Terminated:
+        print(f"lagbang {args.command}: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGTERM, previous)

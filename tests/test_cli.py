@@ -354,3 +354,236 @@ def test_bad_velocity_limit_is_one_line():
         "--velocity-limit", "4", "-1",
     )  # fmt: skip
     assert_clean_failure(result, "velocity_limits")
+
+
+# -- issue 23: one budget for the whole command, outputs bounded up front ------------
+#: Time [s] a command may run past its --max-time in these tests: the progress of
+#: the command after the budget is spent, on a loaded machine.
+BUDGET_MARGIN = 3.0
+#: ``python -c`` running the command and printing its own wall time [s], without the
+#: interpreter's start and imports, as the last line on stdout.
+TIMED = (
+    "import sys, time\n"
+    "from lagbang.cli import main\n"
+    "started = time.monotonic()\n"
+    "status = main(sys.argv[1:])\n"
+    "print(f'elapsed {time.monotonic() - started:.3f}')\n"
+    "sys.exit(status)\n"
+)
+
+
+def run_timed(*args: str) -> tuple[subprocess.CompletedProcess[str], float]:
+    """``lagbang ARGS`` in a subprocess, and the seconds the command itself took."""
+    result = subprocess.run(
+        [sys.executable, "-c", TIMED, *args],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    return result, float(result.stdout.strip().splitlines()[-1].split()[1])
+
+
+def pendulum_urdf(tmp_path, name: str, **replace: str):
+    """A copy of the Ex. 5.4 URDF with text replaced (``old=new`` by keyword order)."""
+    text = DOUBLE_PENDULUM_URDF.read_text()
+    for old, new in replace.values():
+        text = text.replace(old, new)
+    path = tmp_path / f"{name}.urdf"
+    path.write_text(text)
+    return path
+
+
+def leftovers(directory) -> list[str]:
+    return sorted(p.name for p in directory.iterdir() if p.name.endswith(".tmp"))
+
+
+PENDULUM_MOTION = ("--start", "0", "0", "--goal", "0.1", "0.1")
+
+
+def test_a_budget_of_one_second_holds_on_a_link_of_a_milligram(tmp_path):
+    """A 1e-6 kg link makes the arcs stiff: --max-time 1 ran 25.5 s, between-simulation
+    checks only. Now: the budget plus BUDGET_MARGIN, a failed plan that says why."""
+    light = pendulum_urdf(
+        tmp_path,
+        "light",
+        mass=('<mass value="30"/>', '<mass value="1e-6"/>'),
+        inertia=(
+            'ixx="0.03" ixy="0" ixz="0" iyy="3" iyz="0" izz="3"',
+            'ixx="1e-6" ixy="0" ixz="0" iyy="1e-6" iyz="0" izz="1e-6"',
+        ),
+    )
+    result, elapsed = run_timed("plan", str(light), *PENDULUM_MOTION, "--max-time", "1")
+    assert elapsed < 1.0 + BUDGET_MARGIN, result.stdout
+    assert_clean_failure(result, "stopped at the time budget max_time=1.0 s")
+
+
+@pytest.mark.slow
+def test_a_budget_of_five_seconds_holds_from_a_start_velocity_of_1e10(tmp_path):
+    """--start-velocity 1e10 (the URDF's speed limit raised to allow it), --max-time 5:
+    16.1 s before. Now: the budget plus BUDGET_MARGIN."""
+    fast = pendulum_urdf(tmp_path, "fast", limit=('velocity="20"', 'velocity="1e11"'))
+    args = ("plan", str(fast), *PENDULUM_MOTION, "--start-velocity", "1e10", "0")
+    result, elapsed = run_timed(*args, "--max-time", "5")
+    assert elapsed < 5.0 + BUDGET_MARGIN, result.stdout
+    assert_clean_failure(result, "stopped at the time budget max_time=5.0 s")
+
+
+def test_a_csv_step_that_gives_too_many_samples_is_refused_before_writing(tmp_path):
+    """--dt 1e-9: > 150 s, then MemoryError. Now refused after the solve, naming --dt,
+    before any output (the JSON too) is written."""
+    out = tmp_path / "plan.csv", tmp_path / "plan.json"
+    result, elapsed = run_timed(
+        "plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--max-time", "20",
+        "--dt", "1e-9", "--csv", str(out[0]), "--json", str(out[1]),
+    )  # fmt: skip
+    assert_clean_failure(result, "--dt: a step of 1e-09 s", "raise --dt to at least")
+    assert not out[0].exists() and not out[1].exists() and leftovers(tmp_path) == []
+
+
+@pytest.mark.slow
+def test_a_tiny_torque_limit_is_refused_for_csv_and_stopped_for_a_plot(tmp_path):
+    """--torque-limit 1e-12: t_f ~ 4e6 s. --csv tried to allocate 29.9 GiB and --plot ran
+    > 120 s; now the CSV is refused up front (naming --dt) and the plot stops at the
+    budget (naming --max-time), each within the budget plus BUDGET_MARGIN."""
+    args = ("plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--torque-limit", "1e-12")
+    csv, elapsed = run_timed(*args, "--max-time", "1", "--csv", str(tmp_path / "a.csv"))
+    assert elapsed < 1.0 + BUDGET_MARGIN
+    assert_clean_failure(csv, "--dt: a step of 0.001 s over t_f = ", "raise --dt")
+    png, elapsed = run_timed(*args, "--max-time", "2", "--plot", str(tmp_path / "a.png"))
+    assert elapsed < 2.0 + BUDGET_MARGIN
+    assert_clean_failure(png, "--max-time budget of 2 s ran out while writing --plot")
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
+
+
+@pytest.mark.slow
+def test_a_huge_mass_plan_gives_messages_not_tracebacks(tmp_path):
+    """Masses of 1e150 kg give t_f ~ 1e74 s (1.8e149 in the fuzzing run): --csv raised
+    'Maximum allowed size exceeded', --plot a FloatingPointError."""
+    heavy = pendulum_urdf(
+        tmp_path,
+        "heavy",
+        m1=('<mass value="50"/>', '<mass value="1e150"/>'),
+        m2=('<mass value="30"/>', '<mass value="1e150"/>'),
+        i1=('iyy="5"', 'iyy="1e150"'),
+        i2=('iyy="3"', 'iyy="1e150"'),
+    )
+    args = ("plan", str(heavy), *PENDULUM_MOTION, "--max-time", "1")
+    csv, _ = run_timed(*args, "--csv", str(tmp_path / "h.csv"))
+    assert_clean_failure(csv, "--dt: a step of 0.001 s over t_f = ", "raise --dt")
+    png, elapsed = run_timed(*args, "--plot", str(tmp_path / "h.png"))
+    assert elapsed < 1.0 + BUDGET_MARGIN
+    assert_clean_failure(png, "ran out while writing --plot")
+    assert not (tmp_path / "h.csv").exists() and not (tmp_path / "h.png").exists()
+
+
+@pytest.mark.slow
+def test_play_of_a_plan_too_long_to_sample_is_refused_or_stopped(tmp_path):
+    """A plan lasting 1e9 s (> 60 s of setup before) is refused up front, naming --speed;
+    one of 3000 s samples its 180 000 frames until --max-time and says so."""
+    import dataclasses
+
+    from lagbang import Schedule
+
+    solved = solved_plan()
+    for final_time, name in ((1e9, "huge"), (3000.0, "long")):
+        times = [[0.3 * final_time], [0.6 * final_time]]
+        schedule = Schedule([1, 1], times, final_time)
+        dataclasses.replace(solved, schedule=schedule).to_json(tmp_path / f"{name}.json")
+    huge, elapsed = run_timed("play", str(tmp_path / "huge.json"), "--once")
+    assert_clean_failure(huge, "--speed: the plan lasts 1e+09 s", "raise --speed to at least")
+    assert elapsed < BUDGET_MARGIN
+    long, elapsed = run_timed("play", str(tmp_path / "long.json"), "--once", "--max-time", "1")
+    assert elapsed < 1.0 + BUDGET_MARGIN
+    assert_clean_failure(long, "--max-time budget of 1 s ran out while loading")
+
+
+@pytest.mark.skipif(not os.path.exists("/dev/full"), reason="needs /dev/full")
+def test_json_to_a_full_device_is_an_error_and_the_device_stays(tmp_path):
+    """--json /dev/full printed 'wrote /dev/full', exited 0 and replaced the device."""
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--max-time", "1",
+        "--json", "/dev/full",
+    )  # fmt: skip
+    assert_clean_failure(result, "cannot write /dev/full: No space left on device")
+    assert "wrote /dev/full" not in result.stdout
+    assert os.path.exists("/dev/full") and not os.path.isfile("/dev/full")
+
+
+def test_an_empty_output_path_is_refused_before_the_solve(tmp_path):
+    """--json "" crashed with ValueError in _files.py, after the solve."""
+    result = run("plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--json", "")
+    assert_clean_failure(result, "--json: '' names no file")
+    assert "robot:" not in result.stdout  # refused before the solve
+
+
+@pytest.mark.parametrize(
+    ("name", "reason"),
+    [
+        (".", "names a directory"),
+        ("/", "names a directory"),
+        ("plans/", "names a directory"),
+        ("plans", "is a directory"),
+        ("missing/plan.json", "does not exist"),
+    ],
+)
+def test_output_paths_that_name_no_file_are_refused_before_the_solve(
+    tmp_path, monkeypatch, capsys, name, reason
+):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "plans").mkdir()
+    for option in ("--json", "--csv", "--plot", "--html"):
+        status = main(["plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, option, name])
+        printed = capsys.readouterr()
+        assert status == 1 and printed.out == ""  # before the solve: no summary
+        assert f"error: {option}: " in printed.err and reason in printed.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plans"]
+
+
+#: ``python -c`` running ``lagbang plan`` with the engine standing in for minimum_time and
+#: a CSV written one row per 10 ms, so that a signal arrives while the file is written.
+SLOW_CSV = (
+    "import sys, time, types\n"
+    "import lagbang.export as export\n"
+    "from tests.plans import PENDULUM_GUESS, solve\n"
+    "module = types.ModuleType('lagbang.minimum_time')\n"
+    "module.minimum_time = lambda system, x0, target, guess=None, **options: solve(\n"
+    "    system, x0, target, PENDULUM_GUESS)\n"
+    "sys.modules['lagbang.minimum_time'] = module\n"
+    "rows = export._csv_lines\n"
+    "def slow(plan, dt):\n"
+    "    for line in rows(plan, dt):\n"
+    "        yield line\n"
+    "        time.sleep(0.01)\n"
+    "export._csv_lines = slow\n"
+    "from lagbang.cli import main\n"
+    "sys.exit(main(sys.argv[1:]))\n"
+)
+
+
+@pytest.mark.parametrize(
+    ("signum", "status", "word"),
+    [(signal.SIGTERM, 143, "terminated"), (signal.SIGINT, 130, "interrupted")],
+)
+def test_a_signal_while_writing_leaves_no_temporary_file(tmp_path, signum, status, word):
+    """A SIGTERM while writing left a 0-byte .NAME.xxxx.tmp; now the CLI turns it into a
+    clean exit whose cleanup removes the temporary, and the target is not created."""
+    target = tmp_path / "plan.csv"
+    process = subprocess.Popen(
+        [sys.executable, "-c", SLOW_CSV, "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0",
+         "0", "--goal", "-60deg", "120deg", "--csv", str(target), "--dt", "0.001"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60.0
+        while not leftovers(tmp_path) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert leftovers(tmp_path), "the CSV was never being written"
+        process.send_signal(signum)
+        out, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == status, err
+    assert "Traceback" not in err and f"lagbang plan: {word}" in err
+    assert leftovers(tmp_path) == [] and not target.exists()

@@ -9,8 +9,7 @@ from pathlib import Path
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from .._files import atomic_write
-from ..exceptions import InvalidInputError
+from .._files import atomic_write, check_path
 from .camera import framing_camera
 from .motion import check_motion
 from .scene import RobotScene
@@ -67,13 +66,9 @@ def write_html(
     Raises
     ------
     InvalidInputError
-        If the motion is invalid or the directory of ``path`` does not exist.
+        If the motion is invalid or ``path`` names no file in an existing directory.
     """
-    destination = Path(path)
-    if not destination.parent.is_dir():
-        raise InvalidInputError(
-            "path", f"directory {destination.parent} does not exist; create it first"
-        )
+    destination = Path(check_path(path))  # before the meshcat server starts
     checked_times, checked_q = check_motion(model, times, configurations)
     with MeshcatServer() as server:
         scene = RobotScene(server.visualizer(), model, visual_model)
