@@ -16,6 +16,7 @@ import numbers
 import time
 from collections.abc import Callable, Iterator
 from contextvars import ContextVar
+from typing import TypeVar
 
 from .exceptions import InvalidInputError, OutOfTime
 
@@ -23,6 +24,7 @@ from .exceptions import InvalidInputError, OutOfTime
 #: :func:`time.perf_counter` (the solvers' between-simulation checks) leaves it alone.
 _clock: Callable[[], float] = time.monotonic
 _deadline: ContextVar[float] = ContextVar("lagbang_deadline", default=math.inf)
+_Rhs = TypeVar("_Rhs", bound=Callable[..., object])
 
 
 @contextlib.contextmanager
@@ -67,3 +69,20 @@ def out_of_time(max_time: float) -> OutOfTime:
         "started); raise max_time",
         max_time,
     )
+
+
+def checked(rhs: _Rhs) -> _Rhs:
+    """``rhs`` (a right-hand side for :func:`scipy.integrate.solve_ivp`, which lets it
+    raise) raising :class:`OutOfTime` when called past the deadline; ``rhs`` itself when
+    there is none. (Hairer's DOP853 of :class:`scipy.integrate.ode` must not raise in its
+    right-hand side: see :meth:`lagbang.ControlAffineSystem.propagate`.)"""
+    budget = remaining()
+    if budget == math.inf:
+        return rhs
+
+    def within(*args: object) -> object:
+        if expired():
+            raise out_of_time(budget)
+        return rhs(*args)
+
+    return within  # type: ignore[return-value]

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.differentiate import jacobian as _richardson_jacobian
 from scipy.integrate import ode, solve_ivp
 
-from ._budget import expired, out_of_time, remaining
+from ._budget import checked, expired, out_of_time, remaining
 from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError
 
@@ -30,8 +30,6 @@ Matrix = NDArray[np.float64]
 DEFAULT_RTOL = 1e-10
 #: Default absolute tolerance of the ODE integrator (DOP853).
 DEFAULT_ATOL = 1e-12
-#: Return code of Hairer's DOP853 (:class:`scipy.integrate.ode`) interrupted by ``solout``.
-_INTERRUPTED = 2
 
 
 def _numerical_jacobian(func: Callable[[Vector], Any], x: Vector) -> Matrix:
@@ -402,17 +400,9 @@ class ControlAffineSystem:
         y0 = np.concatenate([x, np.eye(n).ravel()])
         if not np.all(np.isfinite(y0)):  # solve_ivp would raise its own ValueError
             raise _integration_failed(duration, x)
-        rhs = self._flow_rhs(u, True)
-        budget = remaining()
-
-        def checked(t: float, y: Vector) -> Vector:
-            if expired():
-                raise out_of_time(budget)
-            return rhs(t, y)
-
         with np.errstate(over="ignore", invalid="ignore"):  # divergence is raised below
             solution = solve_ivp(
-                checked if budget < np.inf else rhs,
+                checked(self._flow_rhs(u, True)),
                 (0.0, duration),
                 y0,
                 "DOP853",
@@ -452,14 +442,19 @@ class ControlAffineSystem:
         after the first step past the budget's deadline (by a ``solout`` that
         interrupts it: an exception raised inside the Fortran call would crash it)."""
         solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=10**6)
-        budget = remaining()
+        budget, interrupted = remaining(), [False]
+
+        def stop_when_expired(_t: float, _y: Vector) -> int:
+            interrupted[0] = expired()
+            return -1 if interrupted[0] else 0
+
         if budget < np.inf:
-            solver.set_solout(lambda _t, _y: -1 if expired() else 0)
+            solver.set_solout(stop_when_expired)
         solver.set_initial_value(y0, 0.0)
         with warnings.catch_warnings():  # failure is raised below, with the state
             warnings.simplefilter("ignore", UserWarning)
             y = solver.integrate(duration)
-        if solver.get_return_code() == _INTERRUPTED:
+        if interrupted[0]:  # return code 2, or -3 when stopped at the initial point
             raise out_of_time(budget)
         if not solver.successful() or not np.all(np.isfinite(y)):
             raise _integration_failed(duration, y0[: self.n_states])

@@ -222,3 +222,20 @@ def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
     x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
     np.testing.assert_allclose(x, goal, atol=1e-6)
     assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+
+
+def test_held_arcs_stop_at_a_spent_time_budget() -> None:
+    """The closed-loop arcs are integrated by solve_ivp in Python: under a spent budget
+    the sampling and the certificate raise OutOfTime instead of running (issue 23)."""
+    from lagbang._budget import time_budget
+    from lagbang.bounded.sampling import sample_bounded
+    from lagbang.exceptions import OutOfTime
+
+    schedule = lagbang.Schedule([1], [[0.5, 1.0]], 1.5, kinds=[[1, HOLD_UPPER, -1]])
+    x0 = np.zeros(2)
+    states, _ = sample_bounded(double_integrator(), di_bounds(), x0, schedule, [0.25, 0.75])
+    np.testing.assert_allclose(states[1], [0.5, VMAX], atol=1e-8)  # v held at VMAX
+    with pytest.raises(OutOfTime), time_budget(0.0):
+        sample_bounded(double_integrator(), di_bounds(), x0, schedule, [0.25, 0.75])
+    with pytest.raises(OutOfTime), time_budget(0.0):
+        certify_bounded(double_integrator(), di_bounds(), x0, schedule)

@@ -47,3 +47,20 @@ def test_a_budget_that_is_not_a_duration_is_refused(budget):
     with pytest.raises(InvalidInputError, match="max_time: must be a duration >= 0 s"):
         with time_budget(budget):
             pass
+
+
+def test_a_checked_right_hand_side_raises_past_the_deadline():
+    from lagbang._budget import checked
+    from lagbang.exceptions import OutOfTime
+
+    def rhs(t, y):
+        return -y
+
+    assert checked(rhs) is rhs  # no budget: the function itself
+    with time_budget(10.0):
+        assert checked(rhs)(0.0, 1.0) == -1.0
+    with time_budget(0.0):
+        late = checked(rhs)
+        time.sleep(0.01)
+        with pytest.raises(OutOfTime, match="ran past its wall-time budget"):
+            late(0.0, 1.0)

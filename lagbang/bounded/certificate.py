@@ -48,6 +48,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from .._budget import checked
 from .._validation import as_vector
 from ..schedule import COAST, Schedule
 from ..simulate import Arcs
@@ -192,7 +193,13 @@ def certify_bounded(
         local = np.linspace(0.0, duration, samples + 1)
         y0 = np.concatenate([sim.node_states[k], np.eye(n).ravel()])
         sol = solve_ivp(
-            field.rhs(True), (0.0, duration), y0, "DOP853", t_eval=local, rtol=rtol, atol=atol
+            checked(field.rhs(True)),
+            (0.0, duration),
+            y0,
+            "DOP853",
+            t_eval=local,
+            rtol=rtol,
+            atol=atol,
         )
         y = sol.y.T
         states, phis = y[:, :n], y[:, n:].reshape(-1, n, n)

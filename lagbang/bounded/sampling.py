@@ -6,6 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
+from .._budget import checked
 from ..exceptions import InvalidInputError
 from ..schedule import Schedule
 from ..simulate import Arcs
@@ -58,7 +59,7 @@ def sample_bounded(
         order = np.argsort(local, kind="stable")
         evaluate = np.append(local[order], duration)
         solution = solve_ivp(
-            field.rhs(False),
+            checked(field.rhs(False)),
             (0.0, duration),
             x,
             "DOP853",

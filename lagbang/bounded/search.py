@@ -27,11 +27,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .._budget import time_budget
 from .._validation import as_vector
-from ..exceptions import InvalidInputError
-from ..minimum_time import MinimumTimeResult, _slsqp, minimum_time
+from ..exceptions import InvalidInputError, OutOfTime
+from ..minimum_time import MinimumTimeResult, _left, _slsqp, minimum_time
 from ..optimize._gauss_newton import solve_gauss_newton
-from ..optimize._problem import OutOfTime
 from ..schedule import COAST, KIND_NAMES, Schedule
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
@@ -274,16 +274,17 @@ def minimum_time_bounded(
     assert schedule is not None
     message = ""
     try:
-        for scaled in _continuation(system, bounds, x0, schedule):
-            search.bounds = scaled
-            schedule, message = _rounds(search, schedule, max_rounds)
-            if progress is not None:
-                progress(
-                    f"speed limits x{float((scaled.limits / bounds.limits).max()):.3g}: "
-                    f"t_f {schedule.final_time:.6g} s"
-                )
-            if message:
-                break
+        with time_budget(None if max_time is None else _left(deadline)):  # inside simulations
+            for scaled in _continuation(system, bounds, x0, schedule):
+                search.bounds = scaled
+                schedule, message = _rounds(search, schedule, max_rounds)
+                if progress is not None:
+                    progress(
+                        f"speed limits x{float((scaled.limits / bounds.limits).max()):.3g}: "
+                        f"t_f {schedule.final_time:.6g} s"
+                    )
+                if message:
+                    break
     except OutOfTime:
         message = f"max_time={max_time} s spent; raise it"
     certificate = certify_bounded(
