@@ -15,6 +15,8 @@ from .exceptions import (
     LagbangError,
     LimitViolationError,
     MeshcatServerError,
+    OutOfTime,
+    OutputFileError,
     RobotModelError,
 )
 from .linear import LinearSystem
@@ -41,6 +43,8 @@ __all__ = [
     "LinearSystem",
     "MeshcatServerError",
     "MinimumTimeResult",
+    "OutOfTime",
+    "OutputFileError",
     "Plan",
     "Robot",
     "RobotModelError",
