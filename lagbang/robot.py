@@ -502,6 +502,15 @@ class Robot(CompiledArcs, ControlAffineSystem):
         a = acceleration[moving]
         return float(np.max(2.0 * np.sqrt(dq[moving] / a) + dv[moving] / a))
 
+    def holds_velocities(self, controls: NDArray[np.int64], states: NDArray[np.int64]) -> bool:
+        """Whether ``states`` are the velocities of the joints that ``controls`` drive.
+
+        The compiled arcs then hold them: a NaN torque in :meth:`propagate`'s control
+        keeps that joint's velocity (its acceleration zero), the torque solving the
+        partitioned dynamics (``src/flow.cpp``, ``held_rhs``).
+        """
+        return bool(np.array_equal(np.asarray(states), self._nv + self._actuated[controls]))
+
     def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
         r""":math:`\dot X` and :math:`\partial \dot X/\partial X` from one ABA-derivatives call.
 

@@ -17,10 +17,13 @@
 // returns nullptr, which is the truth here. Must precede every Boost include.
 #define BOOST_VARIANT_USE_RELAXED_GET_BY_DEFAULT
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
+
+#include <Eigen/LU>
 
 #include "pinocchio/algorithm/aba-derivatives.hpp"
 #include "pinocchio/algorithm/aba.hpp"
@@ -222,7 +225,14 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   }
 
   /// y' for the stacked state [x; Phi] (or x alone) at constant torque tau.
+  ///
+  /// A NaN entry of tau holds that joint's velocity: its torque is whatever makes
+  /// qdd_j = 0 (see held_rhs).
   void rhs(const State &y, State &dy, const Vector &tau) {
+    if (tau.hasNaN()) {
+      held_rhs(y, dy, tau);
+      return;
+    }
     const long nv = nv_, n = 2 * nv;
     const Eigen::Map<const Vector> v(y.data() + nv, nv);
     std::copy(y.data() + nv, y.data() + n, dy.data());
@@ -240,6 +250,60 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
     // Coefficient-based products: Eigen's blocked GEMM costs more at these small sizes.
     dphi.bottomRows(nv).noalias() = data_.ddq_dq.lazyProduct(phi.topRows(nv));
     dphi.bottomRows(nv).noalias() += data_.ddq_dv.lazyProduct(phi.bottomRows(nv));
+  }
+
+  /// rhs on an arc where the joints B (NaN torques) hold their velocity.
+  ///
+  /// The partitioned M qdd + h = tau with qdd_B = 0: with a0 = aba(q, v, tau_A, 0),
+  /// tau_B = -(Minv_BB)^-1 a0_B. The closed-loop Jacobian of qdd is
+  /// D - Minv_:B (Minv_BB)^-1 D_B: with D = [d qdd/dq, d qdd/dv] at the full torque
+  /// (ABA derivatives), the rows B of the corrected D vanish, as qdd_B does.
+  void held_rhs(const State &y, State &dy, const Vector &tau) {
+    const long nv = nv_, n = 2 * nv;
+    const Eigen::Map<const Vector> v(y.data() + nv, nv);
+    std::copy(y.data() + nv, y.data() + n, dy.data());
+    Eigen::Map<Vector> ddq(dy.data() + nv, nv);
+    const Vector &q = configure(y.data());
+    held_.clear();
+    for (long j = 0; j < nv; ++j)
+      if (std::isnan(tau[j])) held_.push_back(j);
+    const long b = static_cast<long>(held_.size());
+    torque_ = tau;
+    for (long j : held_) torque_[j] = 0.0;
+    pinocchio::computeMinverse(model_, data_, q);
+    minv_ = data_.Minv.triangularView<Eigen::Upper>();
+    minv_.triangularView<Eigen::StrictlyLower>() = data_.Minv.transpose();
+    const Vector a0 = pinocchio::aba(model_, data_, q, v, torque_);
+    block_.resize(b, b);
+    columns_.resize(nv, b);
+    Vector a0_held(b);
+    for (long r = 0; r < b; ++r) {
+      a0_held[r] = a0[held_[r]];
+      columns_.col(r) = minv_.col(held_[r]);
+      for (long c = 0; c < b; ++c) block_(r, c) = minv_(held_[r], held_[c]);
+    }
+    const Eigen::PartialPivLU<Eigen::MatrixXd> lu(block_);
+    const Vector held_torque = -lu.solve(a0_held);
+    for (long r = 0; r < b; ++r) torque_[held_[r]] = held_torque[r];
+    if (y.size() == static_cast<std::size_t>(n)) {
+      ddq = a0 + columns_ * held_torque;
+      for (long j : held_) ddq[j] = 0.0;
+      return;
+    }
+    pinocchio::computeABADerivatives(model_, data_, q, v, torque_);
+    ddq = data_.ddq;
+    for (long j : held_) ddq[j] = 0.0;
+    derivatives_.resize(nv, n);
+    derivatives_.leftCols(nv) = data_.ddq_dq;
+    derivatives_.rightCols(nv) = data_.ddq_dv;
+    Eigen::MatrixXd held_rows(b, n);
+    for (long r = 0; r < b; ++r) held_rows.row(r) = derivatives_.row(held_[r]);
+    derivatives_.noalias() -= columns_ * lu.solve(held_rows);
+    for (long j : held_) derivatives_.row(j).setZero();
+    const Eigen::Map<const RowMatrix> phi(y.data() + n, n, n);
+    Eigen::Map<RowMatrix> dphi(dy.data() + n, n, n);
+    dphi.topRows(nv) = phi.bottomRows(nv);
+    dphi.bottomRows(nv).noalias() = derivatives_ * phi;
   }
 
  private:
@@ -265,6 +329,11 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   bool continuous_ = false;
   Vector neutral_;
   Vector configuration_;
+  // workspace of held_rhs
+  std::vector<long> held_;
+  Vector torque_;
+  RowMatrix minv_;
+  Eigen::MatrixXd block_, columns_, derivatives_;
 };
 
 }  // namespace

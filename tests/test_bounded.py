@@ -48,9 +48,9 @@ def test_short_arcs_are_dropped_and_neighbours_merged() -> None:
 
 
 def test_state_bounds_refuse_bad_limits() -> None:
-    with pytest.raises(InvalidInputError, match="finite number > 0"):
+    with pytest.raises(InvalidInputError, match="number > 0"):
         StateBounds([1], [0.0], [0])
-    with pytest.raises(InvalidInputError, match="finite number > 0"):
+    with pytest.raises(InvalidInputError, match="number > 0"):
         StateBounds([1], [np.nan], [0])
     with pytest.raises(InvalidInputError, match="outside its bound"):
         minimum_time_bounded(double_integrator(), [0, 2.0], [1, 0], di_bounds())
@@ -239,3 +239,20 @@ def test_held_arcs_stop_at_a_spent_time_budget() -> None:
         sample_bounded(double_integrator(), di_bounds(), x0, schedule, [0.25, 0.75])
     with pytest.raises(OutOfTime), time_budget(0.0):
         certify_bounded(double_integrator(), di_bounds(), x0, schedule)
+
+
+def test_compiled_held_arcs_agree_with_the_python_field() -> None:
+    """A NaN torque in the robot's compiled arcs holds that joint (src/flow.cpp,
+    held_rhs): state and transition matrix as the Python closed-loop field gives them."""
+    robot = lagbang.Robot.from_example_robot_data("ur5")
+    bounds = velocity_bounds(6, range(6), robot.velocity_limit)
+    kinds = np.array([1, 2, -1, 3, 1, -2])
+    field = ArcField(robot, bounds, kinds)
+    assert field.compiled is not None
+    x = np.concatenate([[0.1, -0.8, 0.9, -0.3, 0.4, 0.2], [0.5, 3.15, -1.0, 0.7, 2.0, -3.2]])
+    compiled = field.propagate(x, 0.05, True, 1e-12, 1e-14)
+    field.compiled = None  # the Python closed-loop field, SciPy's DOP853
+    python = field.propagate(x, 0.05, True, 1e-12, 1e-14)
+    np.testing.assert_allclose(compiled[0], python[0], atol=1e-9)
+    np.testing.assert_allclose(compiled[1], python[1], atol=1e-8)
+    np.testing.assert_allclose(compiled[0][[7, 9, 11]], x[[7, 9, 11]], atol=1e-12)

@@ -54,7 +54,7 @@ from ..schedule import COAST, Schedule
 from ..simulate import Arcs
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
-from .flow import arc_fields, simulate_bounded
+from .flow import ArcField, arc_fields, simulate_bounded
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -190,19 +190,7 @@ def certify_bounded(
         if duration <= 0.0:
             pmp_start[k] = pmp_end[k] = end_costate[k]
             continue
-        local = np.linspace(0.0, duration, samples + 1)
-        y0 = np.concatenate([sim.node_states[k], np.eye(n).ravel()])
-        sol = solve_ivp(
-            checked(field.rhs(True)),
-            (0.0, duration),
-            y0,
-            "DOP853",
-            t_eval=local,
-            rtol=rtol,
-            atol=atol,
-        )
-        y = sol.y.T
-        states, phis = y[:, :n], y[:, n:].reshape(-1, n, n)
+        local, states, phis = _sample_arc(field, sim.node_states[k], duration, samples, rtol, atol)
         # lambda_cl(t) = Phi(t, t_k)^{-T} Phi_k^T lambda_cl(t_{k+1}^-)
         end_lam = sim.transitions[k].T @ end_costate[k]
         costates = np.linalg.solve(np.transpose(phis, (0, 2, 1)), end_lam[None, :, None])[..., 0]
@@ -318,6 +306,24 @@ def certify_bounded(
         switching_functions=sigma,
         terminal_error=error,
     )
+
+
+def _sample_arc(
+    field: ArcField, x: Vector, duration: float, samples: int, rtol: float, atol: float
+) -> tuple[Vector, Matrix, NDArray[np.float64]]:
+    """Times (samples + 1,), states and transition matrices along one arc (compiled
+    when the system holds the arc's controls itself)."""
+    if field.compiled is not None or not field.held.size:
+        u = field.base if field.compiled is None else field.compiled
+        return field.system.sample_arc(x, u, duration, samples, rtol, atol)
+    n = x.size
+    local = np.linspace(0.0, duration, samples + 1)
+    y0 = np.concatenate([x, np.eye(n).ravel()])
+    sol = solve_ivp(
+        checked(field.rhs(True)), (0.0, duration), y0, "DOP853", t_eval=local, rtol=rtol, atol=atol
+    )
+    y = sol.y.T
+    return local, y[:, :n], y[:, n:].reshape(-1, n, n)
 
 
 def _singular(times: Vector, normalised: Matrix, tol: float, duration: float) -> list[int]:

@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from ..exceptions import InvalidScheduleError
 from ..simulate import Arcs
 from ..system import ControlAffineSystem
 from .bounds import StateBounds
@@ -73,10 +74,24 @@ class ArcField:
         self.system = system
         held = np.flatnonzero(np.abs(kinds) >= 2)  # holding a bound, or coasting
         self.held = held
-        self.rows = np.array([bounds.states[bounds.of_control(int(j))] for j in held], dtype=int)
+        index = [bounds.of_control(int(j)) for j in held]
+        if -1 in index:
+            raise InvalidScheduleError(
+                "kinds",
+                f"control {held[index.index(-1)]} holds or coasts, but no state bound names "
+                "it; add one (an infinite limit lets it coast)",
+            )
+        self.rows = np.array([bounds.states[b] for b in index], dtype=int)
         base = system.control(np.sign(kinds))
         base[held] = 0.0
         self.base = base
+        #: the compiled flow's form of the arc, NaN at the held controls, when it holds
+        #: them itself (:meth:`lagbang.Robot.holds_velocities`); else None
+        self.compiled: Vector | None = None
+        holds = getattr(system, "holds_velocities", None)
+        if held.size and holds is not None and holds(held, self.rows):
+            self.compiled = base.copy()
+            self.compiled[held] = np.nan
 
     def control(self, x: Vector, F: Matrix | None = None) -> Vector:
         """The arc's control at ``x``, shape (m,): the bounds, and the holding values."""
@@ -110,6 +125,8 @@ class ArcField:
         """The arc from ``x`` for ``duration`` [s]; with ``transition`` its :math:`\\Phi`."""
         if not self.held.size:
             return self.system.propagate(x, self.base, duration, transition, rtol, atol)
+        if self.compiled is not None:
+            return self.system.propagate(x, self.compiled, duration, transition, rtol, atol)
         n = self.system.n_states
         if duration <= 0.0:
             return x.copy(), (np.eye(n) if transition else None)
@@ -217,15 +234,20 @@ def simulate_bounded(
     if fields is None:
         fields = arc_fields(system, bounds, arcs)
     K, n = arcs.signs.shape[0], system.n_states
-    nodes = np.empty((K + 1, n))
-    nodes[0] = x0
-    phis = np.empty((K, n, n)) if sensitivities else None
-    for k, field in enumerate(fields):
-        nodes[k + 1], phi = field.propagate(
-            nodes[k], arcs.nodes[k + 1] - arcs.nodes[k], sensitivities, rtol, atol
-        )
-        if phis is not None:
-            phis[k] = phi
+    durations = arcs.nodes[1:] - arcs.nodes[:-1]
+    phis: NDArray[np.float64] | None
+    if all(f.compiled is not None or not f.held.size for f in fields):
+        # every arc in one compiled call (held joints as NaN torques)
+        controls = np.array([f.base if f.compiled is None else f.compiled for f in fields])
+        nodes, phis = system.propagate_arcs(x0, controls, durations, sensitivities, rtol, atol)
+    else:
+        nodes = np.empty((K + 1, n))
+        nodes[0] = x0
+        phis = np.empty((K, n, n)) if sensitivities else None
+        for k, field in enumerate(fields):
+            nodes[k + 1], phi = field.propagate(nodes[k], durations[k], sensitivities, rtol, atol)
+            if phis is not None:
+                phis[k] = phi
     found = junctions(arcs, bounds)
     conditions = [junction_condition(bounds, e, nodes[e.node], fields[e.node]) for e in found]
     error = np.array([value for value, _ in conditions])
