@@ -29,7 +29,8 @@ class StateBounds:
     states : array_like of int, shape (b,)
         The bounded state components :math:`i_b` (0-based, distinct).
     limits : array_like, shape (b,)
-        :math:`c_b > 0`, in the state's units.
+        :math:`c_b > 0`, in the state's units; ``inf`` never binds, but lets the
+        control coast (hold the component at its value, kind :data:`~lagbang.schedule.COAST`).
     controls : array_like of int, shape (b,)
         The control that holds each bound on an arc riding it (distinct): its
         value there solves :math:`\dot x_{i_b} = 0`. Bound ``b`` is first
@@ -54,11 +55,11 @@ class StateBounds:
             raise InvalidInputError(
                 "state_bounds", "states, limits and controls must be 1-D of one length"
             )
-        bad = ~(np.isfinite(c) & (c > 0.0))
+        bad = ~(c > 0.0)
         if bad.any():
             raise InvalidInputError(
                 "velocity_limits",
-                f"every limit must be a finite number > 0, got {c[bad].tolist()} for "
+                f"every limit must be a number > 0 (inf: unbounded), got {c[bad].tolist()} for "
                 f"state(s) {i[bad].tolist()}: raise it, or leave that component unbounded",
             )
         if np.unique(i).size != i.size or np.unique(j).size != j.size:
@@ -114,7 +115,8 @@ def velocity_bounds(n_joints: int, actuated: Sequence[int], limits: ArrayLike) -
         The joint driven by each control, in control order.
     limits : array_like, shape (nv,)
         [rad/s or m/s] per joint; ``inf`` leaves a joint unbounded. A bounded
-        joint must be actuated.
+        joint must be actuated; every actuated joint gets a bound (``inf`` ones only
+        let it coast).
     """
     c = np.asarray(limits, dtype=float).reshape(-1)
     finite = np.flatnonzero(np.isfinite(c))
@@ -126,4 +128,5 @@ def velocity_bounds(n_joints: int, actuated: Sequence[int], limits: ArrayLike) -
             f"joint(s) {missing} are not actuated, so no torque can hold their velocity: "
             "give them an infinite limit",
         )
-    return StateBounds(n_joints + finite, c[finite], [control_of[int(j)] for j in finite])
+    joints = np.array(sorted(control_of), dtype=np.int64)
+    return StateBounds(n_joints + joints, c[joints], [control_of[int(j)] for j in joints])

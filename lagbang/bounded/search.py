@@ -1,19 +1,30 @@
-r"""Minimum time with state bounds: insert held arcs where a bang arc crosses a bound.
+r"""Minimum time with state bounds: held arcs where a bang arc would cross a bound.
 
-The search starts from the torque-only optimum (:func:`lagbang.minimum_time`)
-or a given schedule and repeats, at most ``max_rounds`` times:
+Starts, tried in turn until one is certified (the best is kept: certified,
+then reaching the target within the bounds, then the shorter :math:`t_f`):
 
-1. sample the trajectory; where a bounded component :math:`x_i` leaves
-   :math:`[-c_i, c_i]` on an arc of its control ``j`` (the first such
-   stretch per control), replace the arcs of ``j`` over that stretch by one
-   arc holding the bound (entry and exit at the crossings, the arc after it
-   towards the other bound);
-2. reach the target with the junction conditions (Gauss-Newton), minimise
-   :math:`t_f` (SLSQP) and polish at the caller's tolerance; held arcs of zero
-   length are dropped;
+* **Continuation** from the torque-only optimum (:func:`lagbang.minimum_time`)
+  or a given schedule: the bounds are lowered from just below the
+  trajectory's peaks to their values in steps of at most
+  :data:`CONTINUATION_STEP`, each step repaired and re-solved (below).
+* **Synchronised trapezoids** (robots, rest to rest,
+  :mod:`lagbang.bounded.starts`), first when the torque-only optimum exceeds a
+  bound more than :data:`CONTINUATION_LIMIT` times.
 
-until no bang arc crosses a bound. The result is then certified
-(:func:`lagbang.bounded.certify_bounded`).
+A round samples the trajectory and repairs it:
+
+1. where a bounded component :math:`x_i` leaves :math:`[-c_i, c_i]` on an arc
+   of its control ``j`` (the first such stretch per control), the arcs of
+   ``j`` over that stretch become one arc holding the bound (the arc after it
+   turned towards the other bound);
+2. where a holding control leaves its bounds, the stretch becomes a bang arc
+   at the bound it exceeds (the held arc then ends tangentially, a condition
+   of the problem);
+
+then reaches the target with the junction conditions (Gauss-Newton),
+minimises :math:`t_f` (SLSQP) and polishes at the caller's tolerance (held
+arcs of zero length are dropped), until nothing is left to repair. The
+result is certified by :func:`lagbang.bounded.certify_bounded`.
 """
 
 from __future__ import annotations
@@ -32,12 +43,14 @@ from .._validation import as_vector
 from ..exceptions import InvalidInputError, OutOfTime
 from ..minimum_time import MinimumTimeResult, _left, _slsqp, minimum_time
 from ..optimize._gauss_newton import solve_gauss_newton
+from ..robot import Robot
 from ..schedule import COAST, KIND_NAMES, Schedule
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
 from .certificate import BoundedCertificate, certify_bounded
 from .problem import BoundedProblem
 from .sampling import sample_bounded
+from .starts import synchronised_start
 
 Vector = NDArray[np.float64]
 
@@ -49,6 +62,9 @@ CROSSING_SAMPLES = 2001
 SEARCH_RTOL = 1e-6
 #: Largest ratio by which one continuation step lowers a bound.
 CONTINUATION_STEP = 1.1
+#: Above this ratio of the torque-only optimum's peak to a bound, the synchronised
+#: start (:mod:`lagbang.bounded.starts`, robots) is tried before the continuation.
+CONTINUATION_LIMIT = 2.0
 
 
 @dataclass(frozen=True)
@@ -263,33 +279,53 @@ def minimum_time_bounded(
     started = time.perf_counter()
     deadline = math.inf if max_time is None else started + max_time
     search = _Search(system, bounds, x0, target, deadline, rtol, atol)
+    starts: list[tuple[Schedule, bool]] = []  # (schedule, by continuation)
     if guess is None:
         unbounded = minimum_time(system, x0, target, max_time=max_time, rtol=rtol, atol=atol)
         search.iterations += unbounded.iterations
-        if unbounded.terminal_error is None or not np.isfinite(unbounded.terminal_error).all():
+        reached = bool(np.isfinite(unbounded.terminal_error).all())
+        if reached:
+            starts.append((unbounded.schedule, True))
+        synchronised = (
+            synchronised_start(system, bounds, x0, target) if isinstance(system, Robot) else None
+        )
+        if synchronised is not None:
+            far = (
+                reached
+                and _peak_ratio(system, bounds, x0, unbounded.schedule) > CONTINUATION_LIMIT
+            )
+            starts.insert(0 if far else len(starts), (synchronised, False))
+        if not starts:
             return _failed(unbounded, started, search, "unreachable", unbounded.message)
-        schedule: Schedule | None = unbounded.schedule
     else:
-        schedule = guess
-    assert schedule is not None
-    message = ""
-    try:
-        with time_budget(None if max_time is None else _left(deadline)):  # inside simulations
-            for scaled in _continuation(system, bounds, x0, schedule):
-                search.bounds = scaled
-                schedule, message = _rounds(search, schedule, max_rounds)
-                if progress is not None:
-                    progress(
-                        f"speed limits x{float((scaled.limits / bounds.limits).max()):.3g}: "
-                        f"t_f {schedule.final_time:.6g} s"
-                    )
-                if message:
-                    break
-    except OutOfTime:
-        message = f"max_time={max_time} s spent; raise it"
-    certificate = certify_bounded(
-        system, bounds, x0, schedule, target=target, rtol=rtol, atol=atol
-    )
+        starts.append((guess, True))
+    best: tuple[Schedule, BoundedCertificate, str] | None = None
+    for start, continued in starts:
+        schedule, message = start, ""
+        try:
+            with time_budget(None if max_time is None else _left(deadline)):  # in simulations
+                steps = _continuation(system, bounds, x0, start) if continued else [bounds]
+                for scaled in steps:
+                    search.bounds = scaled
+                    schedule, message = _rounds(search, schedule, max_rounds, continued)
+                    if progress is not None:
+                        progress(
+                            f"speed limits x{float((scaled.limits / bounds.limits).max()):.3g}: "
+                            f"t_f {schedule.final_time:.6g} s"
+                        )
+                    if message:
+                        break
+        except OutOfTime:
+            message = f"max_time={max_time} s spent; raise it"
+        certificate = certify_bounded(
+            system, bounds, x0, schedule, target=target, rtol=rtol, atol=atol
+        )
+        if best is None or _better(schedule, certificate, message, *best):
+            best = (schedule, certificate, message)
+        if (certificate.ok and not message) or message.startswith("max_time"):
+            break
+    assert best is not None
+    schedule, certificate, message = best
     error = certificate.terminal_error
     reached = error is not None and float(abs(error).max()) <= 1e-6
     ok = certificate.ok and reached and not message
@@ -309,6 +345,36 @@ def minimum_time_bounded(
         search.structures,
     )
     return result
+
+
+def _better(
+    a: Schedule,
+    cert_a: BoundedCertificate,
+    message_a: str,
+    b: Schedule,
+    cert_b: BoundedCertificate,
+    message_b: str,
+) -> bool:
+    """Whether ``a`` beats ``b``: certified first, then reaching the target within the
+    bounds, then the shorter :math:`t_f`."""
+
+    def rank(schedule: Schedule, cert: BoundedCertificate, message: str) -> tuple[int, float]:
+        error = cert.terminal_error
+        reached = error is not None and float(abs(error).max()) <= 1e-6
+        feasible = reached and "state_bound" not in cert.failed_checks
+        level = 0 if cert.ok and not message else (1 if feasible else 2)
+        return level, schedule.final_time
+
+    return rank(a, cert_a, message_a) < rank(b, cert_b, message_b)
+
+
+def _peak_ratio(
+    system: ControlAffineSystem, bounds: StateBounds, x0: Vector, schedule: Schedule
+) -> float:
+    """The largest :math:`\\max_t |x_i|/c_i` along ``schedule``'s trajectory."""
+    times = np.linspace(0.0, schedule.final_time, CROSSING_SAMPLES)
+    states, _ = sample_bounded(system, bounds, x0, schedule, times, SEARCH_RTOL)
+    return float((np.abs(states[:, bounds.states]).max(axis=0) / bounds.limits).max(initial=0.0))
 
 
 def _continuation(
