@@ -17,6 +17,7 @@ from .exceptions import (
     MeshcatServerError,
     OutOfTime,
     OutputFileError,
+    PlanFileError,
     RobotModelError,
 )
 from .linear import LinearSystem
@@ -46,6 +47,7 @@ __all__ = [
     "OutOfTime",
     "OutputFileError",
     "Plan",
+    "PlanFileError",
     "Robot",
     "RobotModelError",
     "Schedule",

@@ -31,6 +31,30 @@ class InvalidInputError(LagbangError, ValueError):
         super().__init__(f"{name}: {message}")
 
 
+class PlanFileError(InvalidInputError):
+    """A plan file is not a well-formed plan: a field is missing, of the wrong type,
+    not finite, of the wrong length, or disagrees with another field.
+
+    Parameters
+    ----------
+    field
+        Path of the offending field in the file, e.g. ``"controls[0].switch_times"``
+        (``""`` for the file as a whole).
+    problem
+        What is wrong with it, as a predicate: ``"is missing"``, ``"must be ..., got ..."``.
+    """
+
+    def __init__(self, field: str, problem: str) -> None:
+        self.field = field
+        self.problem = problem
+        where = f"field {field!r} " if field else ""
+        super().__init__(
+            "plan file",
+            f"{where}{problem}; correct it, or write the plan again with Plan.to_json "
+            "(lagbang plan --json)",
+        )
+
+
 class InvalidScheduleError(InvalidInputError):
     """A switching schedule is not admissible (unordered, outside ``[0, t_f]``...)."""
 

@@ -1,27 +1,37 @@
 """Plan files: lossless JSON, sampled CSV, and ROS ``trajectory_msgs/JointTrajectory`` dicts.
 
-JSON format ``lagbang.plan/2`` (one object; floats are written with ``repr``,
+JSON format ``lagbang.plan/3`` (one object; floats are written with ``repr``,
 so they read back bit for bit)::
 
-    format          "lagbang.plan/2" (``lagbang.plan/1`` files, without the
-                    kinds and velocity_limits fields, are still read)
+    format          "lagbang.plan/3"
     robot           name, source ("urdf" or "example-robot-data"), urdf (path),
                     gravity [m/s²] (3,), actuated (joint names, control order),
-                    torque_lower, torque_upper [N·m or N] (m,)
+                    torque_lower, torque_upper [N·m or N] (m,),
+                    fingerprint ("sha256:...", lagbang.fingerprint of the dynamics)
     joints          per joint: name, unit ("rad"/"m"), position_lower,
                     position_upper, velocity_limit (null where unbounded)
     start, goal     {"q": (nv,), "v": (nv,)}
-    final_time      t_f [s]
-    controls        per actuated joint: joint, lower, upper, initial (+1/-1),
-                    switch_times [s], kinds (one per arc: "+", "-", "V+", "V-",
-                    "C"; ``lagbang.schedule.KIND_NAMES``)
+    final_time      t_f [s], > 0
+    controls        per actuated joint: joint, lower, upper (= the robot's torque
+                    limits), initial (+1/-1), switch_times [s] (ascending, in
+                    [0, t_f]), kinds (one per arc: "+", "-", "V+", "V-", "C";
+                    ``lagbang.schedule.KIND_NAMES``)
     velocity_limits the joint speed limits the plan holds, (nv,) with null where
                     unbounded, or null for a torque-only plan
-    terminal_error  X(t_f) - X_d, (2 nv,)
+    terminal_error  X(t_f) - X_d, (2 nv,) (inf where nothing was simulated)
     certificate     ok, worst_violation, message (null: no schedule reached the goal)
     solver          status, message, success, iterations, wall_time [s]
     limit_violations  per stretch: joint, kind, time, value, bound, start, end
-    status, success, message   the plan's verdict (informative; recomputed on read)
+    status, success, message   the plan's verdict
+
+Earlier formats are still read: ``lagbang.plan/2`` has no ``robot.fingerprint``,
+and ``lagbang.plan/1`` neither ``kinds`` nor ``velocity_limits`` (a torque-only plan).
+
+A file is evidence, not a verdict: reading one checks every field's type,
+finiteness and length (:class:`~lagbang.exceptions.PlanFileError` names the
+first bad one), re-simulates the schedule on the robot the file names and
+recomputes ``terminal_error``, ``certificate``, ``limit_violations`` and the
+verdict (:mod:`lagbang.recheck`); the file's own values of those are not kept.
 
 Every file is written atomically: into a temporary file beside the
 destination, then renamed over it, so a failure never leaves a partial file.
@@ -40,24 +50,19 @@ from typing import Any
 import numpy as np
 
 from ._files import atomic_write
-from .exceptions import InvalidInputError
-from .planning import (
-    CertificateSummary,
-    LimitViolation,
-    Plan,
-    joint_speed_limits,
-    joint_units,
-    velocity_limit_bounds,
-)
+from ._plan_fields import FORMATS, RobotRecord, read_record
+from .exceptions import InvalidInputError, PlanFileError
+from .fingerprint import robot_fingerprint
+from .plan_check import DEFAULT_GOAL_TOL
+from .planning import Plan, joint_speed_limits, joint_units
+from .recheck import recheck_plan
 from .robot import EXAMPLE_ROBOTS, Robot
-from .schedule import KIND_NAMES, Schedule
+from .schedule import KIND_NAMES
 
 logger = logging.getLogger(__name__)
 
-#: Version string in the ``format`` field of plan files.
-FORMAT = "lagbang.plan/2"
-#: Earlier formats that are still read.
-READABLE_FORMATS = (FORMAT, "lagbang.plan/1")
+#: Version string in the ``format`` field of the plan files written.
+FORMAT = FORMATS[-1]
 
 
 def _bound(value: float) -> float | None:
@@ -92,6 +97,7 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
             "actuated": list(robot.actuated_joint_names),
             "torque_lower": _floats(robot.lower),
             "torque_upper": _floats(robot.upper),
+            "fingerprint": robot_fingerprint(robot),
         },
         "joints": [
             {
@@ -142,104 +148,63 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
     }
 
 
-def _rebuild_robot(data: dict[str, Any]) -> Robot:
-    limits = np.array([data["torque_lower"], data["torque_upper"]], dtype=float)
-    options = {
-        "gravity": np.array(data["gravity"], dtype=float),
-        "actuated": data["actuated"],
-        "torque_limits": limits,
+def _rebuild_robot(record: RobotRecord) -> Robot:
+    options: dict[str, Any] = {
+        "gravity": record.gravity,
+        "actuated": record.actuated,
+        "torque_limits": np.array([record.torque_lower, record.torque_upper]),
     }
-    if data["source"] == "example-robot-data":
-        return Robot.from_example_robot_data(data["name"], **options)
-    if data["urdf"] is None:
+    if record.source == "example-robot-data":
+        return Robot.from_example_robot_data(record.name, **options)
+    if record.urdf is None:
         raise InvalidInputError(
             "robot", "the plan file names no URDF; pass robot= to rebuild it yourself"
         )
-    return Robot.from_urdf(data["urdf"], **options)
+    return Robot.from_urdf(record.urdf, **options)
 
 
-def plan_from_dict(data: dict[str, Any], robot: Robot | None = None) -> Plan:
-    """Inverse of :func:`plan_to_dict`.
+def plan_from_dict(
+    data: Any, robot: Robot | None = None, *, goal_tol: float = DEFAULT_GOAL_TOL
+) -> Plan:
+    """Inverse of :func:`plan_to_dict`, with the plan re-checked (:func:`recheck_plan`).
 
     Parameters
     ----------
     data
-        A dict of format :data:`FORMAT`.
+        A dict of one of the formats :data:`FORMATS` (parsed JSON).
     robot
         Use this robot instead of rebuilding it from ``data["robot"]``; its joint
         names must match the file's.
+    goal_tol
+        Largest ``max |X(t_f) - X_d|`` (state units) of a schedule that reaches the goal.
+
+    Returns
+    -------
+    Plan
+        Its verdict (:attr:`Plan.status`, :attr:`Plan.check`) is the re-check's.
 
     Raises
     ------
+    PlanFileError
+        Unknown format, or a missing, mistyped, non-finite or wrong-length field
+        (named in the message); an :class:`InvalidInputError`.
     InvalidInputError
-        Wrong format, missing fields, or a robot whose joints differ from the file's.
+        A robot whose joints differ from the file's.
     RobotModelError
         If the robot cannot be rebuilt (e.g. the URDF has moved: pass ``robot=``).
     """
-    if not isinstance(data, dict) or data.get("format") not in READABLE_FORMATS:
-        found = data.get("format") if isinstance(data, dict) else type(data).__name__
-        raise InvalidInputError(
-            "plan file", f"expected format {FORMAT!r}, got {found!r}; write it with Plan.to_json"
-        )
-    try:
-        return _plan_from_fields(data, robot)
-    except KeyError as exc:
-        raise InvalidInputError(
-            "plan file", f"missing field {exc.args[0]!r}; write it with Plan.to_json"
-        ) from exc
-
-
-def _plan_from_fields(data: dict[str, Any], robot: Robot | None) -> Plan:
+    record = read_record(data)
     if robot is None:
-        robot = _rebuild_robot(data["robot"])
-    names = [joint["name"] for joint in data["joints"]]
-    controls = data["controls"]
-    if names != robot.joint_names or [c["joint"] for c in controls] != list(
-        robot.actuated_joint_names
-    ):
+        robot = _rebuild_robot(record.robot)
+    names = [joint.name for joint in record.joints]
+    if names != robot.joint_names or record.robot.actuated != robot.actuated_joint_names:
         raise InvalidInputError(
             "robot",
-            f"the plan is for joints {names} (actuated {[c['joint'] for c in controls]}), "
+            f"the plan is for joints {names} (actuated {record.robot.actuated}), "
             f"the robot has {robot.joint_names} (actuated {robot.actuated_joint_names}); "
             "pass the robot the plan was made for",
         )
-    codes = {name: code for code, name in KIND_NAMES.items()}
-    kinds = None
-    if any("kinds" in c for c in controls):
-        try:
-            kinds = [[codes[k] for k in c["kinds"]] for c in controls]
-        except (KeyError, TypeError) as exc:
-            raise InvalidInputError(
-                "controls", f"arc kinds must be among {sorted(codes)}; write it with Plan.to_json"
-            ) from exc
-    schedule = Schedule(
-        [c["initial"] for c in controls],
-        [c["switch_times"] for c in controls],
-        data["final_time"],
-        kinds,
-    )
-    limits = data.get("velocity_limits")
-    bounds = None
-    if limits is not None:
-        speeds = np.array([np.inf if v is None else v for v in limits], dtype=float)
-        bounds = velocity_limit_bounds(robot, speeds)
-    summary = data["certificate"]
-    solver = data["solver"]
-    return Plan(
-        robot=robot,
-        start=np.array(data["start"]["q"] + data["start"]["v"], dtype=float),
-        goal=np.array(data["goal"]["q"] + data["goal"]["v"], dtype=float),
-        schedule=schedule,
-        certificate=None if summary is None else CertificateSummary(**summary),
-        terminal_error=np.array(data["terminal_error"], dtype=float),
-        solver_status=solver["status"],
-        solver_message=solver["message"],
-        solver_success=solver["success"],
-        iterations=solver["iterations"],
-        wall_time=solver["wall_time"],
-        limit_violations=[LimitViolation(**item) for item in data["limit_violations"]],
-        velocity_bounds=bounds,
-    )
+    return recheck_plan(robot, record, goal_tol=goal_tol)
 
 
 def write_json(plan: Plan, path: str | os.PathLike[str]) -> None:
@@ -251,24 +216,28 @@ def write_json(plan: Plan, path: str | os.PathLike[str]) -> None:
     logger.info("wrote plan %s", path)
 
 
-def read_json(path: str | os.PathLike[str], robot: Robot | None = None) -> Plan:
-    """Read a plan written by :func:`write_json` (see :func:`plan_from_dict` for ``robot``).
+def read_json(
+    path: str | os.PathLike[str], robot: Robot | None = None, *, goal_tol: float = DEFAULT_GOAL_TOL
+) -> Plan:
+    """Read and re-check a plan written by :func:`write_json` (see :func:`plan_from_dict`).
 
     Raises
     ------
-    InvalidInputError
-        If the file is not JSON or not a plan file.
+    PlanFileError
+        If the file is not UTF-8 JSON or not a well-formed plan file.
     OSError
         If the file cannot be read.
     """
-    text = Path(path).read_text(encoding="utf-8")
+    raw = Path(path).read_bytes()
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise PlanFileError("", f"{path} is not a JSON text file ({exc})") from exc
     try:
         data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        raise InvalidInputError(
-            "plan file", f"{path} is not valid JSON ({exc}); write it with Plan.to_json"
-        ) from exc
-    return plan_from_dict(data, robot)
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise PlanFileError("", f"{path} is not valid JSON ({exc})") from exc
+    return plan_from_dict(data, robot, goal_tol=goal_tol)
 
 
 # -- samples ------------------------------------------------------------------

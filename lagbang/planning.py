@@ -31,6 +31,7 @@ from ._validation import as_vector
 from .bounded.bounds import StateBounds, velocity_bounds
 from .bounded.sampling import sample_bounded
 from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
+from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .robot import _PRISMATIC, Robot
 from .schedule import KIND_NAMES, Schedule
 from .simulate import sample_states
@@ -178,11 +179,11 @@ class Plan:
         The bang-bang schedule, controls in :attr:`Robot.actuated_joint_names` order.
     certificate : Certificate, CertificateSummary or None
         The Pontryagin certificate of the solution (``ok``, ``worst_violation``,
-        ``message``, ...): a :class:`lagbang.certificate.Certificate` when planned, a
-        :class:`CertificateSummary` when read from JSON; None if no schedule
-        reached the goal.
+        ``message``, ...): a :class:`lagbang.certificate.Certificate`, re-checked
+        when read from JSON; None if no schedule reached the goal (or, read from
+        JSON, if the schedule diverges).
     terminal_error : ndarray, shape (2 nv,)
-        :math:`X(t_f) - X_d`.
+        :math:`X(t_f) - X_d` (re-simulated when read from JSON).
     solver_status, solver_message : str
         What :func:`lagbang.minimum_time` reported.
     solver_success : bool
@@ -197,6 +198,10 @@ class Plan:
     velocity_bounds : StateBounds or None
         The joint velocity limits the plan holds (:func:`plan`'s ``velocity_limits``),
         or None for a torque-only plan.
+    check : PlanCheck or None
+        For a plan read from a file: what re-checking it found (its verdict is the
+        plan's; ``solver_*`` keep what the solver reported when it was made).
+        None for a plan made by :func:`plan`.
     """
 
     robot: Robot
@@ -212,6 +217,7 @@ class Plan:
     wall_time: float
     limit_violations: list[LimitViolation]
     velocity_bounds: StateBounds | None = None
+    check: PlanCheck | None = None
 
     # -- summary -------------------------------------------------------------
     @property
@@ -221,20 +227,30 @@ class Plan:
 
     @property
     def success(self) -> bool:
-        """True when the goal is reached and no joint limit is violated."""
-        return self.solver_success and not self.limit_violations
+        """True when the goal is reached and no joint limit is violated (read from a
+        file: when re-checking certifies it, :attr:`check`)."""
+        reached = self.solver_success if self.check is None else self.check.success
+        return reached and not self.limit_violations
 
     @property
     def status(self) -> str:
-        """``"limit_violation"`` if a limit is violated, else the solver's status."""
-        return "limit_violation" if self.limit_violations else self.solver_status
+        """``"limit_violation"`` if a limit is violated, else the solver's status.
+
+        Read from a file, the re-check's :class:`~lagbang.plan_check.CheckStatus`
+        stands for the solver's, and ``"goal_missed"`` comes before ``"limit_violation"``.
+        """
+        verdict = self.solver_status if self.check is None else str(self.check.status)
+        if self.limit_violations and verdict != CheckStatus.GOAL_MISSED:
+            return "limit_violation"
+        return verdict
 
     @property
     def message(self) -> str:
-        """The solver's message, followed by each limit violation and what to change."""
+        """The solver's (or re-check's) message, then each limit violation and what to change."""
+        said = self.solver_message if self.check is None else self.check.message
         if not self.limit_violations:
-            return self.solver_message
-        return f"{self.solver_message}; {limit_message(self)}"
+            return said
+        return f"{said}; {limit_message(self)}"
 
     @property
     def switch_times(self) -> dict[str, Vector]:
@@ -333,15 +349,25 @@ class Plan:
         write_json(self, path)
 
     @classmethod
-    def from_json(cls, path: str | os.PathLike[str], robot: Robot | None = None) -> Plan:
-        """Read a plan written by :meth:`to_json`.
+    def from_json(
+        cls,
+        path: str | os.PathLike[str],
+        robot: Robot | None = None,
+        *,
+        goal_tol: float = DEFAULT_GOAL_TOL,
+    ) -> Plan:
+        """Read a plan written by :meth:`to_json`, and re-check it.
 
         The robot is rebuilt from the URDF (or example-robot-data name), gravity,
-        actuated joints and torque limits stored in the file, unless ``robot`` is given.
+        actuated joints and torque limits stored in the file, unless ``robot`` is
+        given. The schedule is re-simulated on it and the terminal error, limit
+        checks and certificate recomputed (:func:`lagbang.recheck.recheck_plan`):
+        :attr:`check`, :attr:`status` and :attr:`success` say what that found, not
+        what the file claims. ``goal_tol`` bounds ``max |X(t_f) - X_d|`` (state units).
         """
         from .export import read_json
 
-        return read_json(path, robot)
+        return read_json(path, robot, goal_tol=goal_tol)
 
     def to_csv(self, path: str | os.PathLike[str], dt: float) -> None:
         """Write ``t, q_*, v_*, tau_*`` every ``dt`` [s] (:meth:`sample`) as CSV, atomically."""

@@ -13,6 +13,7 @@ from scipy.integrate import solve_ivp
 from lagbang import InvalidInputError, Robot
 from lagbang import export as export_module
 from lagbang.export import FORMAT, csv_header, plan_from_dict
+from lagbang.fingerprint import robot_fingerprint
 from lagbang.planning import Plan
 from tests.plans import R_THETA_URDF, pendulum_robot, solved_plan
 
@@ -30,18 +31,21 @@ def _same_floats(a, b):
 
 # -- JSON ---------------------------------------------------------------------
 def test_json_round_trip_is_exact(pendulum_plan, tmp_path):
+    """What the file stores reads back bit for bit; what it claims is recomputed, and
+    re-writing a loaded plan is a fixed point."""
     path = tmp_path / "plan.json"
     pendulum_plan.to_json(path)
     loaded = Plan.from_json(path)
-    for name in ("start", "goal", "terminal_error"):
+    for name in ("start", "goal"):
         assert _same_floats(getattr(loaded, name), getattr(pendulum_plan, name)), name
     assert loaded.schedule == pendulum_plan.schedule
     assert loaded.final_time == pendulum_plan.final_time
     for field in ("solver_status", "solver_message", "solver_success", "iterations", "wall_time"):
         assert getattr(loaded, field) == getattr(pendulum_plan, field), field
     assert loaded.limit_violations == pendulum_plan.limit_violations
-    for field in ("ok", "worst_violation", "message"):
-        assert getattr(loaded.certificate, field) == getattr(pendulum_plan.certificate, field)
+    np.testing.assert_allclose(loaded.terminal_error, pendulum_plan.terminal_error, atol=1e-10)
+    assert loaded.certificate.ok and loaded.status == "certified" and loaded.success
+    assert loaded.check.claimed_status == pendulum_plan.status
     robot, original = loaded.robot, pendulum_plan.robot
     assert robot.joint_names == original.joint_names
     assert robot.actuated_joint_names == original.actuated_joint_names
@@ -49,16 +53,18 @@ def test_json_round_trip_is_exact(pendulum_plan, tmp_path):
     for name in ("lower", "upper", "position_lower", "position_upper", "velocity_limit"):
         assert _same_floats(getattr(robot, name), getattr(original, name)), name
     assert _same_floats(robot.model.gravity.linear, original.model.gravity.linear)
-    again = tmp_path / "again.json"
+    again, twice = tmp_path / "again.json", tmp_path / "twice.json"
     loaded.to_json(again)
-    assert again.read_text() == path.read_text()
+    Plan.from_json(again).to_json(twice)
+    assert twice.read_text() == again.read_text()
 
 
 def test_json_holds_the_documented_fields(pendulum_plan, tmp_path):
     path = tmp_path / "plan.json"
     pendulum_plan.to_json(path)
     data = json.loads(path.read_text())
-    assert data["format"] == FORMAT == "lagbang.plan/2"
+    assert data["format"] == FORMAT == "lagbang.plan/3"
+    assert data["robot"]["fingerprint"] == robot_fingerprint(pendulum_plan.robot)
     assert data["robot"]["name"] == "double_pendulum" and data["robot"]["source"] == "urdf"
     assert data["robot"]["gravity"] == [0.0, 0.0, -9.81]
     assert [joint["name"] for joint in data["joints"]] == ["joint1", "joint2"]
@@ -105,11 +111,11 @@ def test_from_json_rejects_other_files(tmp_path, pendulum_plan):
     with pytest.raises(InvalidInputError, match="is not valid JSON"):
         Plan.from_json(path)
     path.write_text('{"format": "other/2"}')
-    with pytest.raises(InvalidInputError, match="expected format 'lagbang.plan/2'"):
+    with pytest.raises(InvalidInputError, match=r"'format' must be one of \['lagbang.plan/1'"):
         Plan.from_json(path)
     data = export_module.plan_to_dict(pendulum_plan)
     del data["controls"]
-    with pytest.raises(InvalidInputError, match="missing field 'controls'"):
+    with pytest.raises(InvalidInputError, match="field 'controls' is missing"):
         plan_from_dict(data)
 
 

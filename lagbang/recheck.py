@@ -1,0 +1,172 @@
+"""Re-check a plan read from a file on the robot it names.
+
+The schedule is re-simulated from the stored start on the robot (with the
+stored gravity and torque limits); the terminal error, the joint-limit checks
+(:func:`lagbang.planning.check_limits` on :data:`~lagbang.planning.DEFAULT_LIMIT_SAMPLES`
+samples plus every switch) and the Pontryagin certificate
+(:func:`lagbang.certify`, some milliseconds for a double pendulum, under 0.1 s
+for a UR5) are recomputed, and the robot is compared with the one the plan
+was made for (:func:`robot_differences`). The plan's verdict is the
+:class:`~lagbang.plan_check.PlanCheck` this yields; the file's own verdict is
+kept only to be quoted.
+"""
+
+from __future__ import annotations
+
+import logging
+
+import numpy as np
+
+from ._plan_fields import PlanRecord
+from .certificate import Certificate, certify
+from .fingerprint import robot_fingerprint
+from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
+from .planning import DEFAULT_LIMIT_SAMPLES, LimitViolation, Plan, check_limits, joint_units
+from .robot import Robot
+from .simulate import sample_states
+
+logger = logging.getLogger(__name__)
+
+
+def robot_differences(record: PlanRecord, robot: Robot) -> list[str]:
+    """How ``robot`` differs from the one the plan file ``record`` was made for.
+
+    Compares the dynamics fingerprint (format 2 files), gravity, torque limits,
+    joint units and joint position and velocity limits; one phrase per difference.
+    """
+    found: list[str] = []
+    stored = record.robot.fingerprint
+    if stored is not None and robot_fingerprint(robot) != stored:
+        found.append(f"its dynamics (masses, inertias, lengths or axes: fingerprint {stored})")
+    pairs = (
+        ("gravity [m/s²]", robot.model.gravity.linear, record.robot.gravity),
+        ("torque_lower", robot.lower, record.robot.torque_lower),
+        ("torque_upper", robot.upper, record.robot.torque_upper),
+    )
+    for name, value, stored_value in pairs:
+        if not np.array_equal(np.asarray(value, dtype=float), stored_value):
+            found.append(f"{name} {list(map(float, value))} instead of {stored_value.tolist()}")
+    units = joint_units(robot)
+    for i, joint in enumerate(record.joints):
+        now = (units[i], *map(float, (robot.position_lower[i], robot.position_upper[i])))
+        now += (float(robot.velocity_limit[i]),)
+        then = (joint.unit, joint.position_lower, joint.position_upper, joint.velocity_limit)
+        if now != then:
+            found.append(
+                f"joint {joint.name!r} (unit, position and velocity limits) {now} "
+                f"instead of {then}"
+            )
+    return found
+
+
+def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_GOAL_TOL) -> Plan:
+    """The plan of ``record`` on ``robot``, with everything it claims recomputed.
+
+    Parameters
+    ----------
+    robot
+        The robot the file names (joint names already matched to the file's).
+    record
+        The file's content.
+    goal_tol
+        Largest ``max |X(t_f) - X_d|`` (state units) of a schedule that reaches the goal.
+
+    Returns
+    -------
+    Plan
+        Its ``certificate``, ``terminal_error`` and ``limit_violations`` are the
+        recomputed ones and :attr:`Plan.check` holds the verdict.
+    """
+    differences = robot_differences(record, robot)
+    schedule, start, goal = record.schedule, record.start, record.goal
+    certificate: Certificate | None = None
+    violations: list[LimitViolation] = []
+    try:
+        certificate = certify(robot, start, schedule, target=goal, target_tol=goal_tol)
+    except FloatingPointError as exc:  # the trajectory diverges
+        error = np.full(start.size, np.inf)
+        diverged = f"; re-simulating it failed: {exc}"
+    else:
+        error = np.asarray(certificate.terminal_error, dtype=float)  # a target was given
+        diverged = ""
+        times = np.union1d(
+            np.linspace(0.0, schedule.final_time, DEFAULT_LIMIT_SAMPLES),
+            np.concatenate([[0.0], *schedule.switch_times]),
+        )
+        violations = check_limits(robot, times, sample_states(robot, start, schedule, times))
+    goal_error = float(np.max(np.abs(error)))
+    status, message = _verdict(robot, record, certificate, goal_error, goal_tol, differences)
+    check = PlanCheck(
+        status=status,
+        message=message + diverged,
+        goal_error=goal_error,
+        goal_tol=goal_tol,
+        claimed_status=record.status,
+        claimed_terminal_error=record.terminal_error,
+        robot_differences=tuple(differences),
+        fingerprint_checked=record.robot.fingerprint is not None,
+    )
+    logger.info("re-checked plan for %s: %s (goal error %.3g)", robot.name, status, goal_error)
+    return Plan(
+        robot=robot,
+        start=start,
+        goal=goal,
+        schedule=schedule,
+        certificate=certificate,
+        terminal_error=error,
+        solver_status=record.solver_status,
+        solver_message=record.solver_message,
+        solver_success=record.solver_success,
+        iterations=record.iterations,
+        wall_time=record.wall_time,
+        limit_violations=violations,
+        check=check,
+    )
+
+
+def _verdict(
+    robot: Robot,
+    record: PlanRecord,
+    certificate: Certificate | None,
+    goal_error: float,
+    goal_tol: float,
+    differences: list[str],
+) -> tuple[CheckStatus, str]:
+    """The status and one-line message of re-checking ``record`` on ``robot``."""
+    changed = f"robot {robot.name!r} differs from the one the plan was made for: " + "; ".join(
+        differences
+    )
+    unchecked = (
+        ""
+        if record.robot.fingerprint is not None
+        else " (a lagbang.plan/1 file has no robot fingerprint: the re-simulation decided)"
+    )
+    if certificate is None or goal_error > goal_tol:
+        cause = (
+            changed
+            if differences
+            else "its schedule, start, goal, gravity or torque limits were changed after "
+            "planning, or the URDF was"
+        )
+        return CheckStatus.GOAL_MISSED, (
+            f"re-simulated on robot {robot.name!r}, the schedule ends {goal_error:.3g} from "
+            f"the goal (max |X(t_f) - X_d|, tolerance {goal_tol:g}) where the file claims "
+            f"{record.status!r} with {float(np.max(np.abs(record.terminal_error))):.3g}: "
+            f"{cause}; plan the motion again (lagbang plan){unchecked}"
+        )
+    if differences:
+        return CheckStatus.ROBOT_CHANGED, (
+            f"the schedule reaches the goal (re-simulated error {goal_error:.3g}) but {changed}; "
+            "plan the motion again for this robot (lagbang plan)"
+        )
+    if not certificate.ok:
+        return CheckStatus.NOT_CERTIFIED, (
+            f"reaches the goal (re-simulated error {goal_error:.3g}) in t_f = "
+            f"{record.schedule.final_time:.9g} s, but the re-checked certificate fails: "
+            f"{certificate.message}{unchecked}"
+        )
+    return CheckStatus.CERTIFIED, (
+        f"certified minimum time t_f = {record.schedule.final_time:.9g} s, re-checked: the "
+        f"schedule reaches the goal (re-simulated error {goal_error:.3g}) and the certificate "
+        f"holds{unchecked}"
+    )
