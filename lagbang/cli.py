@@ -5,7 +5,7 @@
     lagbang plan ROBOT --start Q... --goal Q... [--start-velocity V...] [--goal-velocity V...]
                  [--gravity G] [--torque-limit L...] [--json F] [--csv F] [--dt DT]
                  [--html F] [--plot F.png] [--strict-limits]
-    lagbang play PLAN.json [--speed S] [--once]
+    lagbang play PLAN.json [--speed S] [--once] [--unverified]
     lagbang examples [KEY...] [--no-seed]
 
 ``ROBOT`` is a URDF file or an example-robot-data name (:data:`lagbang.robot.EXAMPLE_ROBOTS`).
@@ -18,9 +18,14 @@ goal, a joint limit is violated) or on an error; 2 on bad command-line usage;
 Errors are one line on stderr, never a traceback.
 
 ``--max-time`` is the budget of the whole command: the solve, the limit check,
-and sampling, plotting and writing the outputs (``play``: loading the plan and
-sampling its frames). Outputs whose sample count would exceed
-:data:`lagbang.planning.MAX_SAMPLES` are refused before anything is written.
+and sampling, plotting and writing the outputs (``play``: loading and
+re-checking the plan and sampling its frames). Outputs whose sample count would
+exceed :data:`lagbang.planning.MAX_SAMPLES` are refused before anything is written.
+
+``play`` re-checks the plan file on the robot it names (:meth:`lagbang.Plan.from_json`)
+and plays only a plan that checks out (status ``certified``, no limit
+violated); any other exits 1 saying what the re-check found, unless
+``--unverified`` is given, which plays it after a one-line warning.
 """
 
 from __future__ import annotations
@@ -192,8 +197,14 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=DEFAULT_MAX_TIME,
         metavar="S",
-        help=f"wall-time budget of loading the plan and sampling its frames [s] (default "
-        f"{DEFAULT_MAX_TIME:g})",
+        help=f"wall-time budget of loading and re-checking the plan and sampling its "
+        f"frames [s] (default {DEFAULT_MAX_TIME:g})",
+    )
+    player.add_argument(
+        "--unverified",
+        action="store_true",
+        help="play the plan even if re-checking it does not certify it (it misses its "
+        "goal, violates a limit or was made for another robot); a warning says so",
     )
     examples = commands.add_parser(
         "examples",
@@ -460,13 +471,26 @@ def _run_play(args: argparse.Namespace) -> int:
     try:
         with time_budget(args.max_time):
             loaded = Plan.from_json(args.plan)
+            if not (loaded.success or args.unverified):
+                print(
+                    f"lagbang play: {args.plan} does not check out ({loaded.status}): "
+                    f"{loaded.message}; pass --unverified to play it anyway",
+                    file=sys.stderr,
+                )
+                return 1
             times, configurations = _motion(loaded, _frame_step(loaded, args.speed, "--speed"))
     except OutOfTime as error:
         raise OutOfTime(
-            f"the --max-time budget of {args.max_time:g} s ran out while loading {args.plan} "
-            "and sampling its frames; raise --max-time or --speed",
+            f"the --max-time budget of {args.max_time:g} s ran out while loading and "
+            f"re-checking {args.plan} and sampling its frames; raise --max-time or --speed",
             error.max_time,
         ) from error
+    if not loaded.success:
+        print(
+            f"lagbang play: warning: playing an unverified plan: {args.plan} does not check "
+            f"out ({loaded.status}): {loaded.message}",
+            file=sys.stderr,
+        )
     from .playback import play  # meshcat: only once there is something to play
 
     def announce(url: str) -> None:

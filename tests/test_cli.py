@@ -123,6 +123,53 @@ def test_missing_plan_file_for_play(tmp_path):
     assert_clean_failure(result, "No such file")
 
 
+def _plan_file(tmp_path, change=None):
+    """The Ex. 5.4 plan as a file, with ``change(data)`` applied to its JSON first."""
+    path = tmp_path / "plan.json"
+    solved_plan().to_json(path)
+    if change is not None:
+        data = json.loads(path.read_text())
+        change(data)
+        path.write_text(json.dumps(data))
+    return path
+
+
+def test_play_refuses_a_tampered_plan(tmp_path):
+    def double_final_time(data):
+        data["final_time"] *= 2
+
+    result = run("play", str(_plan_file(tmp_path, double_final_time)))
+    assert_clean_failure(result, "does not check out (goal_missed)", "the schedule ends 6.7 from")
+    assert "pass --unverified to play it anyway" in result.stderr
+    assert result.returncode == 1 and result.stdout == ""
+
+
+def test_play_refuses_a_plan_for_another_robot(tmp_path):
+    urdf = tmp_path / "pendulum.urdf"
+    urdf.write_text(DOUBLE_PENDULUM_URDF.read_text().replace('"50"', '"40"'))
+
+    def swap_urdf(data):
+        data["robot"]["urdf"] = str(urdf)
+
+    result = run("play", str(_plan_file(tmp_path, swap_urdf)))
+    assert_clean_failure(result, "(goal_missed)", "its dynamics", "--unverified")
+
+
+def test_play_of_a_binary_file(tmp_path):
+    path = tmp_path / "plan.json"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
+    assert_clean_failure(run("play", str(path)), "plan file:", "is not a JSON text file")
+
+
+@pytest.mark.parametrize(("field", "value"), [("final_time", "abc"), ("controls", "x")])
+def test_play_of_a_malformed_field(tmp_path, field, value):
+    def spoil(data):
+        data[field] = value
+
+    result = run("play", str(_plan_file(tmp_path, spoil)))
+    assert_clean_failure(result, f"plan file: field '{field}' must be", "Plan.to_json")
+
+
 def test_missing_subcommand():
     assert_clean_failure(run(), "lagbang: the following arguments are required: COMMAND")
 
@@ -251,6 +298,31 @@ def test_play_prints_the_url_and_exits_cleanly_on_ctrl_c(tmp_path):
     assert process.returncode == 0, err
     assert "Traceback" not in err
     assert "stopped" in out
+
+
+@pytest.mark.slow
+def test_play_unverified_plays_a_tampered_plan_with_a_warning(tmp_path):
+    def flip_sign(data):
+        data["controls"][0]["initial"] *= -1
+
+    path = _plan_file(tmp_path, flip_sign)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "lagbang", "play", str(path), "--unverified"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = process.stdout.readline()
+        assert line.startswith("meshcat viewer: http://127.0.0.1:"), line
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, err
+    assert err.startswith("lagbang play: warning: playing an unverified plan:"), err
+    assert "(goal_missed)" in err and "Traceback" not in err
 
 
 class _Terminal:
