@@ -177,7 +177,7 @@ class Plan:
         Initial and desired final states ``[q, v]`` [rad or m, rad/s or m/s].
     schedule : Schedule
         The bang-bang schedule, controls in :attr:`Robot.actuated_joint_names` order.
-    certificate : Certificate, CertificateSummary or None
+    certificate : Certificate or None
         The Pontryagin certificate of the solution (``ok``, ``worst_violation``,
         ``message``, ...): a :class:`lagbang.certificate.Certificate`, re-checked
         when read from JSON; None if no schedule reached the goal (or, read from
@@ -380,25 +380,6 @@ class Plan:
         from .export import joint_trajectory
 
         return joint_trajectory(self, dt, frame_id)
-
-
-@dataclass(frozen=True)
-class CertificateSummary:
-    """The verdict of a Pontryagin certificate, as kept in a plan file.
-
-    Attributes
-    ----------
-    ok : bool
-        Whether the necessary conditions hold within tolerance.
-    worst_violation : float
-        Largest violation of the conditions.
-    message : str
-        The certificate's explanation.
-    """
-
-    ok: bool
-    worst_violation: float
-    message: str
 
 
 #: Most samples :func:`sample_times` makes (CSV rows, trajectory points, playback

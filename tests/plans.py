@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from lagbang import Robot, Schedule, solve_switching_times
-from lagbang.planning import CertificateSummary, Plan, check_limits
+from lagbang.planning import Plan, check_limits
 from lagbang.simulate import sample_states
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"
@@ -62,7 +62,9 @@ def solve(
     return types.SimpleNamespace(
         schedule=result.schedule,
         final_time=result.schedule.final_time,
-        certificate=CertificateSummary(True, 0.0, "switching-time engine only (test)"),
+        certificate=types.SimpleNamespace(
+            ok=True, worst_violation=0.0, message="switching-time engine only (test)"
+        ),
         iterations=result.iterations,
         wall_time=result.wall_time,
         success=result.success,

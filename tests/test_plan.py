@@ -289,11 +289,10 @@ def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
 
     from lagbang import Schedule
     from lagbang.exceptions import OutOfTime
-    from lagbang.planning import CertificateSummary
 
     result = types.SimpleNamespace(
         schedule=Schedule([1, 1], [[3e5], [6e5]], 1e6),
-        certificate=CertificateSummary(True, 0.0, "a stand-in (test)"),
+        certificate=types.SimpleNamespace(ok=True, worst_violation=0.0, message="a stand-in"),
         terminal_error=np.zeros(4),
         status="certified",
         message="",
