@@ -40,6 +40,20 @@ def _is_number(value: Any) -> bool:
     return isinstance(value, int | float) and not isinstance(value, bool)
 
 
+def _float(value: Any, finite: bool) -> float | None:
+    """``value`` as a float if it is a JSON number (not true/false), not NaN, and
+    finite if ``finite``; else None. Integers beyond floats count as infinite."""
+    if not _is_number(value):
+        return None
+    try:
+        number = float(value)
+    except OverflowError:
+        number = math.inf if value > 0 else -math.inf
+    if math.isnan(number) or (finite and math.isinf(number)):
+        return None
+    return number
+
+
 class Fields:
     """One JSON object of a plan file, read field by field under its path ``where``."""
 
@@ -100,12 +114,13 @@ class Fields:
     def number(self, key: str, *, finite: bool = True, minimum: float = -math.inf) -> float:
         """Field ``key``, a number (finite unless ``finite=False``; NaN never) >= ``minimum``."""
         value = self.value(key)
-        if not _is_number(value) or math.isnan(value) or (finite and math.isinf(value)):
+        number = _float(value, finite)
+        if number is None:
             kind = "a finite number" if finite else "a number"
             raise PlanFileError(self.path(key), f"must be {kind}, got {_shown(value)}")
-        if value < minimum:
+        if number < minimum:
             raise PlanFileError(self.path(key), f"must be >= {minimum:g}, got {_shown(value)}")
-        return float(value)
+        return number
 
     def optional_number(self, key: str) -> float | None:
         """Field ``key``, a finite number or null."""
@@ -114,18 +129,14 @@ class Fields:
     def numbers(self, key: str, size: int | None = None, *, finite: bool = True) -> Vector:
         """Field ``key``, a list of numbers (of ``size`` entries, if given; NaN never)."""
         items = self.entries(key, size)
-        bad = [
-            i
-            for i, item in enumerate(items)
-            if not _is_number(item) or math.isnan(item) or (finite and math.isinf(item))
-        ]
-        if bad:
-            kind = "finite numbers" if finite else "numbers"
-            raise PlanFileError(
-                f"{self.path(key)}[{bad[0]}]",
-                f"must be one of {kind}, got {_shown(items[bad[0]])}",
-            )
-        return np.array(items, dtype=float).reshape(len(items))
+        numbers = [_float(item, finite) for item in items]
+        for i, number in enumerate(numbers):
+            if number is None:
+                kind = "finite numbers" if finite else "numbers"
+                raise PlanFileError(
+                    f"{self.path(key)}[{i}]", f"must be one of {kind}, got {_shown(items[i])}"
+                )
+        return np.array(numbers, dtype=float).reshape(len(items))
 
     def names(self, key: str) -> list[str]:
         """Field ``key``, a non-empty list of distinct strings."""
@@ -363,12 +374,13 @@ def _velocity_limits(fields: Fields, n: int) -> Vector | None:
     for i, item in enumerate(items):
         if item is None:
             continue
-        if not (_is_number(item) and math.isfinite(item) and item > 0.0):
+        number = _float(item, finite=True)
+        if number is None or number <= 0.0:
             raise PlanFileError(
                 f"velocity_limits[{i}]",
                 f"must be a speed > 0 [rad/s or m/s] or null (unbounded), got {_shown(item)}",
             )
-        out[i] = item
+        out[i] = number
     return out
 
 

@@ -63,6 +63,8 @@ logger = logging.getLogger(__name__)
 
 #: Version string in the ``format`` field of the plan files written.
 FORMAT = FORMATS[-1]
+#: Largest plan file read [bytes]; a plan of a six-joint arm takes some kilobytes.
+MAX_FILE_BYTES = 16 * 2**20
 
 
 def _bound(value: float) -> float | None:
@@ -193,6 +195,10 @@ def plan_from_dict(
     RobotModelError
         If the robot cannot be rebuilt (e.g. the URDF has moved: pass ``robot=``).
     """
+    if robot is not None and not isinstance(robot, Robot):
+        raise InvalidInputError(
+            "robot", f"must be a lagbang.Robot or None, got {type(robot).__name__}"
+        )
     record = read_record(data)
     if robot is None:
         robot = _rebuild_robot(record.robot)
@@ -224,18 +230,30 @@ def read_json(
     Raises
     ------
     PlanFileError
-        If the file is not UTF-8 JSON or not a well-formed plan file.
+        If the file is larger than :data:`MAX_FILE_BYTES`, not UTF-8 JSON or not a
+        well-formed plan file.
+    InvalidInputError
+        If ``path`` is not a path (or as :func:`plan_from_dict`).
     OSError
         If the file cannot be read.
     """
-    raw = Path(path).read_bytes()
+    if not isinstance(path, str | os.PathLike):
+        raise InvalidInputError(
+            "path", f"must be a file path (str or os.PathLike), got {type(path).__name__}"
+        )
+    with Path(path).open("rb") as stream:
+        raw = stream.read(MAX_FILE_BYTES + 1)
+    if len(raw) > MAX_FILE_BYTES:
+        raise PlanFileError(
+            "", f"{path} is larger than {MAX_FILE_BYTES} bytes, more than any plan file"
+        )
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise PlanFileError("", f"{path} is not a JSON text file ({exc})") from exc
     try:
         data = json.loads(text)
-    except (json.JSONDecodeError, RecursionError) as exc:
+    except (ValueError, RecursionError) as exc:  # JSONDecodeError, integers over 4300 digits
         raise PlanFileError("", f"{path} is not valid JSON ({exc})") from exc
     return plan_from_dict(data, robot, goal_tol=goal_tol)
 

@@ -14,11 +14,13 @@ kept only to be quoted.
 from __future__ import annotations
 
 import logging
+import math
 
 import numpy as np
 
 from ._plan_fields import PlanRecord
 from .certificate import Certificate, certify
+from .exceptions import InvalidInputError
 from .fingerprint import robot_fingerprint
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .planning import DEFAULT_LIMIT_SAMPLES, LimitViolation, Plan, check_limits, joint_units
@@ -76,7 +78,17 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
     Plan
         Its ``certificate``, ``terminal_error`` and ``limit_violations`` are the
         recomputed ones and :attr:`Plan.check` holds the verdict.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``goal_tol`` is not a positive number.
     """
+    number = isinstance(goal_tol, int | float) and not isinstance(goal_tol, bool)
+    if not (number and math.isfinite(goal_tol) and goal_tol > 0.0):
+        raise InvalidInputError(
+            "goal_tol", f"must be a positive number (state units), got {goal_tol!r}"
+        )
     differences = robot_differences(record, robot)
     schedule, start, goal = record.schedule, record.start, record.goal
     certificate: Certificate | None = None

@@ -14,8 +14,11 @@ import math
 import re
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from lagbang import InvalidInputError, Plan, PlanFileError
+from lagbang import InvalidInputError, LagbangError, Plan, PlanFileError
+from lagbang import export as export_module
 from lagbang.export import plan_from_dict, plan_to_dict
 from tests.plans import solved_plan
 
@@ -89,7 +92,7 @@ def _cases() -> list[tuple[str, object, str]]:
         add(path, ["abc", NAN, INF, -INF, None, [1.0], DELETE])
     add("controls[0].lower", [-300.0])  # disagrees with robot.torque_lower
     add("solver.wall_time", [-1.0])
-    add("final_time", ["abc", NAN, INF, None, [0.46], -1.0, 0.0, 0, DELETE])
+    add("final_time", ["abc", NAN, INF, 10**400, None, [0.46], -1.0, 0.0, 0, DELETE])
     add("final_time", [0.01], named="controls[0].switch_times")  # switches beyond t_f
     for path in (
         "joints[0].position_lower",
@@ -103,6 +106,7 @@ def _cases() -> list[tuple[str, object, str]]:
     for path, size in vectors.items():
         add(path, ["x", 1.0, None, {"q": 1}, [0.0] * (size + 1), [0.0] * (size - 1), DELETE])
         bad_first = [[NAN] + [0.0] * (size - 1), [INF] + [0.0] * (size - 1), ["a"] * size]
+        bad_first.append([-(10**400)] + [0.0] * (size - 1))
         add(path, bad_first, named=f"{path}[0]")
     add("robot.torque_lower", [[400.0, -100.0]])  # above torque_upper
     add("terminal_error", ["x", None, [0.0] * 3, [0.0] * 5, DELETE])
@@ -164,14 +168,44 @@ def test_the_unchanged_file_loads(plan_data):
         (b"{not json", "is not valid JSON"),
         (b"[" * 100_000 + b"]" * 100_000, "is not valid JSON"),
         (b'{"format": "lagbang.plan/2", "final_time": "abc"}', "field 'robot' is missing"),
+        (b'{"final_time": ' + b"1" * 5000 + b"}", "is not valid JSON"),
     ],
-    ids=["binary", "utf-16", "empty", "syntax", "nested", "partial"],
+    ids=["binary", "utf-16", "empty", "syntax", "nested", "partial", "5000-digit integer"],
 )
 def test_a_file_that_is_not_plan_json(tmp_path, content, match):
     path = tmp_path / "plan.json"
     path.write_bytes(content)
     with pytest.raises(PlanFileError, match=match):
         Plan.from_json(path)
+
+
+def test_a_file_larger_than_any_plan(tmp_path, monkeypatch):
+    monkeypatch.setattr(export_module, "MAX_FILE_BYTES", 1000)
+    path = tmp_path / "plan.json"
+    path.write_text(" " * 1001)
+    with pytest.raises(PlanFileError, match="is larger than 1000 bytes"):
+        Plan.from_json(path)
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"goal_tol": NAN}, "goal_tol: must be a positive number"),
+        ({"goal_tol": 0.0}, "goal_tol: must be a positive number"),
+        ({"goal_tol": "1e-6"}, "goal_tol: must be a positive number"),
+        ({"robot": "double_pendulum"}, "robot: must be a lagbang.Robot or None, got str"),
+    ],
+)
+def test_bad_arguments_of_from_json(plan_data, tmp_path, options, match):
+    path = tmp_path / "plan.json"
+    path.write_text(json.dumps(plan_data))
+    with pytest.raises(InvalidInputError, match=match):
+        Plan.from_json(path, **options)
+
+
+def test_a_path_that_is_no_path():
+    with pytest.raises(InvalidInputError, match="path: must be a file path"):
+        Plan.from_json(3)
 
 
 @pytest.mark.parametrize(
@@ -182,3 +216,67 @@ def test_the_fuzzed_fields_of_the_issue(plan_data, tmp_path, path, value):
     file.write_text(json.dumps(broken(plan_data, path, value)))
     with pytest.raises(PlanFileError, match=re.escape(f"field '{path}")):
         Plan.from_json(file)
+
+
+# -- fuzz ----------------------------------------------------------------------------------------
+def _paths(node: object, prefix: str = "") -> list[str]:
+    """Every field and list entry of a plan dict, as paths for :func:`broken`."""
+    if isinstance(node, dict):
+        items = [(f"{prefix}.{key}" if prefix else key, value) for key, value in node.items()]
+    elif isinstance(node, list):
+        items = [(f"{prefix}[{i}]", value) for i, value in enumerate(node)]
+    else:
+        return []
+    return [path for child, value in items for path in (child, *_paths(value, child))]
+
+
+#: JSON values to put anywhere. Finite numbers stay within 10 in magnitude: a horizon
+#: t_f of 1e4 s takes the integrator half a minute to give up on (a budget inside
+#: simulations is issue 23, item 3).
+_JSON_VALUES = st.recursive(
+    st.none()
+    | st.booleans()
+    | st.integers(-3, 3)
+    | st.floats(-10.0, 10.0)
+    | st.sampled_from([math.nan, math.inf, -math.inf, 10**400, -(10**400), "", "abc"]),
+    lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=3), inner),
+    max_leaves=6,
+)
+_VERDICTS = {"certified", "not_certified", "goal_missed", "robot_changed", "limit_violation"}
+
+
+def _numbers(node: object) -> list[str]:
+    """The paths of :func:`_paths` that hold numbers."""
+    return [
+        path
+        for path in _paths(node)
+        if isinstance(_at(node, path), float | int) and not isinstance(_at(node, path), bool)
+    ]
+
+
+def _at(node: object, path: str) -> object:
+    for key in _steps(path):
+        node = node[key]  # type: ignore[index]
+    return node
+
+
+@pytest.mark.slow
+@settings(max_examples=150, deadline=None, derandomize=True, database=None)
+@given(data=st.data())
+def test_fuzzed_plan_files_give_a_verdict_or_a_lagbang_error(plan_data, data):
+    """Any field replaced (or deleted) by any JSON value, or a number moved by up to
+    1: a typed error, or a plan whose verdict is recomputed (never a success away
+    from the goal)."""
+    if data.draw(st.booleans(), label="move a number"):
+        path = data.draw(st.sampled_from(_numbers(plan_data)), label="field")
+        value = _at(plan_data, path) + data.draw(st.floats(-1.0, 1.0), label="by")
+    else:
+        path = data.draw(st.sampled_from(_paths(plan_data)), label="field")
+        value = data.draw(st.just(DELETE) | _JSON_VALUES, label="value")
+    try:
+        loaded = plan_from_dict(broken(plan_data, path, value))
+    except LagbangError:
+        return
+    assert loaded.status in _VERDICTS
+    if loaded.success:
+        assert loaded.check.goal_error <= loaded.check.goal_tol
