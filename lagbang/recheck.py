@@ -4,11 +4,10 @@ The schedule is re-simulated from the stored start on the robot (with the
 stored gravity and torque limits); the terminal error, the joint-limit checks
 (:func:`lagbang.planning.check_limits` on :data:`~lagbang.planning.DEFAULT_LIMIT_SAMPLES`
 samples plus every switch) and the Pontryagin certificate
-(:func:`lagbang.certify`, some milliseconds for a double pendulum, under 0.1 s
-for a UR5) are recomputed, and the robot is compared with the one the plan
-was made for (:func:`robot_differences`). The plan's verdict is the
-:class:`~lagbang.plan_check.PlanCheck` this yields; the file's own verdict is
-kept only to be quoted.
+(:func:`lagbang.certify` with its default tolerances) are recomputed, and the
+robot is compared with the one the plan was made for (:func:`robot_differences`).
+The plan's verdict is the :class:`~lagbang.plan_check.PlanCheck` this yields;
+the file's own verdict is kept only to be quoted.
 """
 
 from __future__ import annotations
