@@ -73,10 +73,6 @@ class Fields:
             raise PlanFileError(self.path(key), "is missing")
         return self._data[key]
 
-    def has(self, key: str) -> bool:
-        """Whether field ``key`` is present."""
-        return key in self._data
-
     def object(self, key: str) -> Fields:
         """Field ``key``, an object."""
         return Fields(self.value(key), self.path(key))
@@ -189,7 +185,6 @@ class PlanRecord:
     """A plan file's content, type-checked; the claims are kept only as far as
     messages quote them (``terminal_error``, ``status``)."""
 
-    format: str
     robot: RobotRecord
     joints: list[JointRecord]
     start: Vector
@@ -247,7 +242,6 @@ def read_record(data: Any) -> PlanRecord:
     _check_claims(fields)
     solver = fields.object("solver")
     return PlanRecord(
-        format=version,
         robot=robot,
         joints=joints,
         start=_state(fields.object("start"), n),
