@@ -180,8 +180,8 @@ class Plan:
     certificate : Certificate or None
         The Pontryagin certificate of the solution (``ok``, ``worst_violation``,
         ``message``, ...): a :class:`lagbang.certificate.Certificate`, re-checked
-        when read from JSON; None if no schedule reached the goal (or, read from
-        JSON, if the schedule diverges).
+        when read from JSON; None if no schedule reached the goal (read from JSON:
+        if the re-simulated schedule misses it).
     terminal_error : ndarray, shape (2 nv,)
         :math:`X(t_f) - X_d` (re-simulated when read from JSON).
     solver_status, solver_message : str

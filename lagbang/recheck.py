@@ -3,9 +3,10 @@
 The schedule is re-simulated from the stored start on the robot (with the
 stored gravity and torque limits); the terminal error, the joint-limit checks
 (:func:`lagbang.planning.check_limits` on :data:`~lagbang.planning.DEFAULT_LIMIT_SAMPLES`
-samples plus every switch) and the Pontryagin certificate
-(:func:`lagbang.certify` with its default tolerances) are recomputed, and the
-robot is compared with the one the plan was made for (:func:`robot_differences`).
+samples plus every switch) and, if the goal is reached, the Pontryagin
+certificate (:func:`lagbang.certify` with its default tolerances) are
+recomputed, and the robot is compared with the one the plan was made for
+(:func:`robot_differences`).
 The plan's verdict is the :class:`~lagbang.plan_check.PlanCheck` this yields;
 the file's own verdict is kept only to be quoted.
 """
@@ -24,7 +25,8 @@ from .fingerprint import robot_fingerprint
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .planning import DEFAULT_LIMIT_SAMPLES, LimitViolation, Plan, check_limits, joint_units
 from .robot import Robot
-from .simulate import sample_states
+from .simulate import sample_states, simulate
+from .system import Vector
 
 logger = logging.getLogger(__name__)
 
@@ -89,27 +91,12 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
             "goal_tol", f"must be a positive number (state units), got {goal_tol!r}"
         )
     differences = robot_differences(record, robot)
-    schedule, start, goal = record.schedule, record.start, record.goal
-    certificate: Certificate | None = None
-    violations: list[LimitViolation] = []
-    try:
-        certificate = certify(robot, start, schedule, target=goal, target_tol=goal_tol)
-    except FloatingPointError as exc:  # the trajectory diverges
-        error = np.full(start.size, np.inf)
-        diverged = f"; re-simulating it failed: {exc}"
-    else:
-        error = np.asarray(certificate.terminal_error, dtype=float)  # a target was given
-        diverged = ""
-        times = np.union1d(
-            np.linspace(0.0, schedule.final_time, DEFAULT_LIMIT_SAMPLES),
-            np.concatenate([[0.0], *schedule.switch_times]),
-        )
-        violations = check_limits(robot, times, sample_states(robot, start, schedule, times))
+    error, certificate, violations, failure = _resimulate(robot, record, goal_tol)
     goal_error = float(np.max(np.abs(error)))
     status, message = _verdict(robot, record, certificate, goal_error, goal_tol, differences)
     check = PlanCheck(
         status=status,
-        message=message + diverged,
+        message=message + failure,
         goal_error=goal_error,
         goal_tol=goal_tol,
         claimed_status=record.status,
@@ -120,9 +107,9 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
     logger.info("re-checked plan for %s: %s (goal error %.3g)", robot.name, status, goal_error)
     return Plan(
         robot=robot,
-        start=start,
-        goal=goal,
-        schedule=schedule,
+        start=record.start,
+        goal=record.goal,
+        schedule=record.schedule,
         certificate=certificate,
         terminal_error=error,
         solver_status=record.solver_status,
@@ -133,6 +120,27 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
         limit_violations=violations,
         check=check,
     )
+
+
+def _resimulate(
+    robot: Robot, record: PlanRecord, goal_tol: float
+) -> tuple[Vector, Certificate | None, list[LimitViolation], str]:
+    """Terminal error, certificate (None unless the goal is reached within ``goal_tol``),
+    limit violations of ``record``'s schedule on ``robot``, and why it failed ("" if not)."""
+    schedule, start, goal = record.schedule, record.start, record.goal
+    times = np.union1d(
+        np.linspace(0.0, schedule.final_time, DEFAULT_LIMIT_SAMPLES),
+        np.concatenate([[0.0], *schedule.switch_times]),
+    )
+    try:
+        error = simulate(robot, start, schedule).terminal_state - goal
+        states = sample_states(robot, start, schedule, times)
+        certificate = None
+        if np.max(np.abs(error)) <= goal_tol:  # else it would fail on the target anyway
+            certificate = certify(robot, start, schedule, target=goal, target_tol=goal_tol)
+    except FloatingPointError as exc:  # the trajectory diverges
+        return np.full(start.size, np.inf), None, [], f"; re-simulating it failed: {exc}"
+    return error, certificate, check_limits(robot, times, states), ""
 
 
 def _verdict(
@@ -152,7 +160,7 @@ def _verdict(
         if record.robot.fingerprint is not None
         else " (a lagbang.plan/1 file has no robot fingerprint: the re-simulation decided)"
     )
-    if certificate is None or goal_error > goal_tol:
+    if certificate is None:  # the goal is missed
         cause = (
             changed
             if differences

@@ -45,7 +45,7 @@ def independent_error(plan: Plan) -> np.ndarray:
 def assert_goal_missed(plan: Plan, at_least: float) -> None:
     """Not certified, not a success, and the recomputed error is the real one."""
     assert plan.status == "goal_missed" and not plan.success, plan.message
-    assert plan.check.status is CheckStatus.GOAL_MISSED
+    assert plan.check.status is CheckStatus.GOAL_MISSED and plan.certificate is None
     assert plan.check.claimed_status == "converged"  # what the file said
     np.testing.assert_allclose(plan.terminal_error, independent_error(plan), atol=1e-6)
     assert plan.check.goal_error == np.max(np.abs(plan.terminal_error)) >= at_least
@@ -192,7 +192,7 @@ def test_a_diverging_schedule_is_a_missed_goal(plan_file, tmp_path, monkeypatch)
     def diverge(*args, **kwargs):
         raise FloatingPointError("integration failed over an interval of 9999 s")
 
-    monkeypatch.setattr(recheck_module, "certify", diverge)
+    monkeypatch.setattr(recheck_module, "simulate", diverge)
     loaded = load(plan_file, tmp_path)
     assert loaded.status == "goal_missed" and loaded.certificate is None
     assert np.all(np.isinf(loaded.terminal_error)) and loaded.limit_violations == []
