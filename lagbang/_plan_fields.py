@@ -185,6 +185,7 @@ class PlanRecord:
     """A plan file's content, type-checked; the claims are kept only as far as
     messages quote them (``terminal_error``, ``status``)."""
 
+    format: str
     robot: RobotRecord
     joints: list[JointRecord]
     start: Vector
@@ -242,6 +243,7 @@ def read_record(data: Any) -> PlanRecord:
     _check_claims(fields)
     solver = fields.object("solver")
     return PlanRecord(
+        format=version,
         robot=robot,
         joints=joints,
         start=_state(fields.object("start"), n),

@@ -56,8 +56,8 @@ class PlanCheck:
         How the robot differs from the one the plan was made for (fingerprint,
         gravity, torque limits, joint limits); empty when it is the same.
     fingerprint_checked : bool
-        False for format ``lagbang.plan/1`` files, which store no fingerprint (the
-        re-simulation alone decides for them).
+        False for files of format ``lagbang.plan/1`` or ``/2``, which store no
+        fingerprint (the re-simulation alone decides for them).
     """
 
     status: CheckStatus

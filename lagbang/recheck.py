@@ -4,7 +4,8 @@ The schedule is re-simulated from the stored start on the robot (with the
 stored gravity and torque limits); the terminal error, the joint-limit checks
 (:func:`lagbang.planning.check_limits` on :data:`~lagbang.planning.DEFAULT_LIMIT_SAMPLES`
 samples plus every switch) and, if the goal is reached, the Pontryagin
-certificate (:func:`lagbang.certify` with its default tolerances) are
+certificate (:func:`lagbang.certify`, or :func:`lagbang.certify_bounded` for a plan
+that holds speed limits, with default tolerances) are
 recomputed, and the robot is compared with the one the plan was made for
 (:func:`robot_differences`).
 The plan's verdict is the :class:`~lagbang.plan_check.PlanCheck` this yields;
@@ -19,14 +20,26 @@ import math
 import numpy as np
 
 from ._plan_fields import PlanRecord
+from .bounded.bounds import StateBounds
+from .bounded.certificate import BoundedCertificate, certify_bounded
+from .bounded.flow import simulate_bounded
+from .bounded.sampling import sample_bounded
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError
 from .fingerprint import robot_fingerprint
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
-from .planning import DEFAULT_LIMIT_SAMPLES, LimitViolation, Plan, check_limits, joint_units
+from .planning import (
+    DEFAULT_LIMIT_SAMPLES,
+    LimitViolation,
+    Plan,
+    check_limits,
+    joint_speed_limits,
+    joint_units,
+    velocity_limit_bounds,
+)
 from .robot import Robot
-from .simulate import sample_states, simulate
-from .system import Vector
+from .simulate import Arcs, sample_states, simulate
+from .system import DEFAULT_ATOL, DEFAULT_RTOL, Vector
 
 logger = logging.getLogger(__name__)
 
@@ -34,7 +47,7 @@ logger = logging.getLogger(__name__)
 def robot_differences(record: PlanRecord, robot: Robot) -> list[str]:
     """How ``robot`` differs from the one the plan file ``record`` was made for.
 
-    Compares the dynamics fingerprint (format 2 files), gravity, torque limits,
+    Compares the dynamics fingerprint (format 3 files), gravity, torque limits,
     joint units and joint position and velocity limits; one phrase per difference.
     """
     found: list[str] = []
@@ -91,7 +104,8 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
             "goal_tol", f"must be a positive number (state units), got {goal_tol!r}"
         )
     differences = robot_differences(record, robot)
-    error, certificate, violations, failure = _resimulate(robot, record, goal_tol)
+    bounds = velocity_limit_bounds(robot, record.velocity_limits)
+    error, certificate, violations, failure = _resimulate(robot, record, bounds, goal_tol)
     goal_error = float(np.max(np.abs(error)))
     status, message = _verdict(robot, record, certificate, goal_error, goal_tol, differences)
     check = PlanCheck(
@@ -118,35 +132,53 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
         iterations=record.iterations,
         wall_time=record.wall_time,
         limit_violations=violations,
+        velocity_bounds=bounds,
         check=check,
     )
 
 
 def _resimulate(
-    robot: Robot, record: PlanRecord, goal_tol: float
-) -> tuple[Vector, Certificate | None, list[LimitViolation], str]:
+    robot: Robot, record: PlanRecord, bounds: StateBounds | None, goal_tol: float
+) -> tuple[Vector, Certificate | BoundedCertificate | None, list[LimitViolation], str]:
     """Terminal error, certificate (None unless the goal is reached within ``goal_tol``),
-    limit violations of ``record``'s schedule on ``robot``, and why it failed ("" if not)."""
+    limit violations of ``record``'s schedule on ``robot``, and why it failed ("" if not).
+
+    A plan made with speed limits ``bounds`` is re-simulated on its held arcs
+    (:mod:`lagbang.bounded`) and its speeds checked against those limits.
+    """
     schedule, start, goal = record.schedule, record.start, record.goal
     times = np.union1d(
         np.linspace(0.0, schedule.final_time, DEFAULT_LIMIT_SAMPLES),
         np.concatenate([[0.0], *schedule.switch_times]),
     )
+    certificate: Certificate | BoundedCertificate | None = None
     try:
-        error = simulate(robot, start, schedule).terminal_state - goal
-        states = sample_states(robot, start, schedule, times)
-        certificate = None
+        if bounds is None:
+            error = simulate(robot, start, schedule).terminal_state - goal
+            states = sample_states(robot, start, schedule, times)
+        else:
+            arcs = Arcs.of(schedule)
+            flow = simulate_bounded(robot, bounds, start, arcs, False, DEFAULT_RTOL, DEFAULT_ATOL)
+            error = flow.terminal_state - goal
+            states = sample_bounded(robot, bounds, start, schedule, times)[0]
         if np.max(np.abs(error)) <= goal_tol:  # else it would fail on the target anyway
-            certificate = certify(robot, start, schedule, target=goal, target_tol=goal_tol)
+            certificate = (
+                certify(robot, start, schedule, target=goal, target_tol=goal_tol)
+                if bounds is None
+                else certify_bounded(
+                    robot, bounds, start, schedule, target=goal, target_tol=goal_tol
+                )
+            )
     except FloatingPointError as exc:  # the trajectory diverges
         return np.full(start.size, np.inf), None, [], f"; re-simulating it failed: {exc}"
-    return error, certificate, check_limits(robot, times, states), ""
+    speeds = None if bounds is None else joint_speed_limits(robot, bounds)
+    return error, certificate, check_limits(robot, times, states, velocity_limit=speeds), ""
 
 
 def _verdict(
     robot: Robot,
     record: PlanRecord,
-    certificate: Certificate | None,
+    certificate: Certificate | BoundedCertificate | None,
     goal_error: float,
     goal_tol: float,
     differences: list[str],
@@ -158,7 +190,7 @@ def _verdict(
     unchecked = (
         ""
         if record.robot.fingerprint is not None
-        else " (a lagbang.plan/1 file has no robot fingerprint: the re-simulation decided)"
+        else f" (a {record.format} file has no robot fingerprint: the re-simulation decided)"
     )
     if certificate is None:  # the goal is missed
         cause = (

@@ -188,7 +188,7 @@ def test_plan_writes_every_output(monkeypatch, tmp_path, capsys):
     assert "final time: 0.4599" in printed.out
     assert "joint1  starts at -350 N·m, switches at 0.0541" in printed.out
     assert "limits: every joint position and velocity stays within" in printed.out
-    assert json.loads(out["json"].read_text())["format"] == "lagbang.plan/2"
+    assert json.loads(out["json"].read_text())["format"] == "lagbang.plan/3"
     assert out["csv"].read_text().startswith("t,q_joint1,q_joint2,v_joint1")
     assert out["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 

@@ -1,6 +1,6 @@
 """Malformed plan files: every field of the format, wrong in every way, is a PlanFileError.
 
-For each field of ``lagbang.plan/2`` (see :mod:`lagbang.export`): missing, of
+For each field of ``lagbang.plan/3`` (see :mod:`lagbang.export`): missing, of
 the wrong type, NaN or infinite where it must be finite, of the wrong length,
 and outside its set of values. Each case must raise
 :class:`~lagbang.exceptions.PlanFileError` (an ``InvalidInputError``) naming the
@@ -114,6 +114,12 @@ def _cases() -> list[tuple[str, object, str]]:
     add("controls[0].initial", [0, 2, -2, 1.5, "1", True, None, [1], DELETE])
     add("controls[1].switch_times", ["x", 0.3, None, [0.3, 0.1], [-0.1], [10.0], DELETE])
     add("controls[1].switch_times", [[NAN], [INF], ["a"]], named="controls[1].switch_times[0]")
+    add("controls[0].kinds", ["x", None, 3, ["-"], ["-", "+", "-"], ["-", "x"], ["-", 3], DELETE])
+    add("controls[0].kinds", [["-", "-"], ["+", "-"]], named="controls")  # no schedule
+    add("controls[0].kinds", [["-", "V+"]], named="velocity_limits")  # holds: limits needed
+    add("velocity_limits", ["x", 3, [1.0], [1.0, 1.0, 1.0], {}, DELETE])
+    bad_speeds = [0.0, -1.0, NAN, INF, "a", 10**400, True, [1.0]]
+    add("velocity_limits", [[speed, 1.0] for speed in bad_speeds], named="velocity_limits[0]")
     add("robot.actuated", ["x", [], [1, 2], ["joint1", "joint1"], None, DELETE])
     add("robot.actuated", [["joint1", "joint3"]])
     add("joints", ["x", [], None, DELETE])

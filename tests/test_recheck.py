@@ -13,10 +13,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lagbang import Plan, Robot
+import lagbang
+from lagbang import Plan, PlanFileError, Robot
 from lagbang import recheck as recheck_module
 from lagbang.plan_check import CheckStatus
-from tests.plans import DOUBLE_PENDULUM_URDF, solved_plan
+from tests.plans import (
+    DOUBLE_PENDULUM_URDF,
+    PENDULUM_GOAL,
+    PENDULUM_START,
+    pendulum_robot,
+    solved_plan,
+)
 from tests.resimulate import resimulate
 
 
@@ -66,13 +73,27 @@ def test_a_genuine_plan_is_certified_after_re_checking(plan_file, tmp_path):
     assert "re-checked" in loaded.message
 
 
-def test_a_format_1_file_without_fingerprint_is_decided_by_re_simulation(plan_file, tmp_path):
-    data = copy(plan_file)
-    data["format"] = "lagbang.plan/1"
+def older(data: dict, version: str) -> dict:
+    """``data`` as a file of an earlier ``version``: /2 has no fingerprint, /1 neither
+    arc kinds nor velocity limits."""
+    data = copy(data)
+    data["format"] = f"lagbang.plan/{version}"
     del data["robot"]["fingerprint"]
+    if version == "1":
+        del data["velocity_limits"]
+        for control in data["controls"]:
+            del control["kinds"]
+    return data
+
+
+@pytest.mark.parametrize("version", ["1", "2"])
+def test_an_older_file_without_fingerprint_is_decided_by_re_simulation(
+    plan_file, tmp_path, version
+):
+    data = older(plan_file, version)
     loaded = load(data, tmp_path)
     assert loaded.status == "certified" and not loaded.check.fingerprint_checked
-    assert "no robot fingerprint" in loaded.message
+    assert f"a lagbang.plan/{version} file has no robot fingerprint" in loaded.message
     data["final_time"] *= 2
     assert load(data, tmp_path).status == "goal_missed"
 
@@ -93,15 +114,30 @@ def test_moved_switch(plan_file, tmp_path):
 def test_removed_switch(plan_file, tmp_path):
     data = copy(plan_file)
     del data["controls"][1]["switch_times"][0]
+    del data["controls"][1]["kinds"][-1]  # bang-bang kinds alternate
     loaded = load(data, tmp_path)
     assert loaded.schedule.switch_counts == (1, 1)
     assert_goal_missed(loaded, at_least=0.1)
 
 
+def flip_initial_sign(data: dict, j: int) -> None:
+    """Control ``j`` starts at its other bound, and every arc flips with it."""
+    control = data["controls"][j]
+    control["initial"] *= -1
+    control["kinds"] = [{"+": "-", "-": "+"}[kind] for kind in control["kinds"]]
+
+
 def test_flipped_initial_sign(plan_file, tmp_path):
     data = copy(plan_file)
-    data["controls"][0]["initial"] *= -1
+    flip_initial_sign(data, 0)
     assert_goal_missed(load(data, tmp_path), at_least=1.0)
+
+
+def test_a_sign_flipped_without_its_arcs_is_a_malformed_file(plan_file, tmp_path):
+    data = copy(plan_file)
+    data["controls"][0]["initial"] *= -1
+    with pytest.raises(PlanFileError, match="'controls' do not make a schedule"):
+        load(data, tmp_path)
 
 
 def test_changed_start(plan_file, tmp_path):
@@ -153,10 +189,10 @@ def test_swapped_urdf_with_the_same_joint_names(plan_file, tmp_path):
     assert "differs from the one the plan was made for" in loaded.message
 
 
-def test_swapped_urdf_of_a_format_1_file_is_caught_by_re_simulation(plan_file, tmp_path):
-    data = copy(plan_file)
-    data["format"] = "lagbang.plan/1"
-    del data["robot"]["fingerprint"]
+def test_swapped_urdf_of_a_file_without_fingerprint_is_caught_by_re_simulation(
+    plan_file, tmp_path
+):
+    data = older(plan_file, "2")
     _swap_urdf(data, tmp_path, '<mass value="50"/>', '<mass value="40"/>')
     loaded = load(data, tmp_path)
     assert_goal_missed(loaded, at_least=1e-2)
@@ -204,7 +240,41 @@ def test_a_schedule_within_a_loose_goal_tol_that_is_no_extremal(plan_file, tmp_p
     switches over-determine the multipliers of a 4-state extremal."""
     data = copy(plan_file)
     data["controls"][0]["switch_times"] += [0.3, 0.301]
+    data["controls"][0]["kinds"] += ["-", "+"]
     loaded = load(data, tmp_path, goal_tol=1.0)
     assert 1e-3 < loaded.check.goal_error < 1.0 and loaded.check.goal_tol == 1.0
     assert loaded.status == "not_certified" and not loaded.success
     assert "the re-checked certificate fails" in loaded.message
+
+
+# -- plans that hold speed limits ----------------------------------------------------------------
+@pytest.fixture(scope="module")
+def speed_limited_file(tmp_path_factory) -> dict:
+    """The Ex. 5.4 motion holding |v| <= (4, 6) rad/s (joint 2 rides its limit)."""
+    made = lagbang.plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, velocity_limits=[4, 6])
+    assert made.status == "certified" and made.schedule.holds, made.message
+    path = tmp_path_factory.mktemp("speed") / "plan.json"
+    made.to_json(path)
+    return json.loads(path.read_text())
+
+
+def test_a_plan_holding_speed_limits_is_re_certified_on_its_held_arcs(
+    speed_limited_file, tmp_path
+):
+    loaded = load(speed_limited_file, tmp_path)
+    assert loaded.status == "certified" and loaded.success, loaded.message
+    np.testing.assert_array_equal(loaded.velocity_bounds.limits, [4.0, 6.0])
+    assert loaded.check.goal_error < 1e-6 and loaded.certificate.ok
+    assert type(loaded.certificate).__name__ == "BoundedCertificate"
+
+
+def test_a_changed_speed_limit_of_a_plan_that_holds_it(speed_limited_file, tmp_path):
+    data = copy(speed_limited_file)
+    data["velocity_limits"] = [4.0, 5.0]
+    loaded = load(data, tmp_path)
+    # the held arc keeps the speed it entered with (6 rad/s): the goal is still
+    # reached, but the trajectory breaks the new limit and the certificate fails
+    assert loaded.status == "limit_violation" and not loaded.success
+    assert loaded.check.status == "not_certified" and loaded.check.goal_error < 1e-6
+    assert "joint 'joint2' speed 6 rad/s > limit 5 rad/s" in loaded.message
+    assert loaded.check.claimed_status == "certified"
