@@ -303,7 +303,9 @@ def test_play_prints_the_url_and_exits_cleanly_on_ctrl_c(tmp_path):
 @pytest.mark.slow
 def test_play_unverified_plays_a_tampered_plan_with_a_warning(tmp_path):
     def flip_sign(data):
-        data["controls"][0]["initial"] *= -1
+        control = data["controls"][0]
+        control["initial"] *= -1
+        control["kinds"] = [{"+": "-", "-": "+"}[kind] for kind in control["kinds"]]
 
     path = _plan_file(tmp_path, flip_sign)
     process = subprocess.Popen(
