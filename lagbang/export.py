@@ -166,7 +166,11 @@ def _rebuild_robot(record: RobotRecord) -> Robot:
 
 
 def plan_from_dict(
-    data: Any, robot: Robot | None = None, *, goal_tol: float = DEFAULT_GOAL_TOL
+    data: Any,
+    robot: Robot | None = None,
+    *,
+    goal_tol: float = DEFAULT_GOAL_TOL,
+    max_time: float | None = None,
 ) -> Plan:
     """Inverse of :func:`plan_to_dict`, with the plan re-checked (:func:`recheck_plan`).
 
@@ -179,6 +183,9 @@ def plan_from_dict(
         names must match the file's.
     goal_tol
         Largest ``max |X(t_f) - X_d|`` (state units) of a schedule that reaches the goal.
+    max_time
+        Wall-time budget [s] of the re-check; spent, the verdict is ``"time_limit"``.
+        Default: no budget.
 
     Returns
     -------
@@ -210,7 +217,7 @@ def plan_from_dict(
             f"the robot has {robot.joint_names} (actuated {robot.actuated_joint_names}); "
             "pass the robot the plan was made for",
         )
-    return recheck_plan(robot, record, goal_tol=goal_tol)
+    return recheck_plan(robot, record, goal_tol=goal_tol, max_time=max_time)
 
 
 def write_json(plan: Plan, path: str | os.PathLike[str]) -> None:
@@ -223,9 +230,14 @@ def write_json(plan: Plan, path: str | os.PathLike[str]) -> None:
 
 
 def read_json(
-    path: str | os.PathLike[str], robot: Robot | None = None, *, goal_tol: float = DEFAULT_GOAL_TOL
+    path: str | os.PathLike[str],
+    robot: Robot | None = None,
+    *,
+    goal_tol: float = DEFAULT_GOAL_TOL,
+    max_time: float | None = None,
 ) -> Plan:
-    """Read and re-check a plan written by :func:`write_json` (see :func:`plan_from_dict`).
+    """Read and re-check a plan written by :func:`write_json` (the options are
+    :func:`plan_from_dict`'s).
 
     Raises
     ------
@@ -255,7 +267,7 @@ def read_json(
         data = json.loads(text)
     except (ValueError, RecursionError) as exc:  # JSONDecodeError, integers over 4300 digits
         raise PlanFileError("", f"{path} is not valid JSON ({exc})") from exc
-    return plan_from_dict(data, robot, goal_tol=goal_tol)
+    return plan_from_dict(data, robot, goal_tol=goal_tol, max_time=max_time)
 
 
 # -- samples ------------------------------------------------------------------

@@ -31,6 +31,8 @@ class CheckStatus(enum.StrEnum):
     GOAL_MISSED = "goal_missed"
     #: Reaches the goal, but on a robot other than the one the plan was made for.
     ROBOT_CHANGED = "robot_changed"
+    #: The wall-time budget ran out before the re-check was done: nothing is verified.
+    TIME_LIMIT = "time_limit"
 
 
 @dataclass(frozen=True)
@@ -45,7 +47,8 @@ class PlanCheck:
     message : str
         What was recomputed and, unless certified, what differs and what to do.
     goal_error : float
-        ``max |X(t_f) - X_d|`` re-simulated (state units; inf if the simulation diverged).
+        ``max |X(t_f) - X_d|`` re-simulated (state units; inf if the simulation
+        diverged or ran out of time).
     goal_tol : float
         The bound on ``goal_error`` applied.
     claimed_status : str

@@ -355,6 +355,7 @@ class Plan:
         robot: Robot | None = None,
         *,
         goal_tol: float = DEFAULT_GOAL_TOL,
+        max_time: float | None = None,
     ) -> Plan:
         """Read a plan written by :meth:`to_json`, and re-check it.
 
@@ -363,11 +364,13 @@ class Plan:
         given. The schedule is re-simulated on it and the terminal error, limit
         checks and certificate recomputed (:func:`lagbang.recheck.recheck_plan`):
         :attr:`check`, :attr:`status` and :attr:`success` say what that found, not
-        what the file claims. ``goal_tol`` bounds ``max |X(t_f) - X_d|`` (state units).
+        what the file claims. ``goal_tol`` bounds ``max |X(t_f) - X_d|`` (state units);
+        ``max_time`` [s] bounds the re-check (spent: status ``"time_limit"``; default
+        no budget).
         """
         from .export import read_json
 
-        return read_json(path, robot, goal_tol=goal_tol)
+        return read_json(path, robot, goal_tol=goal_tol, max_time=max_time)
 
     def to_csv(self, path: str | os.PathLike[str], dt: float) -> None:
         """Write ``t, q_*, v_*, tau_*`` every ``dt`` [s] (:meth:`sample`) as CSV, atomically."""

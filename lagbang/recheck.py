@@ -19,13 +19,14 @@ import math
 
 import numpy as np
 
+from ._budget import time_budget
 from ._plan_fields import PlanRecord
 from .bounded.bounds import StateBounds
 from .bounded.certificate import BoundedCertificate, certify_bounded
 from .bounded.flow import simulate_bounded
 from .bounded.sampling import sample_bounded
 from .certificate import Certificate, certify
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, OutOfTime
 from .fingerprint import robot_fingerprint
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .planning import (
@@ -75,7 +76,13 @@ def robot_differences(record: PlanRecord, robot: Robot) -> list[str]:
     return found
 
 
-def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_GOAL_TOL) -> Plan:
+def recheck_plan(
+    robot: Robot,
+    record: PlanRecord,
+    *,
+    goal_tol: float = DEFAULT_GOAL_TOL,
+    max_time: float | None = None,
+) -> Plan:
     """The plan of ``record`` on ``robot``, with everything it claims recomputed.
 
     Parameters
@@ -86,6 +93,10 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
         The file's content.
     goal_tol
         Largest ``max |X(t_f) - X_d|`` (state units) of a schedule that reaches the goal.
+    max_time
+        Wall-time budget [s] of the re-simulations (an enclosing
+        :func:`~lagbang._budget.time_budget` holds too); when it runs out the
+        verdict is :attr:`CheckStatus.TIME_LIMIT`. Default: no budget.
 
     Returns
     -------
@@ -96,7 +107,7 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
     Raises
     ------
     InvalidInputError
-        If ``goal_tol`` is not a positive number.
+        If ``goal_tol`` is not a positive number or ``max_time`` not a duration.
     """
     number = isinstance(goal_tol, int | float) and not isinstance(goal_tol, bool)
     if not (number and math.isfinite(goal_tol) and goal_tol > 0.0):
@@ -105,12 +116,24 @@ def recheck_plan(robot: Robot, record: PlanRecord, *, goal_tol: float = DEFAULT_
         )
     differences = robot_differences(record, robot)
     bounds = velocity_limit_bounds(robot, record.velocity_limits)
-    error, certificate, violations, failure = _resimulate(robot, record, bounds, goal_tol)
-    goal_error = float(np.max(np.abs(error)))
-    status, message = _verdict(robot, record, certificate, goal_error, goal_tol, differences)
+    try:
+        with time_budget(max_time):
+            error, certificate, violations, failure = _resimulate(robot, record, bounds, goal_tol)
+    except OutOfTime as exc:
+        error, certificate, violations = np.full(record.start.size, np.inf), None, []
+        goal_error, status = math.inf, CheckStatus.TIME_LIMIT
+        message = (
+            f"the re-check ran out of its wall-time budget before it was done ({exc}), so "
+            "the plan is not verified; give it more time (max_time=..., lagbang play "
+            "--max-time)"
+        )
+    else:
+        goal_error = float(np.max(np.abs(error)))
+        status, message = _verdict(robot, record, certificate, goal_error, goal_tol, differences)
+        message += failure
     check = PlanCheck(
         status=status,
-        message=message + failure,
+        message=message,
         goal_error=goal_error,
         goal_tol=goal_tol,
         claimed_status=record.status,

@@ -155,6 +155,16 @@ def test_play_refuses_a_plan_for_another_robot(tmp_path):
     assert_clean_failure(result, "(goal_missed)", "its dynamics", "--unverified")
 
 
+def test_play_of_a_huge_final_time_ends_within_max_time(tmp_path):
+    def stretch(data):
+        data["final_time"] = 1e6
+
+    started = time.monotonic()
+    result = run("play", str(_plan_file(tmp_path, stretch)), "--max-time", "1")
+    assert time.monotonic() - started < 1.0 + 15.0  # interpreter and robot start-up
+    assert_clean_failure(result, "(time_limit)", "re-check ran out", "--max-time")
+
+
 def test_play_of_a_binary_file(tmp_path):
     path = tmp_path / "plan.json"
     path.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
@@ -554,7 +564,8 @@ def test_a_huge_mass_plan_gives_messages_not_tracebacks(tmp_path):
 @pytest.mark.slow
 def test_play_of_a_plan_too_long_to_sample_is_refused_or_stopped(tmp_path):
     """A plan lasting 1e9 s (> 60 s of setup before) is refused up front, naming --speed;
-    one of 3000 s samples its 180 000 frames until --max-time and says so."""
+    one of 3000 s samples its 180 000 frames until --max-time and says so. (Neither
+    reaches its goal: their re-check runs out of --max-time, and --unverified plays on.)"""
     import dataclasses
 
     from lagbang import Schedule
@@ -564,10 +575,11 @@ def test_play_of_a_plan_too_long_to_sample_is_refused_or_stopped(tmp_path):
         times = [[0.3 * final_time], [0.6 * final_time]]
         schedule = Schedule([1, 1], times, final_time)
         dataclasses.replace(solved, schedule=schedule).to_json(tmp_path / f"{name}.json")
-    huge, elapsed = run_timed("play", str(tmp_path / "huge.json"), "--once")
+    options = ("--once", "--unverified", "--max-time", "1")
+    huge, elapsed = run_timed("play", str(tmp_path / "huge.json"), *options)
     assert_clean_failure(huge, "--speed: the plan lasts 1e+09 s", "raise --speed to at least")
-    assert elapsed < BUDGET_MARGIN
-    long, elapsed = run_timed("play", str(tmp_path / "long.json"), "--once", "--max-time", "1")
+    assert elapsed < 1.0 + BUDGET_MARGIN
+    long, elapsed = run_timed("play", str(tmp_path / "long.json"), *options)
     assert elapsed < 1.0 + BUDGET_MARGIN
     assert_clean_failure(long, "--max-time budget of 1 s ran out while loading")
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import math
 import re
+import time
 
 import pytest
 from hypothesis import given, settings
@@ -200,6 +201,8 @@ def test_a_file_larger_than_any_plan(tmp_path, monkeypatch):
         ({"goal_tol": 0.0}, "goal_tol: must be a positive number"),
         ({"goal_tol": "1e-6"}, "goal_tol: must be a positive number"),
         ({"robot": "double_pendulum"}, "robot: must be a lagbang.Robot or None, got str"),
+        ({"max_time": -1.0}, "max_time: must be a duration >= 0 s or None"),
+        ({"max_time": "5"}, "max_time: must be a duration >= 0 s or None"),
     ],
 )
 def test_bad_arguments_of_from_json(plan_data, tmp_path, options, match):
@@ -236,19 +239,23 @@ def _paths(node: object, prefix: str = "") -> list[str]:
     return [path for child, value in items for path in (child, *_paths(value, child))]
 
 
-#: JSON values to put anywhere. Finite numbers stay within 10 in magnitude: a horizon
-#: t_f of 1e4 s takes the integrator half a minute to give up on (a budget inside
-#: simulations is issue 23, item 3).
+#: JSON values to put anywhere (a horizon t_f of 1e300 s too: the re-check's max_time
+#: bounds its simulation).
 _JSON_VALUES = st.recursive(
     st.none()
     | st.booleans()
     | st.integers(-3, 3)
+    | st.integers()
     | st.floats(-10.0, 10.0)
-    | st.sampled_from([math.nan, math.inf, -math.inf, 10**400, -(10**400), "", "abc"]),
+    | st.floats()
+    | st.sampled_from([10**400, -(10**400), 1e300, "", "abc"]),
     lambda inner: st.lists(inner, max_size=4) | st.dictionaries(st.text(max_size=3), inner),
     max_leaves=6,
 )
 _VERDICTS = {"certified", "not_certified", "goal_missed", "robot_changed", "limit_violation"}
+_VERDICTS |= {"time_limit"}
+#: Wall-time budget [s] of each fuzzed re-check.
+_MAX_TIME = 1.0
 
 
 def _numbers(node: object) -> list[str]:
@@ -280,9 +287,11 @@ def test_fuzzed_plan_files_give_a_verdict_or_a_lagbang_error(plan_data, data):
         path = data.draw(st.sampled_from(_paths(plan_data)), label="field")
         value = data.draw(st.just(DELETE) | _JSON_VALUES, label="value")
     try:
-        loaded = plan_from_dict(broken(plan_data, path, value))
+        started = time.monotonic()
+        loaded = plan_from_dict(broken(plan_data, path, value), max_time=_MAX_TIME)
     except LagbangError:
         return
+    assert time.monotonic() - started < _MAX_TIME + 3.0  # the robot is loaded outside it
     assert loaded.status in _VERDICTS
     if loaded.success:
         assert loaded.check.goal_error <= loaded.check.goal_tol

@@ -8,6 +8,7 @@ not certified, and its terminal error is the one an independent integration
 from __future__ import annotations
 
 import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -233,6 +234,18 @@ def test_a_diverging_schedule_is_a_missed_goal(plan_file, tmp_path, monkeypatch)
     assert loaded.status == "goal_missed" and loaded.certificate is None
     assert np.all(np.isinf(loaded.terminal_error)) and loaded.limit_violations == []
     assert "re-simulating it failed: integration failed" in loaded.message
+
+
+def test_a_huge_final_time_is_re_checked_within_max_time(plan_file, tmp_path):
+    """t_f = 1e4 s: re-simulating it takes the integrator half a minute to give up."""
+    data = copy(plan_file)
+    data["final_time"] = 1e4
+    started = time.monotonic()
+    loaded = load(data, tmp_path, max_time=0.5)
+    assert time.monotonic() - started < 0.5 + 3.0  # loading the robot is outside it
+    assert loaded.status == "time_limit" and not loaded.success
+    assert loaded.certificate is None and np.all(np.isinf(loaded.terminal_error))
+    assert "give it more time (max_time=..." in loaded.message
 
 
 def test_a_schedule_within_a_loose_goal_tol_that_is_no_extremal(plan_file, tmp_path):
