@@ -123,6 +123,63 @@ def test_missing_plan_file_for_play(tmp_path):
     assert_clean_failure(result, "No such file")
 
 
+def _plan_file(tmp_path, change=None):
+    """The Ex. 5.4 plan as a file, with ``change(data)`` applied to its JSON first."""
+    path = tmp_path / "plan.json"
+    solved_plan().to_json(path)
+    if change is not None:
+        data = json.loads(path.read_text())
+        change(data)
+        path.write_text(json.dumps(data))
+    return path
+
+
+def test_play_refuses_a_tampered_plan(tmp_path):
+    def double_final_time(data):
+        data["final_time"] *= 2
+
+    result = run("play", str(_plan_file(tmp_path, double_final_time)))
+    assert_clean_failure(result, "does not check out (goal_missed)", "the schedule ends 6.7 from")
+    assert "pass --unverified to play it anyway" in result.stderr
+    assert result.returncode == 1 and result.stdout == ""
+
+
+def test_play_refuses_a_plan_for_another_robot(tmp_path):
+    urdf = tmp_path / "pendulum.urdf"
+    urdf.write_text(DOUBLE_PENDULUM_URDF.read_text().replace('"50"', '"40"'))
+
+    def swap_urdf(data):
+        data["robot"]["urdf"] = str(urdf)
+
+    result = run("play", str(_plan_file(tmp_path, swap_urdf)))
+    assert_clean_failure(result, "(goal_missed)", "its dynamics", "--unverified")
+
+
+def test_play_of_a_huge_final_time_ends_within_max_time(tmp_path):
+    def stretch(data):
+        data["final_time"] = 1e6
+
+    started = time.monotonic()
+    result = run("play", str(_plan_file(tmp_path, stretch)), "--max-time", "1")
+    assert time.monotonic() - started < 1.0 + 15.0  # interpreter and robot start-up
+    assert_clean_failure(result, "(time_limit)", "re-check ran out", "--max-time")
+
+
+def test_play_of_a_binary_file(tmp_path):
+    path = tmp_path / "plan.json"
+    path.write_bytes(b"\x89PNG\r\n\x1a\n\x00\xff\xfe")
+    assert_clean_failure(run("play", str(path)), "plan file:", "is not a JSON text file")
+
+
+@pytest.mark.parametrize(("field", "value"), [("final_time", "abc"), ("controls", "x")])
+def test_play_of_a_malformed_field(tmp_path, field, value):
+    def spoil(data):
+        data[field] = value
+
+    result = run("play", str(_plan_file(tmp_path, spoil)))
+    assert_clean_failure(result, f"plan file: field '{field}' must be", "Plan.to_json")
+
+
 def test_missing_subcommand():
     assert_clean_failure(run(), "lagbang: the following arguments are required: COMMAND")
 
@@ -141,7 +198,7 @@ def test_plan_writes_every_output(monkeypatch, tmp_path, capsys):
     assert "final time: 0.4599" in printed.out
     assert "joint1  starts at -350 N·m, switches at 0.0541" in printed.out
     assert "limits: every joint position and velocity stays within" in printed.out
-    assert json.loads(out["json"].read_text())["format"] == "lagbang.plan/2"
+    assert json.loads(out["json"].read_text())["format"] == "lagbang.plan/3"
     assert out["csv"].read_text().startswith("t,q_joint1,q_joint2,v_joint1")
     assert out["png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
@@ -251,6 +308,33 @@ def test_play_prints_the_url_and_exits_cleanly_on_ctrl_c(tmp_path):
     assert process.returncode == 0, err
     assert "Traceback" not in err
     assert "stopped" in out
+
+
+@pytest.mark.slow
+def test_play_unverified_plays_a_tampered_plan_with_a_warning(tmp_path):
+    def flip_sign(data):
+        control = data["controls"][0]
+        control["initial"] *= -1
+        control["kinds"] = [{"+": "-", "-": "+"}[kind] for kind in control["kinds"]]
+
+    path = _plan_file(tmp_path, flip_sign)
+    process = subprocess.Popen(
+        [sys.executable, "-m", "lagbang", "play", str(path), "--unverified"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        line = process.stdout.readline()
+        assert line.startswith("meshcat viewer: http://127.0.0.1:"), line
+        process.send_signal(signal.SIGINT)
+        _, err = process.communicate(timeout=30)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 0, err
+    assert err.startswith("lagbang play: warning: playing an unverified plan:"), err
+    assert "(goal_missed)" in err and "Traceback" not in err
 
 
 class _Terminal:
@@ -480,7 +564,8 @@ def test_a_huge_mass_plan_gives_messages_not_tracebacks(tmp_path):
 @pytest.mark.slow
 def test_play_of_a_plan_too_long_to_sample_is_refused_or_stopped(tmp_path):
     """A plan lasting 1e9 s (> 60 s of setup before) is refused up front, naming --speed;
-    one of 3000 s samples its 180 000 frames until --max-time and says so."""
+    one of 3000 s samples its 180 000 frames until --max-time and says so. (Neither
+    reaches its goal: their re-check runs out of --max-time, and --unverified plays on.)"""
     import dataclasses
 
     from lagbang import Schedule
@@ -490,10 +575,11 @@ def test_play_of_a_plan_too_long_to_sample_is_refused_or_stopped(tmp_path):
         times = [[0.3 * final_time], [0.6 * final_time]]
         schedule = Schedule([1, 1], times, final_time)
         dataclasses.replace(solved, schedule=schedule).to_json(tmp_path / f"{name}.json")
-    huge, elapsed = run_timed("play", str(tmp_path / "huge.json"), "--once")
+    options = ("--once", "--unverified", "--max-time", "1")
+    huge, elapsed = run_timed("play", str(tmp_path / "huge.json"), *options)
     assert_clean_failure(huge, "--speed: the plan lasts 1e+09 s", "raise --speed to at least")
-    assert elapsed < BUDGET_MARGIN
-    long, elapsed = run_timed("play", str(tmp_path / "long.json"), "--once", "--max-time", "1")
+    assert elapsed < 1.0 + BUDGET_MARGIN
+    long, elapsed = run_timed("play", str(tmp_path / "long.json"), *options)
     assert elapsed < 1.0 + BUDGET_MARGIN
     assert_clean_failure(long, "--max-time budget of 1 s ran out while loading")
 
