@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _schedule_values as checked
 from .exceptions import InvalidScheduleError
 
 Vector = NDArray[np.float64]
@@ -46,7 +47,9 @@ class Schedule:
         ``0 <= t_j1 <= t_j2 <= ... <= t_f`` (the constraints are ``<=``: switches
         may sit at 0 or at :math:`t_f` and may coincide, eq. 3.2).
     final_time : float
-        :math:`t_f` [s], ``> 0``.
+        :math:`t_f` [s], ``>= 0``. ``0`` is the schedule of no motion (a start
+        that is its own target); every switch then sits at 0. The solvers need
+        ``t_f > 0``.
     kinds : sequence of m array_like of int, optional
         ``kinds[j]``: the kind of each of control ``j``'s ``ns_j + 1`` arcs
         (:data:`UPPER`, :data:`LOWER`, :data:`HOLD_UPPER`, :data:`HOLD_LOWER`,
@@ -57,8 +60,9 @@ class Schedule:
     Raises
     ------
     InvalidScheduleError
-        On non-finite values, signs other than +-1, unordered switch times,
-        switch times outside ``[0, t_f]``, ``t_f <= 0`` or inconsistent kinds.
+        On no controls, values that are not real numbers, non-finite values,
+        signs other than +-1, unordered switch times, switch times outside
+        ``[0, t_f]``, ``t_f < 0`` or inconsistent kinds.
     """
 
     initial: NDArray[np.int64]
@@ -74,11 +78,11 @@ class Schedule:
         final_time: float,
         kinds: Sequence[ArrayLike] | None = None,
     ) -> None:
-        signs = np.atleast_1d(np.asarray(initial))
-        if signs.ndim != 1 or not np.all(np.abs(signs) == 1):
+        signs = checked.signs(initial)
+        if isinstance(switch_times, str | bytes) or not hasattr(switch_times, "__len__"):
             raise InvalidScheduleError(
-                "initial",
-                f"each initial sign must be +1 (upper bound) or -1 (lower), got {initial!r}",
+                "switch_times",
+                f"expected a sequence of switch times per control, got {switch_times!r}",
             )
         if len(switch_times) != signs.size:
             raise InvalidScheduleError(
@@ -86,14 +90,14 @@ class Schedule:
                 f"expected one sequence of switch times per control ({signs.size}), "
                 f"got {len(switch_times)}",
             )
-        tf = float(final_time)
-        if not np.isfinite(tf) or tf <= 0.0:
+        tf = checked.real(final_time, "final_time")
+        if not np.isfinite(tf) or tf < 0.0:
             raise InvalidScheduleError(
-                "final_time", f"must be a finite time > 0 s, got {final_time!r}"
+                "final_time", f"must be a finite time >= 0 s, got {final_time!r}"
             )
         times = []
-        for j, values in enumerate(switch_times):
-            t = np.asarray(values, dtype=float).reshape(-1)
+        for j, given in enumerate(switch_times):
+            t = checked.switch_times(given, j)
             if not np.isfinite(t).all():
                 raise InvalidScheduleError(
                     "switch_times", f"control {j} has NaN or infinite times {t}"
@@ -109,7 +113,6 @@ class Schedule:
                 )
             t.setflags(write=False)
             times.append(t)
-        signs = signs.astype(np.int64)
         signs.setflags(write=False)
         object.__setattr__(self, "initial", signs)
         object.__setattr__(self, "switch_times", tuple(times))
@@ -313,6 +316,10 @@ class Schedule:
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> Schedule:
         """Inverse of :meth:`to_dict`."""
+        if not isinstance(data, dict):
+            raise InvalidScheduleError(
+                "schedule", f"expected a dict from Schedule.to_dict, got {type(data).__name__}"
+            )
         try:
             return cls(
                 data["initial"], data["switch_times"], data["final_time"], data.get("kinds")
@@ -327,7 +334,13 @@ class Schedule:
     @classmethod
     def from_json(cls, text: str) -> Schedule:
         """Inverse of :meth:`to_json`."""
-        return cls.from_dict(json.loads(text))
+        try:
+            data = json.loads(text)
+        except (TypeError, ValueError) as exc:
+            raise InvalidScheduleError(
+                "schedule", f"is not JSON text from Schedule.to_json ({exc})"
+            ) from exc
+        return cls.from_dict(data)
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Schedule):

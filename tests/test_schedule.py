@@ -62,8 +62,8 @@ def test_json_round_trip_is_exact():
         ([1], [[0.6, 0.3]], 1.0, "sorted ascending"),
         ([1], [[-0.1]], 1.0, "lie in [0, final_time"),
         ([1], [[1.5]], 1.0, "lie in [0, final_time"),
-        ([1], [[0.5]], 0.0, "final_time: must be a finite time > 0"),
-        ([1], [[0.5]], -1.0, "final_time: must be a finite time > 0"),
+        ([1], [[0.5]], 0.0, "lie in [0, final_time=0.0]"),
+        ([1], [[0.5]], -1.0, "final_time: must be a finite time >= 0"),
         ([1], [[np.nan]], 1.0, "NaN"),
         ([0], [[0.5]], 1.0, "+1 (upper bound) or -1"),
         ([1, 1], [[0.5]], 1.0, "one sequence of switch times per control"),
@@ -93,3 +93,39 @@ def test_void_switches_are_those_that_change_nothing():
     plain = Schedule([1], [[0.3, 0.6]], 1.0)
     assert plain.without_void_switches(1e-6) == (plain, 0)
     assert not plain.void_switches(1e-6).any()
+
+
+# -- issue 23: typed errors for wrong-typed arguments; t_f = 0 ------------------------------
+@pytest.mark.parametrize(
+    ("initial", "switches", "tf", "name"),
+    [
+        ("a", [[]], 1.0, "initial"),
+        ([1 + 0j], [[0.5]], 1.0, "initial"),
+        ([], [], 1.0, "initial"),
+        ([True], [[0.5]], 1.0, "initial"),
+        ([1], "ab", 1.0, "switch_times"),
+        ([1], 0.5, 1.0, "switch_times"),
+        ([1], [["0.5"]], 1.0, "switch_times"),
+        ([1], [[0.5j]], 1.0, "switch_times"),
+        ([1], [[0.1, [0.2, 0.3]]], 1.0, "switch_times"),
+        ([1], [[0.5]], "1.0", "final_time"),
+        ([1], [[0.5]], 1j, "final_time"),
+        ([1], [[0.5]], None, "final_time"),
+    ],
+)
+def test_wrong_typed_arguments_raise_a_schedule_error(initial, switches, tf, name):
+    with pytest.raises(InvalidScheduleError, match=f"^{name}: "):
+        Schedule(initial, switches, tf)
+
+
+def test_a_zero_length_schedule_is_no_motion():
+    stay = Schedule([1, -1], [[], [0.0]], 0.0)
+    assert stay.final_time == 0.0
+    np.testing.assert_array_equal(stay.signs(0.0), [1, 1])
+    assert Schedule.from_json(stay.to_json()) == stay
+
+
+@pytest.mark.parametrize("text", ["not json", "[1, 2]", '{"initial": [1]}'])
+def test_bad_schedule_json_raises_a_schedule_error(text):
+    with pytest.raises(InvalidScheduleError, match="^schedule: "):
+        Schedule.from_json(text)

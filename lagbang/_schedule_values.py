@@ -1,0 +1,66 @@
+"""Checks that the arguments of a :class:`lagbang.Schedule` are real numbers.
+
+numpy converts strings and complex numbers to floats or raises its own
+``TypeError``/``ValueError``; these raise :class:`InvalidScheduleError` naming
+the argument instead.
+"""
+
+from __future__ import annotations
+
+import numbers
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import InvalidScheduleError
+
+Vector = NDArray[np.float64]
+
+
+def signs(initial: ArrayLike) -> NDArray[np.int64]:
+    """``initial`` as a 1-D array of +-1, one per control (at least one)."""
+    signs = np.atleast_1d(np.asarray(initial))
+    if (
+        signs.ndim != 1
+        or signs.size == 0
+        or not real_dtype(signs)
+        or not np.all(np.abs(signs) == 1)
+    ):
+        raise InvalidScheduleError(
+            "initial",
+            "expected one sign per control (at least one), each +1 (upper bound) or -1 "
+            f"(lower), got {initial!r}",
+        )
+    return signs.astype(np.int64)
+
+
+def real(value: Any, name: str) -> float:
+    """``value`` as a float, if it is a real number (not a string, complex or bool)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and real_dtype(value):
+        return float(value)
+    if isinstance(value, bool | str | bytes) or not isinstance(value, numbers.Real):
+        raise InvalidScheduleError(name, f"must be a real number [s], got {value!r}")
+    return float(value)
+
+
+def real_dtype(array: NDArray[Any]) -> bool:
+    """Whether ``array`` holds integers or floats (not bools, strings, complex, objects)."""
+    return bool(np.issubdtype(array.dtype, np.integer) or np.issubdtype(array.dtype, np.floating))
+
+
+def switch_times(values: ArrayLike, control: int) -> Vector:
+    """Switch times of ``control`` as a 1-D float array, if they are real numbers."""
+    try:
+        array = np.asarray(values)
+    except ValueError as exc:  # ragged nesting
+        raise InvalidScheduleError(
+            "switch_times", f"control {control}: expected a flat sequence of times, got {values!r}"
+        ) from exc
+    if array.dtype == object:
+        array = np.asarray([real(v, "switch_times") for v in array.reshape(-1)])
+    if array.size and not real_dtype(array):
+        raise InvalidScheduleError(
+            "switch_times", f"control {control}: expected real numbers [s], got {values!r}"
+        )
+    return np.asarray(array, dtype=float).reshape(-1)
