@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import inspect
+import math
+import numbers
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -66,3 +70,75 @@ def check_bounds(
             f"lower must be < upper for every control; control {j} has "
             f"lower={lower[j]} >= upper={upper[j]}",
         )
+
+
+def positive_number(value: Any, name: str, unit: str = "", *, zero: bool = False) -> float:
+    """Return ``value`` as a float if it is a finite real number ``> 0`` (``>= 0`` if ``zero``).
+
+    Parameters
+    ----------
+    value
+        The argument; a ``bool`` or a string is not a number.
+    name
+        Its name, for the message.
+    unit
+        Its unit (``"s"``), for the message.
+    zero
+        Accept 0 too.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``value`` is not a real number, NaN, infinite or below the bound.
+    """
+    number = float(value) if isinstance(value, numbers.Real) else math.nan
+    if (
+        isinstance(value, bool)
+        or not math.isfinite(number)
+        or number < 0.0
+        or (number == 0.0 and not zero)
+    ):
+        bound = ">= 0" if zero else "> 0"
+        shown = f" {unit}" if unit else ""
+        raise InvalidInputError(name, f"must be a finite number {bound}{shown}, got {value!r}")
+    return number
+
+
+def optional_duration(value: Any, name: str, *, zero: bool = False) -> float | None:
+    """:func:`positive_number` in [s], or None (no budget)."""
+    return None if value is None else positive_number(value, name, "s", zero=zero)
+
+
+def count(value: Any, name: str, minimum: int = 1) -> int:
+    """Return ``value`` as an int if it is an integer ``>= minimum``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``value`` is not an integer (a float such as ``2.0``, NaN or a ``bool``
+        is not) or is below ``minimum``.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < minimum:
+        raise InvalidInputError(name, f"must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_keywords(
+    options: Mapping[str, Any], func: Callable[..., Any], name: str, extra: Sequence[str] = ()
+) -> None:
+    """Raise if ``options`` has a key that is neither a keyword-only parameter of ``func``
+    nor in ``extra`` (unless ``func`` takes ``**kwargs``).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the unknown keys and the valid ones.
+    """
+    parameters = inspect.signature(func).parameters.values()
+    if any(parameter.kind is inspect.Parameter.VAR_KEYWORD for parameter in parameters):
+        return  # ``func`` takes any keyword
+    known = [p.name for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY]
+    known += list(extra)
+    unknown = sorted(str(key) for key in options if key not in known)
+    if unknown:
+        raise InvalidInputError(name, f"unknown option(s) {unknown}; choose from {sorted(known)}")

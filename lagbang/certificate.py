@@ -62,10 +62,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from ._certificate_message import verdict
 from ._threads import single_threaded_blas
-from ._validation import as_vector
+from ._validation import as_vector, count, optional_duration, positive_number
 from .costate import sample_trajectory
-from .exceptions import InvalidInputError
 from .schedule import Schedule
+from .simulate import check_schedule
 from .switching_function import ControlCertificate, check_switching_function
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
@@ -214,8 +214,7 @@ def certify(
         On a non-positive tolerance, bad ``x0``/``target`` or a schedule with
         the wrong number of controls.
     """
-    if not isinstance(schedule, Schedule):
-        raise InvalidInputError("schedule", "must be a lagbang.Schedule")
+    check_schedule(system, schedule, moving=True)
     tolerances = {
         "multiplier_tol": multiplier_tol,
         "sign_tol": sign_tol,
@@ -226,13 +225,10 @@ def certify(
         "void_tol": void_tol,
         "crossing_xtol": crossing_xtol,
     }
-    for name, value in tolerances.items():
-        if not (np.isfinite(value) and value > 0.0):
-            raise InvalidInputError(name, f"must be a positive number, got {value!r}")
-    if singular_duration is not None and not singular_duration >= 0.0:
-        raise InvalidInputError(
-            "singular_duration", f"must be a duration >= 0 s, got {singular_duration!r}"
-        )
+    for name, value in {**tolerances, "rtol": rtol, "atol": atol}.items():
+        positive_number(value, name)
+    optional_duration(singular_duration, "singular_duration", zero=True)
+    count(samples, "samples")
     x0v = as_vector(x0, "x0", system.n_states)
     reduced, removed = schedule.without_void_switches(void_tol)
     duration = 0.01 * reduced.final_time if singular_duration is None else singular_duration

@@ -51,9 +51,11 @@ class LinearSystem(CompiledArcs, ControlAffineSystem):
     ) -> None:
         self.A = as_matrix(A, "A", (None, None))
         n = self.A.shape[0]
-        if self.A.shape != (n, n):
-            raise InvalidInputError("A", f"must be square, got shape {self.A.shape}")
-        self.B = as_matrix(np.reshape(B, (n, -1)) if np.ndim(B) == 1 else B, "B", (n, None))
+        if self.A.shape != (n, n) or n == 0:
+            raise InvalidInputError("A", f"must be square and non-empty, got shape {self.A.shape}")
+        if np.ndim(B) == 1:  # one control: a column
+            B = as_vector(B, "B", n)[:, None]
+        self.B = as_matrix(B, "B", (n, None))
         m = self.B.shape[1]
         zeros = np.zeros((n, m, n))
         super().__init__(

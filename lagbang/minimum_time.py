@@ -71,7 +71,7 @@ from scipy.optimize import minimize
 
 from ._budget import time_budget
 from ._threads import single_threaded_blas
-from ._validation import as_vector
+from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError, OutOfTime
 from .optimize import SwitchingTimeResult, solve_switching_times
@@ -283,7 +283,8 @@ def minimum_time(
     max_rounds
         Limit on solve-simplify-certify rounds.
     max_switches
-        Limit on switches per control (default ``2 n``).
+        Limit on switches per control, ``>= 1``; default ``2 n`` or the most
+        switches of one control of ``guess``. A guess with more is refused.
     max_starts
         Starting schedules that reach the target to try when none gives a
         certified result (the guess first, then generated ones).
@@ -320,19 +321,31 @@ def minimum_time(
             "choose another start",
         )
     if guess is not None:
-        if not isinstance(guess, Schedule):
-            raise InvalidInputError("guess", "must be a lagbang.Schedule or None")
-        check_schedule(system, guess)
-    for name, value in (("tol", tol), ("merge_tol", merge_tol)):
-        if not (np.isfinite(value) and value > 0.0):
-            raise InvalidInputError(name, f"must be a positive number, got {value!r}")
-    if max_time is not None and not (np.isfinite(max_time) and max_time > 0.0):
-        raise InvalidInputError("max_time", f"must be a duration > 0 s or None, got {max_time!r}")
-    for name, count in (("max_rounds", max_rounds), ("max_starts", max_starts)):
-        if int(count) < 1:
-            raise InvalidInputError(name, f"must be at least 1, got {count!r}")
-    limit = 2 * system.n_states if max_switches is None else int(max_switches)
+        check_schedule(system, guess, "guess", moving=True)
+    for name, value in (("tol", tol), ("merge_tol", merge_tol), ("rtol", rtol), ("atol", atol)):
+        positive_number(value, name)
+    optional_duration(max_time, "max_time")
+    for name, number in (
+        ("max_rounds", max_rounds),
+        ("max_starts", max_starts),
+        ("maxiter", maxiter),
+    ):
+        count(number, name)
+    limit = 2 * system.n_states if max_switches is None else count(max_switches, "max_switches")
+    if guess is not None and max_switches is None:
+        limit = max(limit, *guess.switch_counts)  # the default bound does not cage a guess
+    if guess is not None and max(guess.switch_counts) > limit:
+        raise InvalidInputError(
+            "guess",
+            f"has {max(guess.switch_counts)} switches on one control, more than "
+            f"max_switches={limit}: raise max_switches or pass a guess with fewer switches",
+        )
     options = dict(certificate_options or {})
+    check_keywords(options, certify, "certificate_options")
+    if "target" in options:
+        raise InvalidInputError(
+            "certificate_options", "must not hold 'target': the certificate checks this target"
+        )
     solve_options: _Tolerances = {"tol": tol, "rtol": rtol, "atol": atol}
     search_options: _Tolerances = {
         "tol": max(tol, SEARCH_TOL),
@@ -681,7 +694,7 @@ def _generated_guesses(
     horizon (:data:`HORIZON_FACTORS` times the system's time scale, or
     :data:`HORIZONS`), the pairs in diagonal order (below); none after
     ``deadline``."""
-    first = max(1, math.ceil((system.n_states - 1) / system.n_controls))
+    first = min(max(1, math.ceil((system.n_states - 1) / system.n_controls)), limit)
     middle = 0.5 * (system.lower + system.upper)
     scale = system.time_scale(x0, target)
     if scale is not None and not (np.isfinite(scale) and scale > 0.0):

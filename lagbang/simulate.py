@@ -231,12 +231,22 @@ def _simulation(
     return Simulation(node_states[-1], jacobian, arcs, node_states, transitions)
 
 
-def check_schedule(system: ControlAffineSystem, schedule: Schedule) -> None:
-    """Raise :class:`InvalidInputError` if ``schedule`` has the wrong number of controls."""
+def check_schedule(
+    system: ControlAffineSystem, schedule: Schedule, name: str = "schedule", moving: bool = False
+) -> None:
+    """Raise :class:`InvalidInputError` if ``schedule`` (the argument ``name``) is not a
+    :class:`Schedule` with ``system.n_controls`` controls or, if ``moving``, has
+    :math:`t_f = 0` (the solvers and the certificate need a motion)."""
+    if not isinstance(schedule, Schedule):
+        raise InvalidInputError(name, f"must be a lagbang.Schedule, got {type(schedule).__name__}")
     if schedule.n_controls != system.n_controls:
         raise InvalidInputError(
-            "schedule",
+            name,
             f"has {schedule.n_controls} controls but the system has {system.n_controls}",
+        )
+    if moving and schedule.final_time == 0.0:
+        raise InvalidInputError(
+            name, "has final_time 0 s (no motion); give a schedule with final_time > 0 s"
         )
 
 

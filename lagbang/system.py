@@ -20,7 +20,7 @@ from scipy.differentiate import jacobian as _richardson_jacobian
 from scipy.integrate import ode, solve_ivp
 
 from ._budget import checked, expired, out_of_time, remaining
-from ._validation import as_vector, check_bounds
+from ._validation import as_vector, check_bounds, count
 from .exceptions import InvalidInputError
 
 Vector = NDArray[np.float64]
@@ -102,6 +102,8 @@ class ControlAffineSystem:
         self._drift_jacobian = drift_jacobian
         self._input_jacobian = input_jacobian
         self.lower = as_vector(lower, "lower")
+        if self.lower.size == 0:
+            raise InvalidInputError("lower", "a system needs at least one control; got none")
         self.upper = as_vector(upper, "upper", self.lower.size)
         check_bounds(self.lower, self.upper)
         m = self.lower.size
@@ -111,7 +113,7 @@ class ControlAffineSystem:
                 state_dimension = len(state_names)
             else:
                 state_dimension = self._infer_state_dimension()
-        self.n_states = int(state_dimension)
+        self.n_states = count(state_dimension, "state_dimension")
         self.state_names = self._names(state_names, "x", self.n_states, "state_names")
         self.control_names = self._names(control_names, "u", m, "control_names")
 

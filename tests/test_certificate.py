@@ -193,3 +193,21 @@ def test_costate_matches_finite_differences_of_the_terminal_state() -> None:
 def test_invalid_tolerance_is_rejected() -> None:
     with pytest.raises(InvalidInputError, match="sign_tol"):
         certify(thesis.double_integrator(), [1, 1], Schedule([-1], [[1.0]], 2.0), sign_tol=0.0)
+
+
+# -- issue 23: refused options ------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("schedule", "options", "match"),
+    [
+        (Schedule([-1], [[1.0]], 2.0), {"rtol": np.nan}, "rtol: must be a finite number > 0"),
+        (Schedule([-1], [[1.0]], 2.0), {"samples": 0}, "samples: must be an integer >= 1"),
+        (Schedule([-1], [[1.0]], 2.0), {"samples": 2.5}, "samples: must be an integer >= 1"),
+        (Schedule([-1], [[1.0]], 2.0), {"singular_duration": -1.0}, "singular_duration"),
+        (Schedule([-1], [[]], 0.0), {}, "schedule: has final_time 0 s"),
+        ("1 switch", {}, "schedule: must be a lagbang.Schedule, got str"),
+    ],
+)
+def test_certify_refuses_bad_arguments(schedule, options, match):
+    system = thesis.example("2.1b").system()
+    with pytest.raises(InvalidInputError, match=match):
+        certify(system, [1.0, 1.0], schedule, **options)

@@ -455,7 +455,7 @@ def test_a_generated_start_whose_simulation_diverges_ranks_last():
 @pytest.mark.parametrize("budget", [0.0, -1.0, np.nan, np.inf])
 def test_time_budget_must_be_a_positive_finite_duration(budget):
     ex = thesis.example("2.1b")
-    with pytest.raises(InvalidInputError, match="max_time: must be a duration > 0 s"):
+    with pytest.raises(InvalidInputError, match="max_time: must be a finite number > 0 s"):
         minimum_time(ex.system(), ex.x0, ex.target, ex.guess, max_time=budget)
 
 

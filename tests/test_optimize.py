@@ -208,7 +208,7 @@ def test_bad_input():
         solve_switching_times(system, ex.x0, ex.target, [1.0, 2.0])
     with pytest.raises(InvalidInputError, match="target: expected 2 values"):
         solve_switching_times(system, ex.x0, [0, 0, 0], ex.guess)
-    with pytest.raises(InvalidInputError, match="tol: must be a positive"):
+    with pytest.raises(InvalidInputError, match="tol: must be a finite number > 0"):
         solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=-1.0)
     with pytest.raises(InvalidInputError, match="x0"):
         solve_switching_times(system, [np.nan, 0], ex.target, ex.guess)
@@ -332,7 +332,7 @@ def test_zero_time_budget_returns_the_guess_without_simulating():
 @pytest.mark.parametrize("budget", [-1.0, np.nan, np.inf])
 def test_time_budget_must_be_a_finite_duration(budget):
     ex = thesis.example("2.1b")
-    with pytest.raises(InvalidInputError, match="max_time: must be a duration >= 0 s"):
+    with pytest.raises(InvalidInputError, match="max_time: must be a finite number >= 0 s"):
         solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, max_time=budget)
 
 
@@ -445,3 +445,25 @@ def test_a_state_only_confirmation_that_misses_takes_the_step_and_goes_on():
     assert abs(outcome.T[0] - 2.0) <= 1e-12 and outcome.iterations == 2
     # the start, the confirmation that misses, the Jacobian there, the one that converges
     assert problem.calls == ["jacobian", "state", "jacobian", "state"]
+
+
+# -- issue 23: refused options ------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"rtol": np.nan}, "rtol: must be a finite number > 0"),
+        ({"atol": -1.0}, "atol: must be a finite number > 0"),
+        ({"maxiter": 0}, "maxiter: must be an integer >= 1"),
+        ({"max_time": "5"}, "max_time: must be a finite number >= 0 s, got '5'"),
+    ],
+)
+def test_solve_refuses_bad_options(options, match):
+    ex = thesis.example("2.1b")
+    with pytest.raises(InvalidInputError, match=match):
+        solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, **options)
+
+
+def test_solve_refuses_a_guess_of_zero_duration():
+    ex = thesis.example("2.1b")
+    with pytest.raises(InvalidInputError, match="guess: has final_time 0 s"):
+        solve_switching_times(ex.system(), ex.x0, ex.target, Schedule([1], [[]], 0.0))

@@ -225,3 +225,17 @@ def test_the_scipy_integrator_stops_at_its_budget_inside_an_arc():
         assert time.perf_counter() - started < 0.5 + 3.0  # the budget, and a margin
     x_end, _ = system.propagate(np.array([0.5]), u, 1.0)  # no budget: x = 1 / (1/x0 - t)
     np.testing.assert_allclose(x_end, [1.0], rtol=1e-8)
+
+
+# -- issue 23: empty systems are refused with a typed error ----------------------------
+def test_a_system_without_controls_or_states_is_refused():
+    drift, F = double_integrator_callables()
+    with pytest.raises(InvalidInputError, match="lower: a system needs at least one control"):
+        ControlAffineSystem(drift, lambda x: np.zeros((2, 0)), [], [])
+    for dimension in (0, -1, 2.5, "2"):
+        with pytest.raises(InvalidInputError, match="state_dimension: must be an integer >= 1"):
+            ControlAffineSystem(drift, F, [-1], [1], state_dimension=dimension)
+    with pytest.raises(InvalidInputError, match="A: must be square and non-empty"):
+        LinearSystem(np.zeros((0, 0)), np.zeros((0, 1)), [-1], [1])
+    with pytest.raises(InvalidInputError, match="B: expected 2 values"):
+        LinearSystem(np.zeros((2, 2)), [1.0, 2.0, 3.0], [-1], [1])

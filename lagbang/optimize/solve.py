@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._budget import time_budget
 from .._threads import single_threaded_blas
-from .._validation import as_vector
+from .._validation import as_vector, count, optional_duration, positive_number
 from ..exceptions import InvalidInputError, OutOfTime
 from ..schedule import Schedule
 from ..simulate import check_schedule
@@ -164,9 +164,7 @@ def solve_switching_times(
     """
     if method not in METHODS:
         raise InvalidInputError("method", f"unknown method {method!r}; choose one of {METHODS}")
-    if not isinstance(guess, Schedule):
-        raise InvalidInputError("guess", "must be a lagbang.Schedule")
-    check_schedule(system, guess)
+    check_schedule(system, guess, "guess", moving=True)
     x0v = as_vector(x0, "x0", system.n_states)
     target_v = as_vector(target, "target", system.n_states)
     w = (
@@ -174,11 +172,17 @@ def solve_switching_times(
         if weights is None
         else as_vector(weights, "weights", system.n_states)
     )
-    for name, value in (("tol", tol), ("gtol", gtol), ("active_tol", active_tol)):
-        if not (np.isfinite(value) and value > 0.0):
-            raise InvalidInputError(name, f"must be a positive number, got {value!r}")
-    if max_time is not None and not (np.isfinite(max_time) and max_time >= 0.0):
-        raise InvalidInputError("max_time", f"must be a duration >= 0 s or None, got {max_time!r}")
+    for name, value in (
+        ("tol", tol),
+        ("gtol", gtol),
+        ("active_tol", active_tol),
+        ("rtol", rtol),
+        ("atol", atol),
+    ):
+        positive_number(value, name)
+    optional_duration(max_time, "max_time", zero=True)
+    if maxiter is not None:
+        count(maxiter, "maxiter")
     start_jacobian = None
     if jacobian is not None:
         start_jacobian = np.asarray(jacobian, dtype=float)
