@@ -29,7 +29,7 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, NumericalError
 from .schedule import Schedule
 from .simulate import Arcs, Simulation, integrate_arcs
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
@@ -86,7 +86,15 @@ class SampledTrajectory:
         for k in range(transitions.shape[0] - 1, -1, -1):
             at_node[k] = transitions[k].T @ at_node[k + 1]
         start = at_node[self.arc][:, :, None]
-        costates = np.linalg.solve(self.from_arc_start.transpose(0, 2, 1), start)[:, :, 0]
+        try:
+            costates = np.linalg.solve(self.from_arc_start.transpose(0, 2, 1), start)[:, :, 0]
+        except np.linalg.LinAlgError as exc:
+            raise NumericalError(
+                "the state-transition matrices along the trajectory are singular to working "
+                "precision, so the costate is undefined: the system is too badly scaled "
+                "(rescale its states or its time unit so that the entries of its Jacobian "
+                "are of moderate size)"
+            ) from exc
         return cast(Matrix, costates)  # numpy's stubs type solve() as floating[Any]
 
 

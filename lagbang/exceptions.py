@@ -79,6 +79,14 @@ class LimitViolationError(LagbangError):
         super().__init__(message)
 
 
+class NumericalError(LagbangError, FloatingPointError):
+    """A quantity cannot be computed in floating point: the problem is too badly scaled.
+
+    A subclass of :class:`FloatingPointError`, which the integrators raise on
+    diverging dynamics. The message names the quantity and what to rescale.
+    """
+
+
 class MeshcatServerError(LagbangError):
     """The meshcat server subprocess failed to start, died, or stopped answering."""
 
