@@ -196,14 +196,18 @@ class MinimumTimeResult(Generic[CertificateT]):
     final_time : float
         :math:`t_f` [s].
     certificate : Certificate, BoundedCertificate or None
-        Pontryagin check of ``schedule`` (None only if no schedule reached the
-        target); a :class:`lagbang.bounded.BoundedCertificate` from
+        Pontryagin check of ``schedule`` (None if no schedule reached the
+        target, or if ``x0`` is the target); a
+        :class:`lagbang.bounded.BoundedCertificate` from
         :func:`lagbang.minimum_time_bounded`.
     success : bool
-        True only when the target is reached and the certificate is ``ok``.
+        True when the target is reached and the certificate is ``ok``, or when
+        ``x0`` is the target.
     status : str
         ``"certified"``, ``"not_certified"`` (reaches the target, fails the
-        certificate) or ``"unreachable"`` (no structure tried reaches the target).
+        certificate), ``"unreachable"`` (no structure tried reaches the target)
+        or ``"at_target"`` (``|x0 - target| <= tol``: the schedule has
+        :math:`t_f = 0`, no switches, and is optimal without a certificate).
     message : str
         Reason, with what to change on failure.
     terminal_error : ndarray, shape (n,)
@@ -353,6 +357,14 @@ def minimum_time(
         "atol": max(atol, SEARCH_ATOL),
     }
     notify = progress or (lambda _line: None)
+    offset = x0v - target_v
+    if float(np.linalg.norm(offset)) <= tol:  # no motion: t_f = 0 is the minimum
+        stay = Schedule(np.ones(system.n_controls), [[]] * system.n_controls, 0.0)
+        message = (
+            f"x0 is the target (|x0 - target| = {np.linalg.norm(offset):.3g} <= tol = {tol:g}): "
+            "the minimum time is 0 s, no motion"
+        )
+        return _result(start, system, stay, None, "at_target", message, 0, [], offset)
 
     deadline = math.inf if max_time is None else start + float(max_time)
     generated = _generated_guesses(system, x0v, target_v, limit, deadline)
@@ -666,7 +678,7 @@ def _result(
         schedule=schedule,
         final_time=schedule.final_time,
         certificate=certificate,
-        success=status == "certified",
+        success=status in ("certified", "at_target"),
         status=status,
         message=message,
         terminal_error=error,

@@ -11,6 +11,7 @@ from lagbang import (
     ControlAffineSystem,
     InvalidInputError,
     LinearSystem,
+    NumericalError,
     Robot,
     Schedule,
     solve_switching_times,
@@ -687,3 +688,61 @@ def test_a_budget_ends_the_start_generator_inside_a_simulation():
     with pytest.raises(OutOfTime), time_budget(0.5):
         list(_generated_guesses(_escaping_system(), np.array([4.0]), np.array([1.0]), 2))
     assert time.perf_counter() - started < 0.5 + 3.0
+
+
+# -- issue 23: zero-length motions, refused options, typed numerical failures -------------
+def double_integrator() -> LinearSystem:
+    return LinearSystem([[0.0, 1.0], [0.0, 0.0]], [0.0, 1.0], [-1.0], [1.0])
+
+
+def test_a_target_equal_to_the_start_takes_zero_time():
+    result = minimum_time(double_integrator(), [0.0, 0.0], [0.0, 0.0])
+    assert (result.status, result.success, result.final_time) == ("at_target", True, 0.0)
+    assert result.certificate is None and result.schedule.switch_counts == (0,)
+    np.testing.assert_array_equal(result.terminal_error, [0.0, 0.0])
+    assert "the minimum time is 0 s" in result.message
+
+
+def test_a_target_within_tol_of_the_start_takes_zero_time_and_one_outside_does_not():
+    assert minimum_time(double_integrator(), [0.0, 0.0], [1e-10, 0.0]).final_time == 0.0
+    assert minimum_time(double_integrator(), [0.0, 0.0], [1e-3, 0.0]).final_time > 0.0
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"rtol": np.nan}, "rtol: must be a finite number > 0, got nan"),
+        ({"atol": 0.0}, "atol: must be a finite number > 0"),
+        ({"tol": -1.0}, "tol: must be a finite number > 0"),
+        ({"max_switches": 0}, "max_switches: must be an integer >= 1, got 0"),
+        ({"max_switches": 2.0}, "max_switches: must be an integer >= 1"),
+        ({"max_rounds": np.nan}, "max_rounds: must be an integer >= 1"),
+        ({"maxiter": 0}, "maxiter: must be an integer >= 1"),
+        ({"max_time": "5"}, "max_time: must be a finite number > 0 s, got '5'"),
+        ({"max_time": True}, "max_time: must be a finite number > 0 s, got True"),
+        ({"certificate_options": {"sign_tol": np.nan}}, "sign_tol: must be a finite number > 0"),
+        ({"certificate_options": {"sgn_tol": 1.0}}, r"certificate_options: unknown option\(s\)"),
+        ({"certificate_options": {"target": [0.0, 0.0]}}, "certificate_options: must not hold"),
+        ({"guess": Schedule([1], [[]], 0.0)}, "guess: has final_time 0 s"),
+        ({"guess": Schedule([1], [[0.1, 0.2]], 1.0), "max_switches": 1}, "more than max_switches"),
+    ],
+)
+def test_bad_options_are_refused_before_the_search(options, match):
+    with pytest.raises(InvalidInputError, match=match):
+        minimum_time(double_integrator(), [0.0, 0.0], [1.0, 0.0], **options)
+
+
+def test_max_switches_bounds_the_generated_starts_too():
+    """The double integrator needs one switch; with max_switches=1 no start has two."""
+    result = minimum_time(double_integrator(), [0.0, 0.0], [1.0, 0.0], max_switches=1)
+    assert result.success and result.schedule.switch_counts == (1,)
+    assert all(max(counts) <= 1 for _, counts, _ in result.structures)
+    np.testing.assert_allclose(result.final_time, 2.0, atol=1e-8)
+
+
+def test_a_badly_scaled_linear_system_fails_with_a_typed_error():
+    """A = [[0, 1e20], [0, 0]]: the transition matrices lose all precision; the costate
+    solve must not leak numpy's LinAlgError."""
+    system = LinearSystem([[0.0, 1e20], [0.0, 0.0]], [0.0, 1.0], [-1.0], [1.0])
+    with pytest.raises(NumericalError, match="too badly scaled"):
+        minimum_time(system, [0.0, 0.0], [1e-8, 0.0])
