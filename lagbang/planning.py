@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._budget import time_budget
-from ._validation import as_vector
+from ._validation import as_vector, check_keywords, count, positive_number
 from .bounded.bounds import StateBounds, velocity_bounds
 from .bounded.sampling import sample_bounded
 from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
@@ -131,6 +131,7 @@ def check_limits(
     """
     n = robot.n_joints
     q, v = states[:, :n], states[:, n:]
+    tol = positive_number(tol, "tol", zero=True)
     speed = robot.velocity_limit if velocity_limit is None else velocity_limit
     checks = (
         ("position_lower", robot.position_lower - q, q, robot.position_lower),
@@ -194,7 +195,8 @@ class Plan:
         Solve time [s].
     limit_violations : list of LimitViolation
         Every stretch on which a joint leaves its URDF position or velocity limits
-        (velocity: the limits the plan was made with, when it was).
+        (velocity: the limits the plan was made with, when it was), of the nearest
+        attempt when the goal was not reached.
     velocity_bounds : StateBounds or None
         The joint velocity limits the plan holds (:func:`plan`'s ``velocity_limits``),
         or None for a torque-only plan.
@@ -202,6 +204,10 @@ class Plan:
         For a plan read from a file: what re-checking it found (its verdict is the
         plan's; ``solver_*`` keep what the solver reported when it was made).
         None for a plan made by :func:`plan`.
+    limits_checked : bool
+        False when there was no trajectory to check (no start was simulated, it
+        could not be sampled, or the time budget ran out on an attempt that misses
+        the goal): then ``limit_violations`` is empty and proves nothing.
     """
 
     robot: Robot
@@ -218,6 +224,7 @@ class Plan:
     limit_violations: list[LimitViolation]
     velocity_bounds: StateBounds | None = None
     check: PlanCheck | None = None
+    limits_checked: bool = True
 
     # -- summary -------------------------------------------------------------
     @property
@@ -234,15 +241,15 @@ class Plan:
 
     @property
     def status(self) -> str:
-        """``"limit_violation"`` if a limit is violated, else the solver's status.
+        """``"limit_violation"`` if the goal is reached but a limit is violated, else the
+        solver's status (an attempt that misses the goal keeps ``"unreachable"``).
 
         Read from a file, the re-check's :class:`~lagbang.plan_check.CheckStatus`
         stands for the solver's, and ``"goal_missed"`` comes before ``"limit_violation"``.
         """
         verdict = self.solver_status if self.check is None else str(self.check.status)
-        if self.limit_violations and verdict != CheckStatus.GOAL_MISSED:
-            return "limit_violation"
-        return verdict
+        missed = verdict in (CheckStatus.GOAL_MISSED, "unreachable")
+        return "limit_violation" if self.limit_violations and not missed else verdict
 
     @property
     def message(self) -> str:
@@ -299,7 +306,7 @@ class Plan:
         ndarray, shape (len(t), nv) (or (nv,) for scalar ``t``)
             [N·m or N], in joint order; zero on unactuated joints.
         """
-        times = np.asarray(t, dtype=float)
+        times = _sample_times(t, self.final_time)
         controls = self._controls(np.atleast_1d(times))
         names = self.robot.joint_names
         columns = [names.index(name) for name in self.robot.actuated_joint_names]
@@ -314,7 +321,7 @@ class Plan:
         -------
         ndarray, shape (len(t), 2 nv) (or (2 nv,) for scalar ``t``)
         """
-        times = np.asarray(t, dtype=float)
+        times = _sample_times(t, self.final_time)
         if self.schedule.holds and self.velocity_bounds is not None:
             states = sample_bounded(
                 self.robot, self.velocity_bounds, self.start, self.schedule, np.atleast_1d(times)
@@ -385,6 +392,22 @@ class Plan:
         return joint_trajectory(self, dt, frame_id)
 
 
+def _sample_times(t: ArrayLike, final_time: float) -> Vector:
+    """``t`` [s] as a float array, if every entry is a finite time in ``[0, final_time]``."""
+    try:
+        given = np.asarray(t)
+    except ValueError as exc:  # ragged nesting
+        raise InvalidInputError("t", f"expected times in [s], got {t!r}") from exc
+    if not (np.issubdtype(given.dtype, np.integer) or np.issubdtype(given.dtype, np.floating)):
+        raise InvalidInputError("t", f"expected times in [s], got {t!r}")
+    times = given.astype(float)
+    if not np.all(np.isfinite(times)) or np.any(times < 0.0) or np.any(times > final_time):
+        raise InvalidInputError(
+            "t", f"times must be finite and lie in [0, t_f = {final_time!r}] s, got {t!r}"
+        )
+    return times
+
+
 #: Most samples :func:`sample_times` makes (CSV rows, trajectory points, playback
 #: frames): a million rows of a 7-joint robot are ~0.5 GB of CSV, and each sample
 #: costs an integration stop. More is refused up front, naming the step to raise.
@@ -408,8 +431,7 @@ def sample_count(final_time: float, dt: float, name: str = "dt") -> int:
     InvalidInputError
         If ``dt`` is not a positive step, or gives more than :data:`MAX_SAMPLES` samples.
     """
-    if not (np.isfinite(dt) and dt > 0.0):
-        raise InvalidInputError(name, f"must be a positive time step in [s], got {dt!r}")
+    dt = positive_number(dt, name, "s")
     if not (np.isfinite(final_time) and final_time >= 0.0):
         raise InvalidInputError(
             "final_time", f"must be a finite duration >= 0 s to sample, got {final_time!r}"
@@ -441,15 +463,17 @@ MAX_LISTED = 3
 
 
 def limit_message(plan: Plan) -> str:
-    """Every limit violation of ``plan`` on one line, with what to change."""
+    """Every limit violation of ``plan`` on one line, with what to change (``torque_limits``
+    and ``Plan.limit_violations`` name the API's arguments: the CLI translates them)."""
     units = dict(zip(plan.robot.joint_names, joint_units(plan.robot)))
     shown = plan.limit_violations[:MAX_LISTED]
     listing = "; ".join(item.describe(units[item.joint]) for item in shown)
     hidden = len(plan.limit_violations) - len(shown)
     if hidden:
         listing += f"; and {hidden} more (Plan.limit_violations lists them all)"
+    what = "the trajectory" if plan.solver_status != "unreachable" else "the nearest attempt"
     return (
-        f"the trajectory violates {len(plan.limit_violations)} joint limit(s): {listing}. "
+        f"{what} violates {len(plan.limit_violations)} joint limit(s): {listing}. "
         "Move the start/goal away from the limits, lower the torque limits "
         "(torque_limits=...), or raise the URDF limits"
     )
@@ -464,19 +488,23 @@ def _joint_state(
     v = np.zeros(n) if velocity is None else as_vector(velocity, f"{name}_velocity", n)
     units = joint_units(robot)
     for i, joint in enumerate(robot.joint_names):
-        lo, hi = robot.position_lower[i], robot.position_upper[i]
-        if not lo <= q[i] <= hi:
+        lo, hi = float(robot.position_lower[i]), float(robot.position_upper[i])
+        value, speed = float(q[i]), float(abs(v[i]))
+        if not lo <= value <= hi:
+            side, bound = ("below", lo) if value < lo else ("above", hi)
             raise InvalidInputError(
                 name,
-                f"joint {joint!r} = {q[i]:.6g} {units[i]} is outside its URDF position "
-                f"limits [{lo:.6g}, {hi:.6g}] {units[i]}; choose a {name} inside them",
+                f"joint {joint!r} = {value!r} {units[i]} is {abs(value - bound):.3g} "
+                f"{units[i]} {side} its URDF position limits [{lo!r}, {hi!r}] {units[i]}; "
+                f"choose a {name} inside them",
             )
-        if abs(v[i]) > robot.velocity_limit[i]:
+        limit = float(robot.velocity_limit[i])
+        if speed > limit:
             raise InvalidInputError(
                 f"{name}_velocity",
-                f"joint {joint!r} speed {abs(v[i]):.6g} {units[i]}/s exceeds its URDF "
-                f"velocity limit {robot.velocity_limit[i]:.6g} {units[i]}/s; choose a slower "
-                f"{name}_velocity",
+                f"joint {joint!r} speed {speed!r} {units[i]}/s exceeds its URDF "
+                f"velocity limit {limit!r} {units[i]}/s by {speed - limit:.3g} "
+                f"{units[i]}/s; choose a slower {name}_velocity",
             )
     return np.concatenate((q, v))
 
@@ -519,14 +547,15 @@ def joint_speed_limits(robot: Robot, bounds: StateBounds) -> Vector:
     return out
 
 
-def joint_space_guess(robot: Robot, x0: Vector, target: Vector) -> Schedule:
+def joint_space_guess(robot: Robot, x0: Vector, target: Vector, switches: int = 2) -> Schedule:
     r"""A starting schedule from each joint seen as a double integrator.
 
     Joint ``j`` alone, with acceleration :math:`a_j = \min(|lower_j|, upper_j)/M_{jj}(q_0)`,
     moves :math:`\Delta q_j` rest to rest in :math:`2\sqrt{|\Delta q_j|/a_j}`;
     the guess takes 1.2 times the slowest joint, starts every actuated joint
     towards its goal and gives it two switches (at half and at 99 % of
-    :math:`t_f`) for :func:`lagbang.minimum_time` to move, merge or drop.
+    :math:`t_f`; one, at half, with ``switches=1``) for
+    :func:`lagbang.minimum_time` to move, merge or drop.
     It is a starting point: ``minimum_time`` falls back to its own starts
     when this one does not reach the goal.
     """
@@ -540,8 +569,8 @@ def joint_space_guess(robot: Robot, x0: Vector, target: Vector) -> Schedule:
     reach = np.minimum(-robot.lower, robot.upper) / np.diag(mass)[joints]
     final_time = max(1.2 * float(np.max(2.0 * np.sqrt(np.abs(step) / reach))), 1e-2)
     signs = np.where(step >= 0.0, 1, -1)
-    switches = [[0.5 * final_time, 0.99 * final_time]] * len(joints)
-    return Schedule(signs, switches, final_time)
+    times = [0.5 * final_time, 0.99 * final_time][:switches]
+    return Schedule(signs, [times] * len(joints), final_time)
 
 
 def plan(
@@ -601,8 +630,10 @@ def plan(
     OutOfTime
         If ``max_time`` runs out while the limits are checked, after the solve.
     """
-    if int(limit_samples) < 2:
-        raise InvalidInputError("limit_samples", f"must be at least 2, got {limit_samples!r}")
+    if not isinstance(robot, Robot):
+        raise InvalidInputError("robot", f"must be a lagbang.Robot, got {type(robot).__name__}")
+    samples = count(limit_samples, "limit_samples", 2)
+    tolerance = positive_number(limit_tol, "limit_tol", zero=True)
     x0 = _joint_state(robot, start, start_velocity, "start")
     target = _joint_state(robot, goal, goal_velocity, "goal")
     bounds = velocity_limit_bounds(robot, velocity_limits)
@@ -612,36 +643,23 @@ def plan(
     max_time = solver_options.get("max_time")
     started = time.monotonic()
     if bounds is None:
-        options = {"guess": joint_space_guess(robot, x0, target), **solver_options}
+        check_keywords(solver_options, minimum_time, "solver_options", extra=("guess",))
+        switches = solver_options.get("max_switches")
+        switches = 2 if switches is None else min(2, count(switches, "max_switches"))
+        options = {"guess": joint_space_guess(robot, x0, target, switches), **solver_options}
         result = minimum_time(robot, x0, target, **options)  # which checks max_time
     else:
         from .bounded.search import minimum_time_bounded
 
+        check_keywords(solver_options, minimum_time_bounded, "solver_options", extra=("guess",))
         bounds.check_state(x0, "start_velocity")
         bounds.check_state(target, "goal_velocity")
         result = minimum_time_bounded(robot, x0, target, bounds, **solver_options)
     schedule: Schedule = result.schedule
-    times = np.union1d(
-        np.linspace(0.0, schedule.final_time, int(limit_samples)),
-        np.concatenate([[0.0], *schedule.switch_times]),
+    left = None if max_time is None else max(max_time - (time.monotonic() - started), 0.0)
+    violations, checked = _attempt_limits(
+        robot, bounds, x0, result, (samples, tolerance), left, max_time
     )
-    violations: list[LimitViolation] = []
-    if result.certificate is not None:  # otherwise there is no trajectory to check
-        left = None if max_time is None else max(max_time - (time.monotonic() - started), 0.0)
-        try:
-            with time_budget(left):
-                if bounds is not None and schedule.holds:
-                    states = sample_bounded(robot, bounds, x0, schedule, times)[0]
-                else:
-                    states = sample_states(robot, x0, schedule, times)
-        except OutOfTime as error:
-            raise OutOfTime(
-                f"the time budget max_time={max_time} s ran out while checking the joint "
-                f"limits along the {schedule.final_time:.3g} s trajectory; raise max_time",
-                error.max_time,
-            ) from error
-        velocity_limit = None if bounds is None else joint_speed_limits(robot, bounds)
-        violations = check_limits(robot, times, states, limit_tol, velocity_limit)
     made = Plan(
         robot=robot,
         start=x0,
@@ -656,6 +674,7 @@ def plan(
         wall_time=float(result.wall_time),
         limit_violations=violations,
         velocity_bounds=bounds,
+        limits_checked=checked,
     )
     logger.info("planned %s: t_f = %.6g s, status %s", robot.name, made.final_time, made.status)
     if violations:
@@ -664,3 +683,60 @@ def plan(
             raise LimitViolationError(text, violations)
         warnings.warn(text, UserWarning, stacklevel=2)
     return made
+
+
+#: Seconds [s] the limits of an attempt that misses the goal may take when the search
+#: spent the whole ``max_time`` on it (the usual end of an unreachable search): the
+#: check is short (limit_samples states), and "not checked" is the answer after that.
+ATTEMPT_CHECK_GRACE = 1.0
+
+
+def _attempt_limits(
+    robot: Robot,
+    bounds: StateBounds | None,
+    x0: Vector,
+    result: Any,
+    check: tuple[int, float],
+    left: float | None,
+    max_time: float | None,
+) -> tuple[list[LimitViolation], bool]:
+    """The limit violations of ``result``'s schedule, reaching the goal or not, at
+    ``check = (samples, tol)``'s samples and every switch, within ``left`` [s] of the
+    caller's ``max_time`` [s]; and whether they were checked at all (not when nothing
+    was simulated or an attempt ran out of time).
+
+    Raises
+    ------
+    OutOfTime
+        If ``left`` runs out while a schedule that reaches the goal is checked.
+    """
+    if not np.all(np.isfinite(result.terminal_error)):
+        return [], False  # no start was simulated: there is no trajectory
+    schedule: Schedule = result.schedule
+    reached = result.certificate is not None or result.status == "at_target"
+    samples, tol = check
+    times = np.union1d(
+        np.linspace(0.0, schedule.final_time, samples),
+        np.concatenate([[0.0], *schedule.switch_times]),
+    )
+    budget = left if reached or left is None else max(left, ATTEMPT_CHECK_GRACE)
+    try:
+        with time_budget(budget):
+            if bounds is not None and schedule.holds:
+                states = sample_bounded(robot, bounds, x0, schedule, times)[0]
+            else:
+                states = sample_states(robot, x0, schedule, times)
+    except OutOfTime as error:
+        if not reached:
+            return [], False
+        raise OutOfTime(
+            f"the time budget max_time={max_time} s ran out while checking the joint "
+            f"limits along the {schedule.final_time:.3g} s trajectory; raise max_time",
+            error.max_time,
+        ) from error
+    except FloatingPointError:  # an attempt that diverges at the final tolerances
+        if reached:
+            raise
+        return [], False
+    velocity_limit = None if bounds is None else joint_speed_limits(robot, bounds)
+    return check_limits(robot, times, states, tol, velocity_limit), True

@@ -239,3 +239,21 @@ def test_joint_trajectory_matches_the_ros_message_layout(pendulum_plan):
 def test_duration_carries_nanoseconds_into_seconds():
     assert export_module._duration(1.9999999999) == {"sec": 2, "nanosec": 0}
     assert export_module._duration(2.5) == {"sec": 2, "nanosec": 500_000_000}
+
+
+# -- issue 23: a plan of zero duration (goal = start) exports like any other ----------------
+def test_a_zero_duration_plan_round_trips_and_samples_one_row(tmp_path):
+    from lagbang import plan
+
+    stay = plan(pendulum_robot(), [0.1, -0.2], [0.1, -0.2])
+    assert stay.final_time == 0.0
+    stay.to_json(tmp_path / "stay.json")
+    loaded = Plan.from_json(tmp_path / "stay.json")
+    assert (loaded.final_time, loaded.status, loaded.success) == (0.0, "at_target", True)
+    stay.to_csv(tmp_path / "stay.csv", 0.01)
+    with open(tmp_path / "stay.csv", newline="") as stream:
+        rows = list(csv.reader(stream))
+    assert len(rows) == 2
+    np.testing.assert_array_equal([float(v) for v in rows[1][:5]], [0.0, 0.1, -0.2, 0.0, 0.0])
+    points = stay.to_joint_trajectory(0.01)["points"]
+    assert len(points) == 1 and points[0]["time_from_start"] == {"sec": 0, "nanosec": 0}

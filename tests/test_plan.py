@@ -42,8 +42,12 @@ def pendulum_plan():
         ([0.0], PENDULUM_GOAL, "start: expected 2 values"),
         ([0.0, np.nan], PENDULUM_GOAL, "start: contains NaN"),
         (PENDULUM_START, [[1.0, 2.0]], "goal: expected a 1-D vector"),
-        (PENDULUM_START, [0.0, 4.0], r"goal: joint 'joint2' = 4 rad is outside its URDF"),
-        ([-3.5, 0.0], PENDULUM_GOAL, r"start: joint 'joint1' = -3.5 rad is outside"),
+        (
+            PENDULUM_START,
+            [0.0, 4.0],
+            r"goal: joint 'joint2' = 4.0 rad is 0.858 rad above its URDF",
+        ),
+        ([-3.5, 0.0], PENDULUM_GOAL, r"start: joint 'joint1' = -3.5 rad is 0.358 rad below"),
     ],
 )
 def test_plan_rejects_bad_start_and_goal(start, goal, match):
@@ -53,7 +57,7 @@ def test_plan_rejects_bad_start_and_goal(start, goal, match):
 
 def test_plan_rejects_goal_outside_prismatic_limit_in_metres():
     robot = Robot.from_urdf(R_THETA_URDF)
-    with pytest.raises(InvalidInputError, match=r"joint 'r' = 2.5 m .* \[0.2, 2\] m"):
+    with pytest.raises(InvalidInputError, match=r"joint 'r' = 2.5 m .* \[0.2, 2.0\] m"):
         plan(robot, R_THETA_START, [0.0, 2.5])
 
 
@@ -104,7 +108,7 @@ def test_sample_steps_by_dt_and_ends_at_the_final_time(pendulum_plan):
 
 
 def test_sample_times_rejects_a_bad_step():
-    with pytest.raises(InvalidInputError, match="dt: must be a positive"):
+    with pytest.raises(InvalidInputError, match="dt: must be a finite number > 0 s"):
         sample_times(1.0, 0.0)
 
 
@@ -307,3 +311,67 @@ def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
     with pytest.raises(OutOfTime, match="max_time=0.5 s ran out while checking the joint"):
         plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], max_time=0.5)
     assert time.perf_counter() - started < 0.5 + 3.0
+
+
+# -- issue 23: honest results and typed errors ----------------------------------------
+@needs_minimum_time
+def test_limits_are_checked_on_an_attempt_that_misses_the_goal():
+    """--goal-velocity 19 19: no start reaches it; the nearest attempt leaves the limits."""
+    with pytest.warns(UserWarning, match="the nearest attempt violates"):
+        made = plan(
+            pendulum_robot(), [0.0, 0.0], [0.0, 0.0], goal_velocity=[19.0, 19.0], max_time=2.0
+        )
+    assert made.solver_status == made.status == "unreachable"
+    assert made.limits_checked and made.limit_violations
+    assert not made.success
+
+
+@needs_minimum_time
+def test_a_goal_equal_to_the_start_is_a_plan_of_zero_duration():
+    made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_START)
+    assert (made.status, made.success, made.final_time) == ("at_target", True, 0.0)
+    assert made.certificate is None and made.limits_checked and not made.limit_violations
+    np.testing.assert_array_equal(made.terminal_error, np.zeros(4))
+    assert [times.size for times in made.switch_times.values()] == [0, 0]
+    times, q, v, tau = made.sample(0.01)
+    np.testing.assert_array_equal(times, [0.0])
+    np.testing.assert_array_equal(np.hstack((q, v)), [np.zeros(4)])
+    assert tau.shape == (1, 2)
+
+
+@pytest.mark.parametrize(
+    ("options", "match"),
+    [
+        ({"limit_tol": np.nan}, "limit_tol: must be a finite number >= 0"),
+        ({"limit_tol": -1e-9}, "limit_tol: must be a finite number >= 0"),
+        ({"limit_samples": np.nan}, "limit_samples: must be an integer >= 2"),
+        ({"limit_samples": 100.5}, "limit_samples: must be an integer >= 2"),
+        ({"max_time": "5"}, "max_time: must be a finite number > 0 s, got '5'"),
+        ({"rtol": np.nan}, "rtol: must be a finite number > 0"),
+        ({"max_switches": 0}, "max_switches: must be an integer >= 1"),
+        ({"maxiters": 10}, r"solver_options: unknown option\(s\) \['maxiters'\]"),
+    ],
+)
+def test_plan_refuses_bad_options_before_solving(options, match):
+    with pytest.raises(InvalidInputError, match=match):
+        plan(pendulum_robot(), PENDULUM_START, PENDULUM_GOAL, **options)
+
+
+@pytest.mark.parametrize("t", [np.nan, -1e-9, 1.0, [0.0, np.inf], "0.1"])
+def test_torque_refuses_times_outside_the_motion_as_state_does(pendulum_plan, t):
+    with pytest.raises(InvalidInputError, match=r"^t: "):
+        pendulum_plan.torque(t)
+    with pytest.raises(InvalidInputError, match=r"^t: "):
+        pendulum_plan.state(t)
+
+
+def test_a_position_just_outside_a_limit_says_by_how_much():
+    """180.0000001deg: the value and the bound must not print alike."""
+    goal = [np.deg2rad(180.0000001), 0.0]
+    with pytest.raises(InvalidInputError, match=r"= 3.1415926553\d* rad is 1.75e-09 rad above"):
+        plan(pendulum_robot(), PENDULUM_START, goal)
+
+
+def test_plan_refuses_what_is_not_a_robot():
+    with pytest.raises(InvalidInputError, match="robot: must be a lagbang.Robot"):
+        plan("robots/double_pendulum.urdf", PENDULUM_START, PENDULUM_GOAL)  # type: ignore[arg-type]
