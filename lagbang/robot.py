@@ -39,6 +39,7 @@ from numpy.typing import ArrayLike, NDArray
 from ._arc_flow import arc_flow
 from ._compiled import CompiledArcs
 from ._flow import JOINT_KINDS
+from ._urdf_checks import check_urdf_elements
 from ._validation import as_vector, check_bounds
 from .exceptions import InvalidInputError, RobotModelError
 from .system import ControlAffineSystem, Matrix, Vector
@@ -114,8 +115,9 @@ def example_robot_data_share() -> Path:
     return share
 
 
-def _check_urdf_file(path: Path) -> None:
-    """Fail with a clear message before Pinocchio sees a missing or malformed file."""
+def _check_urdf_file(path: Path, locked_joints: Sequence[str] = ()) -> None:
+    """Fail with a clear message before Pinocchio sees a missing or malformed file, or
+    one that describes no physical robot (``locked_joints`` may mimic others)."""
     if not path.is_file():
         raise RobotModelError(f"URDF file {path} does not exist; pass the path of a .urdf file")
     try:
@@ -128,13 +130,14 @@ def _check_urdf_file(path: Path) -> None:
         raise RobotModelError(
             f"URDF file {path} has root element <{root.tag}>; a URDF's root must be <robot>"
         )
+    check_urdf_elements(root, path, locked_joints)
 
 
 def _load_urdf(
     path: Path, package_dirs: Sequence[str | Path], locked_joints: Sequence[str] = ()
 ) -> tuple[pin.Model, pin.GeometryModel | None]:
     """Build the kinematic model and, if its meshes resolve, the visual geometry."""
-    _check_urdf_file(path)
+    _check_urdf_file(path, locked_joints)
     try:
         model = pin.buildModelFromUrdf(str(path))
     except (ValueError, RuntimeError) as exc:
@@ -286,6 +289,7 @@ class Robot(CompiledArcs, ControlAffineSystem):
         self.name = model.name if name is None else name
         self.urdf_path = None if urdf_path is None else Path(urdf_path)
         self.joint_names = self._check_joints()
+        self._check_inertias()
         self._flow = arc_flow(self._model)  # the compiled arcs (CompiledArcs)
         n = self._nv = self._model.nv
         self._neutral = pin.neutral(self._model)
@@ -402,6 +406,49 @@ class Robot(CompiledArcs, ControlAffineSystem):
                     "base to the world with a fixed joint or replace the joint"
                 )
         return [str(name) for name in model.names[1:]]
+
+    def _check_inertias(self) -> None:
+        """Raise on a body (the links a joint moves) with an impossible inertia, and on a
+        joint that moves no mass or inertia (a singular mass matrix everywhere)."""
+        model = self._model
+        for name, inertia in zip(model.names[1:], model.inertias[1:]):
+            mass, rotational = float(inertia.mass), np.array(inertia.inertia, dtype=float)
+            finite = np.isfinite(mass) and np.all(np.isfinite(rotational))
+            if (
+                not finite
+                or mass < 0.0
+                or np.linalg.eigvalsh(rotational)[0]
+                < -1e-9 * max(float(np.abs(rotational).max()), 1e-300)
+            ):
+                raise RobotModelError(
+                    f"the body moved by joint {name!r} has mass {mass!r} kg and rotational "
+                    f"inertia {rotational.tolist()} kg·m²; a mass must be finite and >= 0 and "
+                    "an inertia symmetric positive semi-definite: fix the link's <inertial>"
+                )
+        moved = np.zeros(model.nv)
+        data = model.createData()
+        for q in self._probe_configurations():
+            moved = np.maximum(moved, np.nan_to_num(np.diag(pin.crba(model, data, q))))
+        for name, value in zip(model.names[1:], moved):
+            if not value > 0.0:
+                raise RobotModelError(
+                    f"joint {name!r} moves no mass or inertia at any configuration tried: "
+                    "its acceleration is undefined; give the links it moves a positive mass "
+                    "and inertia"
+                )
+
+    def _probe_configurations(self, count: int = 4) -> list[Vector]:
+        """Pinocchio configurations: neutral, then ``count - 1`` drawn (seeded) within the
+        position limits (within ±pi rad or ±1 m where a joint has none)."""
+        model = self._model
+        lower = np.maximum(model.lowerPositionLimit, -np.pi)
+        upper = np.minimum(model.upperPositionLimit, np.pi)
+        lower, upper = np.where(lower < upper, lower, -1.0), np.where(lower < upper, upper, 1.0)
+        generator = np.random.default_rng(0)
+        drawn = [generator.uniform(lower, upper) for _ in range(count - 1)]
+        if model.nq != model.nv:  # continuous joints: normalise (cos, sin) pairs
+            drawn = [pin.normalize(model, q) for q in drawn]
+        return [pin.neutral(model), *drawn]
 
     def _set_joint_limits(self) -> None:
         model = self._model

@@ -332,3 +332,61 @@ def test_time_scale_is_none_where_the_mass_matrix_is_singular(r_theta: Robot) ->
     target = np.array([1.0, 0.5, 0.0, 0.0])
     assert not np.all(np.isfinite(r_theta.input_matrix(x0)))
     assert r_theta.time_scale(x0, target) is None
+
+
+# -- physically impossible URDFs (issue 23): named, not "dynamics not finite" ---------
+def pendulum_urdf(tmp_path: Path, old: str, new: str) -> Path:
+    """A copy of the Ex. 5.4 URDF with ``old`` replaced by ``new`` once."""
+    text = DOUBLE_PENDULUM_URDF.read_text()
+    assert old in text
+    return write(tmp_path, text.replace(old, new, 1))
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "match"),
+    [
+        ('<mass value="30"/>', '<mass value="-30"/>', r"link 'link2' has mass -30.0 kg"),
+        ('<mass value="50"/>', '<mass value="nan"/>', r"link 'link1': <mass value='nan'>"),
+        ('iyy="5"', 'iyy="-5"', r"link 'link1' has an inertia that is not positive semi"),
+        ('ixy="0" ixz="0" iyy="3"', 'ixy="9" ixz="0" iyy="3"', r"link 'link2' has an inertia"),
+        ('<axis xyz="0 -1 0"/>', '<axis xyz="0 0 0"/>', r"joint 'joint1' has the zero axis"),
+        ('<axis xyz="0 -1 0"/>', '<axis xyz="0 nan 0"/>', r"joint 'joint1': <axis xyz="),
+        ('velocity="20"', 'velocity="nan"', r"joint 'joint1': <limit velocity='nan'>"),
+        ('effort="100"', 'effort="-100"', r"joint 'joint2' has <limit effort='-100'>"),
+        ('lower="-3.141592653589793"', 'lower="abc"', r"joint 'joint1': <limit lower='abc'>"),
+    ],
+)
+def test_impossible_urdf_elements_are_refused_naming_them(
+    tmp_path: Path, old: str, new: str, match: str
+) -> None:
+    with pytest.raises(RobotModelError, match=match):
+        Robot.from_urdf(pendulum_urdf(tmp_path, old, new))
+
+
+def test_mimic_joints_are_refused_naming_the_joint(tmp_path: Path) -> None:
+    mimic = '<axis xyz="0 -1 0"/>\n    <mimic joint="joint1" multiplier="1"/>'
+    text = DOUBLE_PENDULUM_URDF.read_text()
+    second = text.index('<joint name="joint2"')
+    path = write(tmp_path, text[:second] + text[second:].replace('<axis xyz="0 -1 0"/>', mimic))
+    with pytest.raises(RobotModelError, match=r"joint 'joint2' mimics joint 'joint1'.*Remove"):
+        Robot.from_urdf(path)
+
+
+def test_a_joint_that_moves_nothing_is_refused(tmp_path: Path) -> None:
+    massless = (
+        '<mass value="0"/>\n      <inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
+    )
+    text = DOUBLE_PENDULUM_URDF.read_text()
+    text = text.replace(
+        '<mass value="30"/>\n      <inertia ixx="0.03" ixy="0" ixz="0" iyy="3" iyz="0" izz="3"/>',
+        massless,
+    )
+    with pytest.raises(RobotModelError, match=r"joint 'joint2' moves no mass or inertia"):
+        Robot.from_urdf(write(tmp_path, text))
+
+
+def test_a_model_with_a_negative_mass_is_refused_naming_the_joint(pendulum: Robot) -> None:
+    model = pendulum.model
+    model.inertias[2].mass = -1.0
+    with pytest.raises(RobotModelError, match=r"joint 'joint2' has mass -1.0 kg"):
+        Robot(model)
