@@ -68,6 +68,37 @@ DEFAULT_MAX_TIME = 60.0
 FRAME_RATE = 60.0
 
 
+#: API argument names that are no English word, and the ``lagbang plan`` option of each.
+_CLI_OPTIONS_BY_ARGUMENT = {
+    "start_velocity": "--start-velocity",
+    "goal_velocity": "--goal-velocity",
+    "torque_limits": "--torque-limit",
+    "max_time": "--max-time",
+    "velocity_limits": "--velocity-limit",
+}
+#: The argument an :class:`InvalidInputError` names, and its option.
+_CLI_OPTION_OF_NAME = {
+    **_CLI_OPTIONS_BY_ARGUMENT,
+    "start": "--start",
+    "goal": "--goal",
+    "gravity": "--gravity",
+    "dt": "--dt",
+    "torque_limits lower": "--torque-limit",
+    "torque_limits upper": "--torque-limit",
+}
+#: Phrases of library messages that only make sense in Python, and their CLI wording.
+_CLI_PHRASES = {
+    "torque_limits= (a number, one per actuated joint, or a (lower, upper) pair)": (
+        "--torque-limit (one limit for all actuated joints, or one each)"
+    ),
+    "(torque_limits=...)": "(--torque-limit)",
+    "(Plan.limit_violations lists them all)": "(--json writes them all)",
+    " (give a (lower, upper) pair for asymmetric bounds)": "",
+    "raise it or pass a guess": "raise it",
+    "or pass a guess with more switches": "or raise --max-time",
+}
+
+
 class _UsageError(Exception):
     """Bad command-line usage, reported in one line with exit status 2."""
 
@@ -300,7 +331,8 @@ def summary(plan: Plan) -> str:
     robot = plan.robot
     units = dict(zip(robot.joint_names, joint_units(robot)))
     width = max(len(name) for name in robot.joint_names)
-    reached = plan.certificate is not None
+    at_target = plan.solver_status == "at_target"
+    reached = plan.certificate is not None or at_target
     attempted = bool(np.all(np.isfinite(plan.terminal_error)))  # else nothing was simulated
     nearest = "" if reached else " of the nearest attempt, which misses the goal"
     solver = (
@@ -313,12 +345,14 @@ def summary(plan: Plan) -> str:
                 f"robot: {robot.name} ({robot.urdf_path})",
                 "final time: none (no start was simulated)",
                 solver,
+                "limits: not checked (there is no trajectory)",
                 f"status: {plan.status}",
             ]
         )
+    stays = " (the start is the goal: no motion)" if at_target else ""
     lines = [
         f"robot: {robot.name} ({robot.urdf_path})",
-        f"final time{nearest}: {plan.final_time:.9g} s",
+        f"final time{nearest}: {plan.final_time:.9g} s{stays}",
         solver,
     ]
     if plan.schedule.holds:
@@ -331,11 +365,15 @@ def summary(plan: Plan) -> str:
     for name, torque in ({} if plan.schedule.holds else plan.initial_torque).items():
         unit = "N" if units[name] == "m" else "N·m"
         lines.append(
-            f"  {name:<{width}}  starts at {torque:+.6g} {unit}, switches at "
+            f"  {name:<{width}}  none (no motion)"
+            if at_target
+            else f"  {name:<{width}}  starts at {torque:+.6g} {unit}, switches at "
             f"{_format_times(plan.switch_times[name])} s"
         )
     certificate = plan.certificate
-    if not reached:
+    if at_target:
+        lines.append("certificate: not needed (t_f = 0 s cannot be beaten)")
+    elif not reached:
         lines.append("certificate: none (no schedule reached the goal)")
     else:
         verdict = "ok" if certificate.ok else "NOT satisfied"
@@ -343,12 +381,18 @@ def summary(plan: Plan) -> str:
             f"certificate: {verdict} (worst violation {certificate.worst_violation:.3g}): "
             f"{certificate.message}"
         )
-    if plan.limit_violations:
-        lines.append(f"limits: VIOLATED: {limit_message(plan)}")
+    if not plan.limits_checked:
+        lines.append(
+            f"limits{nearest}: not checked (the trajectory could not be sampled in the time "
+            "left: raise --max-time)"
+        )
+    elif plan.limit_violations:
+        lines.append(f"limits{nearest}: VIOLATED: {for_cli(limit_message(plan))}")
     else:
         held = "" if plan.velocity_bounds is None else " (speeds: the limits it holds)"
         lines.append(
-            f"limits: every joint position and velocity stays within its URDF limits{held}"
+            f"limits{nearest}: every joint position and velocity stays within its URDF "
+            f"limits{held}"
         )
     lines.append(f"status: {plan.status}")
     return "\n".join(lines)
@@ -406,7 +450,7 @@ def _run_plan(args: argparse.Namespace) -> int:
         print(f"wrote {path}")
         left = max(args.max_time - (time.monotonic() - started), 0.0)
     if not result.success:
-        reason = f"the plan failed ({result.status}): {result.message}"
+        reason = f"the plan failed ({result.status}): {for_cli(result.message)}"
         print(f"lagbang plan: {reason}", file=sys.stderr)
         return 1
     return 0
@@ -541,7 +585,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return runner(args)
     except (LagbangError, OSError, FloatingPointError) as exc:  # the last: a diverging arc
-        print(f"lagbang {args.command}: error: {exc}", file=sys.stderr)
+        print(f"lagbang {args.command}: error: {error_text(exc)}", file=sys.stderr)
         return 1
     except KeyboardInterrupt:
         print(f"lagbang {args.command}: interrupted", file=sys.stderr)
@@ -549,6 +593,37 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Terminated:
         print(f"lagbang {args.command}: terminated", file=sys.stderr)
         return 128 + signal.SIGTERM
+    except Exception as exc:  # a bug: one line, never a traceback
+        print(
+            f"lagbang {args.command}: internal error ({type(exc).__name__}: "
+            f"{_one_line(str(exc))}); please report it with the command that caused it",
+            file=sys.stderr,
+        )
+        return 1
     finally:
         if main_thread:
             signal.signal(signal.SIGTERM, previous)
+
+
+def _one_line(text: str) -> str:
+    return " ".join(text.split())
+
+
+def for_cli(text: str) -> str:
+    """``text`` with the API's argument names replaced by the ``lagbang plan`` options."""
+    for api, option in _CLI_PHRASES.items():
+        text = text.replace(api, option)
+    return re.sub(
+        r"\b(" + "|".join(_CLI_OPTIONS_BY_ARGUMENT) + r")\b",
+        lambda match: _CLI_OPTIONS_BY_ARGUMENT[match.group(1)],
+        text,
+    )
+
+
+def error_text(exc: BaseException) -> str:
+    """One line for ``exc``, naming ``lagbang plan``'s options instead of the API's arguments."""
+    if isinstance(exc, InvalidInputError) and exc.name in _CLI_OPTION_OF_NAME:
+        text = f"{_CLI_OPTION_OF_NAME[exc.name]}: {for_cli(exc.reason)}"
+    else:
+        text = for_cli(str(exc))
+    return _one_line(text)

@@ -23,11 +23,12 @@ class InvalidInputError(LagbangError, ValueError):
     name
         Name of the offending argument.
     message
-        What is wrong and how to fix it.
+        What is wrong and how to fix it (kept as :attr:`reason`).
     """
 
     def __init__(self, name: str, message: str) -> None:
         self.name = name
+        self.reason = message
         super().__init__(f"{name}: {message}")
 
 

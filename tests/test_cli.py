@@ -88,7 +88,7 @@ def test_malformed_negative_number():
 
 def test_goal_outside_the_joint_limits():
     result = run("plan", str(R_THETA_URDF), "--start", "0", "1", "--goal", "0", "3")
-    assert_clean_failure(result, "joint 'r' = 3 m is outside its URDF position limits")
+    assert_clean_failure(result, "joint 'r' = 3.0 m is 1 m above its URDF position limits")
     assert result.returncode == 1
 
 
@@ -388,7 +388,7 @@ def test_a_time_budget_that_is_not_a_duration_is_a_clean_error():
         "--max-time",
         "0",
     )
-    assert_clean_failure(result, "max_time", "must be a duration > 0 s")
+    assert_clean_failure(result, "--max-time: must be a finite number > 0 s")
 
 
 def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
@@ -437,7 +437,7 @@ def test_bad_velocity_limit_is_one_line():
         "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0.1", "0.1",
         "--velocity-limit", "4", "-1",
     )  # fmt: skip
-    assert_clean_failure(result, "velocity_limits")
+    assert_clean_failure(result, "--velocity-limit: expected 2 speeds")
 
 
 # -- issue 23: one budget for the whole command, outputs bounded up front ------------
@@ -499,7 +499,7 @@ def test_a_budget_of_one_second_holds_on_a_link_of_a_milligram(tmp_path):
     )
     result, elapsed = run_timed("plan", str(light), *PENDULUM_MOTION, "--max-time", "1")
     assert elapsed < 1.0 + BUDGET_MARGIN, result.stdout
-    assert_clean_failure(result, "stopped at the time budget max_time=1.0 s")
+    assert_clean_failure(result, "stopped at the time budget --max-time=1.0 s")
 
 
 @pytest.mark.slow
@@ -510,7 +510,7 @@ def test_a_budget_of_five_seconds_holds_from_a_start_velocity_of_1e10(tmp_path):
     args = ("plan", str(fast), *PENDULUM_MOTION, "--start-velocity", "1e10", "0")
     result, elapsed = run_timed(*args, "--max-time", "5")
     assert elapsed < 5.0 + BUDGET_MARGIN, result.stdout
-    assert_clean_failure(result, "stopped at the time budget max_time=5.0 s")
+    assert_clean_failure(result, "stopped at the time budget --max-time=5.0 s")
 
 
 def test_a_csv_step_that_gives_too_many_samples_is_refused_before_writing(tmp_path):
@@ -673,3 +673,90 @@ def test_a_signal_while_writing_leaves_no_temporary_file(tmp_path, signum, statu
     assert process.returncode == status, err
     assert "Traceback" not in err and f"lagbang plan: {word}" in err
     assert leftovers(tmp_path) == [] and not target.exists()
+
+
+# -- issue 23: honest summaries, CLI names in messages, no traceback ------------------------
+@needs_minimum_time
+def test_limits_are_reported_on_an_attempt_that_misses_the_goal():
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0", "0",
+        "--goal-velocity", "19", "19", "--max-time", "2",
+    )  # fmt: skip
+    assert "limits of the nearest attempt, which misses the goal: VIOLATED" in result.stdout
+    assert "stays within its URDF limits" not in result.stdout
+    assert_clean_failure(result, "(unreachable)", "the nearest attempt violates")
+
+
+@needs_minimum_time
+def test_a_goal_equal_to_the_start_is_a_motion_of_zero_seconds(tmp_path):
+    outputs = {
+        flag: tmp_path / name
+        for flag, name in (("--json", "p.json"), ("--csv", "p.csv"), ("--plot", "p.png"))
+    }
+    flags = [item for flag, path in outputs.items() for item in (flag, str(path))]
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0.1", "0", "--goal", "0.1", "0", *flags
+    )
+    assert result.returncode == 0, result.stderr
+    assert "final time: 0 s (the start is the goal: no motion)" in result.stdout
+    assert "status: at_target" in result.stdout
+    assert all(path.stat().st_size > 0 for path in outputs.values())
+    assert len(outputs["--csv"].read_text().splitlines()) == 2
+
+
+def test_a_goal_just_outside_a_limit_says_by_how_much():
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "180.0000001deg", "0"
+    )
+    assert_clean_failure(result, "--goal: joint 'joint1' = 3.14159265", "1.75e-09 rad above")
+
+
+def test_messages_name_the_cli_options_not_the_api_arguments():
+    """example-robot-data's double pendulum has effort="0": the fix is --torque-limit."""
+    result = run("plan", "double_pendulum", "--start", "0", "0", "--goal", "0.1", "0.1")
+    assert_clean_failure(result, "--torque-limit")
+    assert "torque_limits" not in result.stderr
+
+
+@pytest.mark.parametrize(
+    ("flags", "option"),
+    [
+        (["--torque-limit", "nan"], "--torque-limit: contains NaN"),
+        (["--torque-limit", "-1"], "--torque-limit: joint 'joint1' has limit -1.0"),
+        (["--max-time", "nan"], "--max-time: must be a finite number > 0 s"),
+        (["--gravity", "nan"], "--gravity: a number sets the magnitude"),
+        (["--dt", "0", "--csv", "never.csv"], "--dt: must be a finite number > 0 s"),
+        (["--goal-velocity", "nan", "0"], "'nan' is not a joint value"),
+    ],
+)
+def test_bad_numbers_are_one_line_naming_the_option(tmp_path, flags, option):
+    result = subprocess.run(
+        [sys.executable, "-m", "lagbang", "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0",
+         "--goal", "0.1", "0.1", *flags],
+        capture_output=True, text=True, timeout=120, check=False, cwd=tmp_path,
+    )  # fmt: skip
+    assert_clean_failure(result, option)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_mimic_joint_is_one_line_naming_it(tmp_path):
+    text = DOUBLE_PENDULUM_URDF.read_text()
+    second = text.index('<joint name="joint2"')
+    mimic = '<axis xyz="0 -1 0"/><mimic joint="joint1"/>'
+    path = tmp_path / "mimic.urdf"
+    path.write_text(text[:second] + text[second:].replace('<axis xyz="0 -1 0"/>', mimic, 1))
+    result = run("plan", str(path), "--start", "0", "0", "--goal", "0.1", "0.1")
+    assert_clean_failure(result, "joint 'joint2' mimics joint 'joint1'")
+
+
+def test_an_internal_error_is_one_line_without_a_traceback(monkeypatch, capsys):
+    import lagbang.cli as cli
+
+    def broken(*_args):  # noqa: ANN002, ANN202
+        raise ZeroDivisionError("a bug\nover two lines")
+
+    monkeypatch.setattr(cli, "load_robot", broken)
+    assert main(["plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0", "0"]) == 1
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1
+    assert "internal error (ZeroDivisionError: a bug over two lines); please report" in err
