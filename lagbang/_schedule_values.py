@@ -64,3 +64,14 @@ def switch_times(values: ArrayLike, control: int) -> Vector:
             "switch_times", f"control {control}: expected real numbers [s], got {values!r}"
         )
     return np.asarray(array, dtype=float).reshape(-1)
+
+
+def reals(values: ArrayLike, name: str) -> Vector:
+    """``values`` as a float array, if they are real numbers."""
+    try:
+        array = np.asarray(values)
+    except ValueError as exc:  # ragged nesting
+        raise InvalidScheduleError(name, f"expected real numbers, got {values!r}") from exc
+    if array.size and not real_dtype(array):
+        raise InvalidScheduleError(name, f"expected real numbers, got {values!r}")
+    return array.astype(float)

@@ -14,6 +14,23 @@ from numpy.typing import NDArray
 from .exceptions import InvalidInputError
 
 
+def as_array(value: Any, name: str) -> NDArray[np.float64]:
+    """Return ``value`` as a float array of any shape (not checked for NaN).
+
+    Raises
+    ------
+    InvalidInputError
+        If ``value`` is not made of real numbers (strings, complex numbers, ragged
+        nesting, other objects).
+    """
+    if isinstance(value, str | bytes):
+        raise InvalidInputError(name, f"expected numbers, got {value!r}")
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, f"expected numbers, got {value!r}") from exc
+
+
 def as_vector(value: Any, name: str, size: int | None = None) -> NDArray[np.float64]:
     """Return ``value`` as a finite 1-D float array, optionally of length ``size``.
 
@@ -22,10 +39,7 @@ def as_vector(value: Any, name: str, size: int | None = None) -> NDArray[np.floa
     InvalidInputError
         If ``value`` is not numeric, not 1-D, of the wrong length or not finite.
     """
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, f"expected numbers, got {value!r}") from exc
+    array = as_array(value, name)
     if array.ndim == 0 and size is not None:
         array = np.full(size, float(array))
     if array.ndim != 1:
@@ -42,10 +56,7 @@ def as_matrix(value: Any, name: str, shape: tuple[int | None, int | None]) -> ND
 
     ``None`` in ``shape`` accepts any size along that axis.
     """
-    try:
-        array = np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, f"expected numbers, got {value!r}") from exc
+    array = as_array(value, name)
     if array.ndim != 2 or any(
         want is not None and got != want for got, want in zip(array.shape, shape)
     ):

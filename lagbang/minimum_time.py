@@ -61,7 +61,7 @@ import itertools
 import logging
 import math
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypedDict, TypeVar
 
@@ -78,7 +78,7 @@ from .optimize import SwitchingTimeResult, solve_switching_times
 from .optimize._kkt import kkt_multipliers, solve_kkt
 from .optimize._problem import SwitchingTimeProblem
 from .schedule import Schedule
-from .simulate import check_schedule, simulate
+from .simulate import check_schedule, check_system, simulate
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 logger = logging.getLogger(__name__)
@@ -313,6 +313,7 @@ def minimum_time(
         Failure (unreachable target, no certificate) is a result, not an exception.
     """
     start = time.perf_counter()
+    check_system(system)
     x0v = as_vector(x0, "x0", system.n_states)
     target_v = as_vector(target, "target", system.n_states)
     with np.errstate(all="ignore"):
@@ -344,6 +345,13 @@ def minimum_time(
             f"has {max(guess.switch_counts)} switches on one control, more than "
             f"max_switches={limit}: raise max_switches or pass a guess with fewer switches",
         )
+    if certificate_options is not None and not isinstance(certificate_options, Mapping):
+        raise InvalidInputError(
+            "certificate_options",
+            f"must be a dict of certify's options, got {certificate_options!r}",
+        )
+    if progress is not None and not callable(progress):
+        raise InvalidInputError("progress", f"must be a callable of one str, got {progress!r}")
     options = dict(certificate_options or {})
     check_keywords(options, certify, "certificate_options")
     if "target" in options:

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import logging
+import os
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -40,7 +41,7 @@ from ._arc_flow import arc_flow
 from ._compiled import CompiledArcs
 from ._flow import JOINT_KINDS
 from ._urdf_checks import check_urdf_elements
-from ._validation import as_vector, check_bounds
+from ._validation import as_array, as_vector, check_bounds
 from .exceptions import InvalidInputError, RobotModelError
 from .system import ControlAffineSystem, Matrix, Vector
 
@@ -164,8 +165,9 @@ def _gravity_vector(gravity: float | ArrayLike | None, default: Vector) -> Vecto
     """Gravity [m/s²], shape (3,): None keeps ``default``, a number g gives (0, 0, -g)."""
     if gravity is None:
         return default
-    if np.ndim(gravity) == 0:
-        g = float(gravity)  # type: ignore[arg-type]
+    values = as_array(gravity, "gravity")
+    if values.ndim == 0:
+        g = float(values)
         if not np.isfinite(g) or g < 0.0:
             raise InvalidInputError(
                 "gravity",
@@ -173,7 +175,7 @@ def _gravity_vector(gravity: float | ArrayLike | None, default: Vector) -> Vecto
                 "pass a 3-vector such as (0, 0, 9.81) for other directions",
             )
         return np.array([0.0, 0.0, -g])
-    return as_vector(gravity, "gravity", 3)
+    return as_vector(values, "gravity", 3)
 
 
 def _torque_bounds(
@@ -218,6 +220,8 @@ def _actuated_indices(actuated: Sequence[str] | str | None, names: list[str]) ->
     """Velocity indices of the actuated joints, in the order given."""
     if actuated is None:
         return list(range(len(names)))
+    if not isinstance(actuated, str | Sequence):
+        raise InvalidInputError("actuated", f"expected joint names from {names}, got {actuated!r}")
     chosen = [actuated] if isinstance(actuated, str) else list(actuated)
     unknown = [name for name in chosen if name not in names]
     if unknown or not chosen or len(set(chosen)) != len(chosen):
@@ -282,6 +286,12 @@ class Robot(CompiledArcs, ControlAffineSystem):
         name: str | None = None,
         urdf_path: str | Path | None = None,
     ) -> None:
+        if not isinstance(model, pin.Model):
+            raise InvalidInputError(
+                "model",
+                f"must be a pinocchio.Model, got {type(model).__name__}; load a URDF with "
+                "Robot.from_urdf",
+            )
         self._model = model.copy()
         self._model.gravity.linear = _gravity_vector(gravity, np.array(model.gravity.linear))
         self._data = self._model.createData()
@@ -345,9 +355,19 @@ class Robot(CompiledArcs, ControlAffineSystem):
         RobotModelError
             Missing file, malformed XML, unsupported joints, missing effort limits.
         """
+        if not isinstance(path, str | os.PathLike):
+            raise InvalidInputError("path", f"must be the path of a .urdf file, got {path!r}")
         path = Path(path).expanduser().resolve()
         if package_dirs is None:
             package_dirs = [path.parent, *list(path.parents)[1:4]]
+        elif (
+            isinstance(package_dirs, str)
+            or not isinstance(package_dirs, Sequence)
+            or not all(isinstance(folder, str | os.PathLike) for folder in package_dirs)
+        ):
+            raise InvalidInputError(
+                "package_dirs", f"must be a sequence of folders, got {package_dirs!r}"
+            )
         model, visual = _load_urdf(path, package_dirs)
         return cls(
             model,
@@ -373,7 +393,7 @@ class Robot(CompiledArcs, ControlAffineSystem):
         RobotModelError
             If ``name`` is not in :data:`EXAMPLE_ROBOTS` (the message lists them).
         """
-        if name not in EXAMPLE_ROBOTS:
+        if not isinstance(name, str) or name not in EXAMPLE_ROBOTS:
             raise RobotModelError(
                 f"unknown example robot {name!r}; choose one of {sorted(EXAMPLE_ROBOTS)}"
             )

@@ -166,8 +166,8 @@ class Schedule:
         ``S = 0`` is the final time. Entries of one control are taken in the
         order given (the thesis stores them ascending).
         """
-        T = np.asarray(T, dtype=float).ravel()
-        S = np.asarray(S).ravel()
+        T = checked.reals(T, "T").ravel()
+        S = checked.reals(S, "S").ravel()
         signs = np.atleast_1d(np.asarray(initial))
         if T.shape != S.shape or np.count_nonzero(S == 0) != 1:
             raise InvalidScheduleError(
@@ -180,7 +180,13 @@ class Schedule:
 
     def with_vector(self, T: ArrayLike) -> Schedule:
         """A schedule with this one's signs and counts and the times of vector ``T``."""
-        T = np.asarray(T, dtype=float)
+        T = checked.reals(T, "T").ravel()
+        if T.size != sum(self.switch_counts) + 1:
+            raise InvalidScheduleError(
+                "T",
+                f"expected {sum(self.switch_counts) + 1} times (the switches, then t_f), "
+                f"got {T.size}",
+            )
         times, start = [], 0
         for count in self.switch_counts:
             times.append(T[start : start + count])
@@ -232,6 +238,7 @@ class Schedule:
         :math:`t_f` is removed; two switches of one control closer than ``tol``
         cancel and are both removed (:meth:`void_switches` says which).
         """
+        tol = checked.real(tol, "tol")
         if self.kinds is not None:
             return self._without_short_arcs(tol)
         void = self.void_switches(tol)
@@ -278,7 +285,7 @@ class Schedule:
         -------
         ndarray of int, shape (len(t), m) (or (m,) for scalar ``t``)
         """
-        times = np.asarray(t, dtype=float)
+        times = checked.reals(t, "t")
         flat = np.atleast_1d(times)
         flips = np.stack(
             [np.searchsorted(s, flat, side="right") for s in self.switch_times], axis=-1

@@ -33,11 +33,12 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._validation import as_vector
+from ._validation import as_array, as_vector, positive_number
 from .exceptions import InvalidInputError
 from .schedule import Schedule
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
@@ -166,8 +167,9 @@ def simulate(
     -------
     Simulation
     """
-    x = as_vector(x0, "x0", system.n_states)
     check_schedule(system, schedule)
+    x = as_vector(x0, "x0", system.n_states)
+    check_tolerances(rtol, atol)
     return simulate_arcs(system, x, Arcs.of(schedule), sensitivities, rtol, atol)
 
 
@@ -231,12 +233,30 @@ def _simulation(
     return Simulation(node_states[-1], jacobian, arcs, node_states, transitions)
 
 
+def check_tolerances(rtol: Any, atol: Any) -> None:
+    """Raise :class:`InvalidInputError` unless both integrator tolerances are numbers > 0."""
+    positive_number(rtol, "rtol")
+    positive_number(atol, "atol")
+
+
+def check_system(system: Any) -> None:
+    """Raise :class:`InvalidInputError` unless ``system`` is a control-affine system."""
+    if not isinstance(system, ControlAffineSystem):
+        raise InvalidInputError(
+            "system",
+            "must be a lagbang.ControlAffineSystem (a Robot, a LinearSystem, ...), got "
+            f"{type(system).__name__}",
+        )
+
+
 def check_schedule(
     system: ControlAffineSystem, schedule: Schedule, name: str = "schedule", moving: bool = False
 ) -> None:
-    """Raise :class:`InvalidInputError` if ``schedule`` (the argument ``name``) is not a
-    :class:`Schedule` with ``system.n_controls`` controls or, if ``moving``, has
-    :math:`t_f = 0` (the solvers and the certificate need a motion)."""
+    """Raise :class:`InvalidInputError` if ``system`` is not a system (:func:`check_system`),
+    or ``schedule`` (the argument ``name``) is not a :class:`Schedule` with
+    ``system.n_controls`` controls or, if ``moving``, has :math:`t_f = 0` (the
+    solvers and the certificate need a motion)."""
+    check_system(system)
     if not isinstance(schedule, Schedule):
         raise InvalidInputError(name, f"must be a lagbang.Schedule, got {type(schedule).__name__}")
     if schedule.n_controls != system.n_controls:
@@ -287,9 +307,10 @@ def sample_states(
     Integrates arc by arc, stopping at every sample time and every switch, so
     samples are as accurate as the terminal state.
     """
-    x = as_vector(x0, "x0", system.n_states)
     check_schedule(system, schedule)
-    t = np.asarray(times, dtype=float).ravel()
+    x = as_vector(x0, "x0", system.n_states)
+    check_tolerances(rtol, atol)
+    t = as_array(times, "times").ravel()
     if t.size and (not np.all(np.isfinite(t)) or t.min() < 0.0 or t.max() > schedule.final_time):
         raise InvalidInputError(
             "times", f"sample times must be finite and lie in [0, {schedule.final_time}]"

@@ -108,6 +108,10 @@ class ControlAffineSystem:
         check_bounds(self.lower, self.upper)
         m = self.lower.size
         self.n_controls = m
+        if isinstance(state_names, str) or not isinstance(state_names, Sequence | None):
+            raise InvalidInputError(
+                "state_names", f"expected a sequence of names, got {state_names!r}"
+            )
         if state_dimension is None:
             if state_names is not None:
                 state_dimension = len(state_names)
@@ -139,6 +143,8 @@ class ControlAffineSystem:
     def _names(names: Sequence[str] | None, prefix: str, size: int, label: str) -> list[str]:
         if names is None:
             return [f"{prefix}{i + 1}" for i in range(size)]
+        if isinstance(names, str) or not isinstance(names, Sequence):
+            raise InvalidInputError(label, f"expected a sequence of {size} names, got {names!r}")
         names = [str(name) for name in names]
         if len(names) != size:
             raise InvalidInputError(label, f"expected {size} names, got {len(names)}")

@@ -408,7 +408,8 @@ def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
         return clock["now"]
 
     monkeypatch.setattr(time_module, "perf_counter", tick)
-    missed = plan(robot, [0, 0], [-1.0, 2.0], max_time=6.5)
+    with pytest.warns(UserWarning, match="the nearest attempt violates"):
+        missed = plan(robot, [0, 0], [-1.0, 2.0], max_time=6.5)
     nothing = plan(robot, [0, 0], [-1.0, 2.0], max_time=0.5)
     monkeypatch.undo()
     assert missed.status == nothing.status == "unreachable"
@@ -416,8 +417,10 @@ def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
     assert "final time of the nearest attempt, which misses the goal" in text
     assert "torques (bang-bang) of the nearest attempt" in text
     assert "certificate: none" in text and "status: unreachable" in text
+    assert "limits of the nearest attempt, which misses the goal: VIOLATED" in text
     text = summary(nothing)
     assert "final time: none (no start was simulated)" in text and "torques" not in text
+    assert "limits: not checked" in text
 
 
 def test_plan_with_velocity_limits_prints_the_arcs(tmp_path):

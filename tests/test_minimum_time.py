@@ -746,3 +746,12 @@ def test_a_badly_scaled_linear_system_fails_with_a_typed_error():
     system = LinearSystem([[0.0, 1e20], [0.0, 0.0]], [0.0, 1.0], [-1.0], [1.0])
     with pytest.raises(NumericalError, match="too badly scaled"):
         minimum_time(system, [0.0, 0.0], [1e-8, 0.0])
+
+
+def test_wrong_typed_system_progress_and_certificate_options_are_refused():
+    with pytest.raises(InvalidInputError, match="system: must be a lagbang.ControlAffineSystem"):
+        minimum_time("double integrator", [0.0, 0.0], [1.0, 0.0])  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="progress: must be a callable"):
+        minimum_time(double_integrator(), [0.0, 0.0], [1.0, 0.0], progress="print")  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="certificate_options: must be a dict"):
+        minimum_time(double_integrator(), [0.0, 0.0], [1.0, 0.0], certificate_options=[1])  # type: ignore[arg-type]

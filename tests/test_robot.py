@@ -390,3 +390,25 @@ def test_a_model_with_a_negative_mass_is_refused_naming_the_joint(pendulum: Robo
     model.inertias[2].mass = -1.0
     with pytest.raises(RobotModelError, match=r"joint 'joint2' has mass -1.0 kg"):
         Robot(model)
+
+
+@pytest.mark.parametrize(
+    ("load", "match"),
+    [
+        (lambda: Robot.from_urdf(None), "path: must be the path of a .urdf file"),
+        (lambda: Robot("model"), "model: must be a pinocchio.Model, got str"),
+        (lambda: Robot.from_urdf(DOUBLE_PENDULUM_URDF, gravity="abc"), "gravity: expected"),
+        (lambda: Robot.from_urdf(DOUBLE_PENDULUM_URDF, gravity=1j), "gravity: expected"),
+        (lambda: Robot.from_urdf(DOUBLE_PENDULUM_URDF, actuated=5), "actuated: expected"),
+        (lambda: Robot.from_urdf(DOUBLE_PENDULUM_URDF, package_dirs=0), "package_dirs: must"),
+        (lambda: Robot.from_urdf(DOUBLE_PENDULUM_URDF, torque_limits="x"), "torque_limits"),
+    ],
+)
+def test_wrong_typed_robot_arguments_raise_typed_errors(load, match) -> None:
+    with pytest.raises(InvalidInputError, match=match):
+        load()
+
+
+def test_an_example_robot_name_that_is_not_a_string_lists_the_names() -> None:
+    with pytest.raises(RobotModelError, match="unknown example robot None"):
+        Robot.from_example_robot_data(None)  # type: ignore[arg-type]

@@ -129,3 +129,15 @@ def test_a_zero_length_schedule_is_no_motion():
 def test_bad_schedule_json_raises_a_schedule_error(text):
     with pytest.raises(InvalidScheduleError, match="^schedule: "):
         Schedule.from_json(text)
+
+
+def test_schedule_methods_refuse_wrong_typed_arguments():
+    schedule = Schedule([1], [[0.5]], 1.0)
+    with pytest.raises(InvalidScheduleError, match="^T: expected real numbers"):
+        Schedule.from_vector([1], "abc", [1, 0])
+    with pytest.raises(InvalidScheduleError, match="^T: expected 2 times"):
+        schedule.with_vector([0.5])
+    with pytest.raises(InvalidScheduleError, match="^t: expected real numbers"):
+        schedule.signs("0.5")
+    with pytest.raises(InvalidScheduleError, match="^tol: must be a real number"):
+        schedule.without_void_switches("1e-9")

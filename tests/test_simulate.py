@@ -8,6 +8,7 @@ import pytest
 from lagbang import (
     ControlAffineSystem,
     InvalidInputError,
+    LinearSystem,
     Robot,
     Schedule,
     sample_states,
@@ -191,3 +192,21 @@ def test_compiled_terminal_jacobian_refuses_inconsistent_arcs():
         system.terminal_jacobian(nodes[:1], phis[:0], np.ones((0, 2)), np.array([], dtype=int))
     with pytest.raises(ValueError, match=r"nodes of shape \(K \+ 1, 4\)"):
         system.terminal_jacobian(nodes[:, :3], phis, np.ones((2, 2)), np.array([1]))
+
+
+# -- issue 23: typed errors for wrong-typed arguments --------------------------------------
+def test_simulate_and_sample_states_refuse_wrong_typed_arguments():
+    system = LinearSystem([[0.0, 1.0], [0.0, 0.0]], [0.0, 1.0], [-1.0], [1.0])
+    schedule = Schedule([1], [[1.0]], 2.0)
+    with pytest.raises(InvalidInputError, match="system: must be a lagbang.ControlAffineSystem"):
+        simulate("double integrator", [0.0, 0.0], schedule)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="schedule: must be a lagbang.Schedule, got list"):
+        simulate(system, [0.0, 0.0], [1.0, 2.0])  # type: ignore[arg-type]
+    for rtol in (np.nan, "1e-9", None):
+        with pytest.raises(InvalidInputError, match="rtol: must be a finite number > 0"):
+            simulate(system, [0.0, 0.0], schedule, rtol=rtol)  # type: ignore[arg-type]
+        with pytest.raises(InvalidInputError, match="rtol: must be a finite number > 0"):
+            sample_states(system, [0.0, 0.0], schedule, [0.5], rtol=rtol)  # type: ignore[arg-type]
+    for times in ("0.5", [0.5j], [0.1, "a"]):
+        with pytest.raises(InvalidInputError, match="times: expected numbers"):
+            sample_states(system, [0.0, 0.0], schedule, times)

@@ -239,3 +239,11 @@ def test_a_system_without_controls_or_states_is_refused():
         LinearSystem(np.zeros((0, 0)), np.zeros((0, 1)), [-1], [1])
     with pytest.raises(InvalidInputError, match="B: expected 2 values"):
         LinearSystem(np.zeros((2, 2)), [1.0, 2.0, 3.0], [-1], [1])
+
+
+def test_names_must_be_sequences_of_names():
+    drift, F = double_integrator_callables()
+    with pytest.raises(InvalidInputError, match="state_names: expected a sequence"):
+        ControlAffineSystem(drift, F, [-1], [1], state_names=2)
+    with pytest.raises(InvalidInputError, match="control_names: expected a sequence"):
+        ControlAffineSystem(drift, F, [-1], [1], control_names="u")

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._budget import time_budget
 from .._threads import single_threaded_blas
-from .._validation import as_vector, count, optional_duration, positive_number
+from .._validation import as_array, as_vector, count, optional_duration, positive_number
 from ..exceptions import InvalidInputError, OutOfTime
 from ..schedule import Schedule
 from ..simulate import check_schedule
@@ -185,7 +185,7 @@ def solve_switching_times(
         count(maxiter, "maxiter")
     start_jacobian = None
     if jacobian is not None:
-        start_jacobian = np.asarray(jacobian, dtype=float)
+        start_jacobian = as_array(jacobian, "jacobian")
         shape = (system.n_states, guess.to_vector().size)
         if start_jacobian.shape != shape or not np.isfinite(start_jacobian).all():
             raise InvalidInputError(
