@@ -170,6 +170,7 @@ def simulate(
     check_schedule(system, schedule)
     x = as_vector(x0, "x0", system.n_states)
     check_tolerances(rtol, atol)
+    system.dynamics(x, system.control(schedule.initial))  # a malformed model fails here, typed
     return simulate_arcs(system, x, Arcs.of(schedule), sensitivities, rtol, atol)
 
 
@@ -311,6 +312,7 @@ def sample_states(
     x = as_vector(x0, "x0", system.n_states)
     check_tolerances(rtol, atol)
     t = as_array(times, "times").ravel()
+    system.dynamics(x, system.control(schedule.initial))  # a malformed model fails here, typed
     if t.size and (not np.all(np.isfinite(t)) or t.min() < 0.0 or t.max() > schedule.final_time):
         raise InvalidInputError(
             "times", f"sample times must be finite and lie in [0, {schedule.final_time}]"

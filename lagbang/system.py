@@ -10,6 +10,7 @@ uses four methods of a system: :meth:`ControlAffineSystem.dynamics`,
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -153,13 +154,11 @@ class ControlAffineSystem:
     # -- model functions ---------------------------------------------------
     def drift(self, x: Vector) -> Vector:
         """:math:`G(x)`, shape ``(n,)``."""
-        return np.asarray(self._drift(x), dtype=float).reshape(self.n_states)
+        return _returned(self._drift(x), (self.n_states,), "drift")
 
     def input_matrix(self, x: Vector) -> Matrix:
         """:math:`F(x)`, shape ``(n, m)``."""
-        return np.asarray(self._input_matrix(x), dtype=float).reshape(
-            self.n_states, self.n_controls
-        )
+        return _returned(self._input_matrix(x), (self.n_states, self.n_controls), "input_matrix")
 
     def input_matrices(self, states: Matrix) -> NDArray[np.float64]:
         """:math:`F(x_k)` of many states: ``states`` (K, n) -> shape ``(K, n, m)``.
@@ -227,17 +226,14 @@ class ControlAffineSystem:
         r""":math:`\partial G/\partial x`, shape ``(n, n)``."""
         if self._drift_jacobian is None:
             return _numerical_jacobian(self.drift, x)
-        return np.asarray(self._drift_jacobian(x), dtype=float).reshape(
-            self.n_states, self.n_states
-        )
+        return _returned(self._drift_jacobian(x), (self.n_states, self.n_states), "drift_jacobian")
 
     def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
         r""":math:`\partial F/\partial x`, shape ``(n, m, n)``."""
         if self._input_jacobian is None:
             return _numerical_jacobian(self.input_matrix, x)
-        return np.asarray(self._input_jacobian(x), dtype=float).reshape(
-            self.n_states, self.n_controls, self.n_states
-        )
+        shape = (self.n_states, self.n_controls, self.n_states)
+        return _returned(self._input_jacobian(x), shape, "input_jacobian")
 
     def dynamics(self, x: Vector, u: Vector) -> Vector:
         r""":math:`\dot x = G(x) + F(x) u`, shape ``(n,)``."""
@@ -467,6 +463,25 @@ class ControlAffineSystem:
         if not solver.successful() or not np.all(np.isfinite(y)):
             raise _integration_failed(duration, y0[: self.n_states])
         return y
+
+
+def _returned(value: Any, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
+    """What the user's callable ``name`` returned, as a float array of ``shape``.
+
+    Raises
+    ------
+    InvalidInputError
+        If it is not made of real numbers or has another number of entries.
+    """
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, f"must return real numbers, returned {value!r}") from exc
+    if array.size != math.prod(shape):
+        raise InvalidInputError(
+            name, f"must return an array of shape {shape}, returned shape {array.shape}"
+        )
+    return array.reshape(shape)
 
 
 def _integration_failed(duration: float, x: Vector) -> FloatingPointError:

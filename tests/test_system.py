@@ -247,3 +247,20 @@ def test_names_must_be_sequences_of_names():
         ControlAffineSystem(drift, F, [-1], [1], state_names=2)
     with pytest.raises(InvalidInputError, match="control_names: expected a sequence"):
         ControlAffineSystem(drift, F, [-1], [1], control_names="u")
+
+
+@pytest.mark.parametrize(
+    ("drift", "match"),
+    [
+        (lambda x: x[0], r"drift: must return an array of shape \(2,\), returned shape \(\)"),
+        (lambda x: "a", "drift: must return real numbers, returned 'a'"),
+    ],
+)
+def test_a_model_function_returning_the_wrong_thing_is_a_typed_error(drift, match):
+    from lagbang import Schedule, simulate
+
+    system = ControlAffineSystem(
+        drift, lambda x: np.array([[0.0], [1.0]]), [-1], [1], state_dimension=2
+    )
+    with pytest.raises(InvalidInputError, match=match):
+        simulate(system, [0.0, 0.0], Schedule([1], [[0.5]], 1.0))
