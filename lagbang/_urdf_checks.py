@@ -97,10 +97,12 @@ def _check_joint(joint: ET.Element, path: Path, locked: Collection[str]) -> None
     axis = joint.find("axis")
     if axis is not None:
         xyz = _numbers(axis, "xyz", 3, where)
-        if xyz is not None and not any(xyz):
+        squared = None if xyz is None else sum(v * v for v in xyz)
+        if xyz is not None and not (squared is not None and 0.0 < squared < math.inf):
+            what = "an axis too long or short to normalise" if any(xyz) else "the zero axis"
             raise RobotModelError(
-                f"{where} has the zero axis <axis xyz={axis.get('xyz')!r}>; give the "
-                'direction it turns or slides along, e.g. xyz="0 0 1"'
+                f"{where} has {what} <axis xyz={axis.get('xyz')!r}>; give the direction it "
+                'turns or slides along as a unit vector, e.g. xyz="0 0 1"'
             )
     limit = joint.find("limit")
     if limit is None:

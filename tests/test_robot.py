@@ -351,6 +351,7 @@ def pendulum_urdf(tmp_path: Path, old: str, new: str) -> Path:
         ('ixy="0" ixz="0" iyy="3"', 'ixy="9" ixz="0" iyy="3"', r"link 'link2' has an inertia"),
         ('<axis xyz="0 -1 0"/>', '<axis xyz="0 0 0"/>', r"joint 'joint1' has the zero axis"),
         ('<axis xyz="0 -1 0"/>', '<axis xyz="0 nan 0"/>', r"joint 'joint1': <axis xyz="),
+        ('<axis xyz="0 -1 0"/>', '<axis xyz="1e300 1 0"/>', r"'joint1' has an axis too long"),
         ('velocity="20"', 'velocity="nan"', r"joint 'joint1': <limit velocity='nan'>"),
         ('effort="100"', 'effort="-100"', r"joint 'joint2' has <limit effort='-100'>"),
         ('lower="-3.141592653589793"', 'lower="abc"', r"joint 'joint1': <limit lower='abc'>"),
