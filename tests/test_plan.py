@@ -375,3 +375,9 @@ def test_a_position_just_outside_a_limit_says_by_how_much():
 def test_plan_refuses_what_is_not_a_robot():
     with pytest.raises(InvalidInputError, match="robot: must be a lagbang.Robot"):
         plan("robots/double_pendulum.urdf", PENDULUM_START, PENDULUM_GOAL)  # type: ignore[arg-type]
+
+
+@needs_minimum_time
+def test_a_goal_equal_to_the_start_takes_zero_seconds_with_velocity_limits_too():
+    made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_START, velocity_limits="urdf")
+    assert (made.status, made.success, made.final_time) == ("at_target", True, 0.0)

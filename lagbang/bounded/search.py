@@ -283,6 +283,12 @@ def minimum_time_bounded(
     if guess is None:
         unbounded = minimum_time(system, x0, target, max_time=max_time, rtol=rtol, atol=atol)
         search.iterations += unbounded.iterations
+        if unbounded.status == "at_target":  # no motion holds every bound x0 is within
+            stay: MinimumTimeResult[BoundedCertificate] = MinimumTimeResult(
+                unbounded.schedule, 0.0, None, True, "at_target", unbounded.message,
+                unbounded.terminal_error, 0, 0, time.perf_counter() - started, [],
+            )  # fmt: skip
+            return stay
         reached = bool(np.isfinite(unbounded.terminal_error).all())
         if reached:
             starts.append((unbounded.schedule, True))
