@@ -224,9 +224,7 @@ def read_record(data: Any) -> PlanRecord:
     n, m = len(joints), len(robot.actuated)
     if n == 0 or len({joint.name for joint in joints}) != n:
         raise PlanFileError("joints", "must list each joint once, by distinct names")
-    final_time = fields.number("final_time", minimum=0.0)
-    if final_time == 0.0:
-        raise PlanFileError("final_time", "must be a time > 0 s, got 0")
+    final_time = fields.number("final_time", minimum=0.0)  # 0: a start that is its goal
     unknown = [name for name in robot.actuated if name not in {joint.name for joint in joints}]
     if unknown:
         raise PlanFileError("robot.actuated", f"names joints {unknown} that 'joints' lacks")

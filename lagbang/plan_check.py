@@ -33,6 +33,8 @@ class CheckStatus(enum.StrEnum):
     ROBOT_CHANGED = "robot_changed"
     #: The wall-time budget ran out before the re-check was done: nothing is verified.
     TIME_LIMIT = "time_limit"
+    #: A plan of 0 s whose start is its goal (on the same robot): nothing to certify.
+    AT_TARGET = "at_target"
 
 
 @dataclass(frozen=True)
@@ -43,7 +45,7 @@ class PlanCheck:
     ----------
     status : CheckStatus
     success : bool
-        True only for :attr:`CheckStatus.CERTIFIED`.
+        True only for :attr:`CheckStatus.CERTIFIED` and :attr:`CheckStatus.AT_TARGET`.
     message : str
         What was recomputed and, unless certified, what differs and what to do.
     goal_error : float
@@ -74,5 +76,6 @@ class PlanCheck:
 
     @property
     def success(self) -> bool:
-        """True only when the plan is certified on the robot it was made for."""
-        return self.status is CheckStatus.CERTIFIED
+        """True only when the plan is certified on the robot it was made for (or is a
+        plan of 0 s from its goal)."""
+        return self.status in (CheckStatus.CERTIFIED, CheckStatus.AT_TARGET)

@@ -184,7 +184,8 @@ def _resimulate(
             flow = simulate_bounded(robot, bounds, start, arcs, False, DEFAULT_RTOL, DEFAULT_ATOL)
             error = flow.terminal_state - goal
             states = sample_bounded(robot, bounds, start, schedule, times)[0]
-        if np.max(np.abs(error)) <= goal_tol:  # else it would fail on the target anyway
+        reached = np.max(np.abs(error)) <= goal_tol  # else it would fail on the target anyway
+        if reached and schedule.final_time > 0.0:  # t_f = 0: nothing to certify
             certificate = (
                 certify(robot, start, schedule, target=goal, target_tol=goal_tol)
                 if bounds is None
@@ -215,7 +216,8 @@ def _verdict(
         if record.robot.fingerprint is not None
         else f" (a {record.format} file has no robot fingerprint: the re-simulation decided)"
     )
-    if certificate is None:  # the goal is missed
+    at_target = record.schedule.final_time == 0.0 and goal_error <= goal_tol
+    if certificate is None and not at_target:  # the goal is missed
         cause = (
             changed
             if differences
@@ -232,6 +234,11 @@ def _verdict(
         return CheckStatus.ROBOT_CHANGED, (
             f"the schedule reaches the goal (re-simulated error {goal_error:.3g}) but {changed}; "
             "plan the motion again for this robot (lagbang plan)"
+        )
+    if certificate is None:  # at_target
+        return CheckStatus.AT_TARGET, (
+            f"the start is the goal (re-simulated error {goal_error:.3g}): a plan of 0 s, "
+            f"nothing to certify{unchecked}"
         )
     if not certificate.ok:
         return CheckStatus.NOT_CERTIFIED, (

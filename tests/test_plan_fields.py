@@ -93,8 +93,9 @@ def _cases() -> list[tuple[str, object, str]]:
         add(path, ["abc", NAN, INF, -INF, None, [1.0], DELETE])
     add("controls[0].lower", [-300.0])  # disagrees with robot.torque_lower
     add("solver.wall_time", [-1.0])
-    add("final_time", ["abc", NAN, INF, 10**400, None, [0.46], -1.0, 0.0, 0, DELETE])
-    add("final_time", [0.01], named="controls[0].switch_times")  # switches beyond t_f
+    add("final_time", ["abc", NAN, INF, 10**400, None, [0.46], -1.0, DELETE])
+    # switches beyond t_f (t_f = 0 itself is a plan of no motion, whose switches sit at 0)
+    add("final_time", [0.01, 0.0, 0], named="controls[0].switch_times")
     for path in (
         "joints[0].position_lower",
         "joints[1].position_upper",
