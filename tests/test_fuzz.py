@@ -174,7 +174,7 @@ def edited_urdf(edits: dict[str, list[str]]) -> str:
 def test_fuzzed_urdf_attributes() -> None:
     overruns: list[str] = []
 
-    @settings(FUZZ, max_examples=12)
+    @settings(FUZZ, max_examples=25)
     @given(edits=urdf_edits())
     @example(edits={"mass2": ["-1", "", ""]})
     def plan_on(edits: dict[str, list[str]]) -> None:
@@ -237,7 +237,7 @@ def plan_commands(draw: st.DrawFn) -> tuple[list[str], set[str], float]:
 def test_fuzzed_plan_numbers() -> None:
     overruns: list[str] = []
 
-    @settings(FUZZ, max_examples=25)
+    @settings(FUZZ, max_examples=50)
     @given(command=plan_commands())
     @example(
         command=(
@@ -318,8 +318,9 @@ def _reaches_its_goal(plan: Plan) -> bool:
 def test_fuzzed_plan_file_fields(plan_file_data: dict) -> None:
     trusted: list[str] = []  # loaded as certified, yet miss their goal (item 2)
     untyped: list[str] = []  # malformed fields that raise TypeError/ValueError (plan JSON)
+    overruns: list[str] = []  # loads that outlive their max_time (item 3)
 
-    @settings(FUZZ, max_examples=25)
+    @settings(FUZZ, max_examples=50)
     @given(edits=st.lists(st.tuples(st.sampled_from(PLAN_FIELDS), _field_value()), max_size=3))
     def load(edits: list) -> None:
         data = json.loads(json.dumps(plan_file_data))
@@ -331,9 +332,12 @@ def test_fuzzed_plan_file_fields(plan_file_data: dict) -> None:
             path.write_text(json.dumps(data))
             before = _listing(Path(name))
             try:
-                with _alarm(SLACK):
-                    loaded = Plan.from_json(path)
+                with _alarm(MAX_TIME + SLACK):
+                    loaded = Plan.from_json(path, max_time=MAX_TIME)
             except LagbangError:
+                loaded = None
+            except _Hang as hang:
+                overruns.append(f"{edits}: Plan.from_json(max_time={MAX_TIME}): {hang}")
                 loaded = None
             except (TypeError, ValueError, AttributeError) as error:
                 untyped.append(f"{edits}: {type(error).__name__}: {error}")
@@ -343,4 +347,6 @@ def test_fuzzed_plan_file_fields(plan_file_data: dict) -> None:
             trusted.append(f"{edits}: certified, misses its goal")
 
     load()
-    _expect_none(trusted + untyped, "plan file(s) trusted or raising untyped errors")
+    _expect_none(
+        trusted + untyped + overruns, "plan file(s) trusted, raising untyped errors or hanging"
+    )
