@@ -70,6 +70,7 @@ from _velocity_peers.transcription import (
     solve_transcription,
 )
 from velocity_motions import VELOCITY_MOTIONS, VelocityMotion
+from velocity_report import markdown_table
 
 import lagbang
 from lagbang import Robot
@@ -97,8 +98,11 @@ def lagbang_velocity_keyword() -> str | None:
     return "lagbang.plan has no velocity_limits keyword on this commit"
 
 
-def plan_summary(plan: Any, robot: Robot, tau_max: np.ndarray, v_max: np.ndarray) -> dict:
-    """A :class:`lagbang.Plan`'s verdict and its trajectory against both limits."""
+def plan_summary(
+    plan: Any, robot: Robot, goal: np.ndarray, tau_max: np.ndarray, v_max: np.ndarray
+) -> dict:
+    """A :class:`lagbang.Plan`'s verdict and its trajectory against both limits
+    (``goal``, shape (nv,) [rad or m]; limits [N·m or N], [rad/s or m/s])."""
     n = robot.n_joints
     times = np.linspace(0.0, plan.final_time, LIMIT_SAMPLES)
     states = np.array([plan.state(t) for t in times])
@@ -109,7 +113,7 @@ def plan_summary(plan: Any, robot: Robot, tau_max: np.ndarray, v_max: np.ndarray
         "message": str(plan.message),
         "final_time": float(plan.final_time),
         "goal_error": float(
-            max(np.max(np.abs(states[-1, :n] - plan.goal)), np.max(np.abs(states[-1, n:])))
+            max(np.max(np.abs(states[-1, :n] - goal)), np.max(np.abs(states[-1, n:])))
         ),
         "max_velocity_ratio": float(np.max(np.abs(states[:, n:]) / v_max)),
         "max_torque_ratio": float(np.max(np.abs(torques) / tau_max)),
@@ -119,12 +123,18 @@ def plan_summary(plan: Any, robot: Robot, tau_max: np.ndarray, v_max: np.ndarray
 
 def _first_plan(run: Callable[[], Any], summarise: Callable[[Any], dict], queue: Any) -> None:
     wall = time.perf_counter()
-    out = summarise(run())
-    queue.put((out, time.perf_counter() - wall))
+    try:
+        plan = run()
+    except Exception as exc:  # a lagbang error is a row of the table, not the end of the run
+        queue.put(({"error": f"{type(exc).__name__}: {exc}"}, time.perf_counter() - wall))
+        return
+    wall = time.perf_counter() - wall
+    queue.put((summarise(plan), wall))
 
 
-def first_run(run: Callable[[], Any], summarise: Callable[[Any], dict]) -> dict | None:
-    """``summarise(run())`` in a forked process stopped after :data:`LAGBANG_TIMEOUT`."""
+def first_run(run: Callable[[], Any], summarise: Callable[[Any], dict]) -> dict:
+    """``summarise(run())`` in a forked process stopped after :data:`LAGBANG_TIMEOUT`:
+    with ``first_run_wall_s`` if it ran, else ``error`` or ``skipped``."""
     context = multiprocessing.get_context("fork")
     queue = context.Queue()
     process = context.Process(target=_first_plan, args=(run, summarise, queue))
@@ -134,9 +144,11 @@ def first_run(run: Callable[[], Any], summarise: Callable[[Any], dict]) -> dict 
         process.terminate()
         process.join()
     if queue.empty():
-        return None
+        if process.exitcode not in (0, None) and process.exitcode != -15:
+            return {"error": f"the first run's process ended with exit code {process.exitcode}"}
+        return {"skipped": f"first run stopped after {LAGBANG_TIMEOUT:.0f} s"}
     out, wall = queue.get()
-    return {**out, "first_run_wall_s": wall}
+    return out if "error" in out else {**out, "first_run_wall_s": wall}
 
 
 # -- one motion -----------------------------------------------------------------
@@ -187,11 +199,11 @@ def run_motion(
     if reason is not None:
         lag["reason"] = reason
     else:
-        first = first_run(lagbang_run, lambda plan: plan_summary(plan, robot, tau_max, v_max))
-        if first is None:
-            lag["skipped"] = f"first run stopped after {LAGBANG_TIMEOUT:.0f} s"
-        else:
-            lag.update(first)
+        first = first_run(
+            lagbang_run, lambda plan: plan_summary(plan, robot, goal, tau_max, v_max)
+        )
+        lag.update(first)
+        if "first_run_wall_s" in lag:
             lagbang_run()  # warm-up after the fork
     t_walls, t_cpus, l_walls, l_cpus = [], [], [], []
     loop = time.perf_counter()
@@ -250,36 +262,6 @@ def ratios(row: dict[str, Any]) -> dict[str, float | None]:
     return out
 
 
-# -- report -----------------------------------------------------------------------
-def _fmt(value: Any, spec: str) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "–"
-    return format(value, spec)
-
-
-def markdown_table(results: dict[str, Any]) -> str:
-    """The README's table: t_f [s], median wall time [s] and the t_f ratios per motion."""
-    lines = [
-        "| motion | TOPP-RA t_f | wall | direct t_f | wall | IPOPT | lagbang t_f | wall "
-        "| lagbang/TOPP-RA | lagbang/direct | direct/TOPP-RA |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for row in results["motions"]:
-        t, d, lag, r = row["toppra"], row["direct_transcription"], row["lagbang"], row["ratios"]
-        lines.append(
-            f"| {row['motion']} | {_fmt(t.get('final_time'), '.4f')} "
-            f"| {_fmt(t.get('median_wall_s'), '.3f')} "
-            f"| {_fmt(d.get('final_time'), '.4f')} | {_fmt(d.get('median_wall_s'), '.1f')} "
-            f"| {d.get('status', d.get('skipped', '–'))}, {d.get('iterations', '–')} it "
-            f"| {_fmt(lag.get('final_time'), '.4f') if lag['available'] else 'n/a'} "
-            f"| {_fmt(lag.get('median_wall_s'), '.3f') if lag['available'] else 'n/a'} "
-            f"| {_fmt(r['tf_lagbang_over_toppra'], '.3f')} "
-            f"| {_fmt(r['tf_lagbang_over_direct'], '.3f')} "
-            f"| {_fmt(r['tf_direct_over_toppra'], '.3f')} |"
-        )
-    return "\n".join(lines)
-
-
 def _commit() -> str:
     out = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True, text=True
@@ -327,7 +309,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         results["total_wall_s"] = time.perf_counter() - start
         RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(markdown_table(results))
-    print(f"results written to {RESULTS}")
+    print(f"results written to {RESULTS}; `python benchmarks/velocity_report.py` quotes them")
     return results
 
 

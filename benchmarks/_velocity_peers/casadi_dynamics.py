@@ -14,7 +14,8 @@ gravity, and
     h(q, \dot q) = \mathrm{RNEA}(q, \dot q, 0).
 
 Only one-DoF revolute and prismatic joints (any axis) are handled: those of the
-robots of :mod:`velocity_motions`. ``tests`` of this module: :func:`check_against_pinocchio`.
+robots of :mod:`velocity_motions`. :func:`check_against_pinocchio` compares both
+functions with Pinocchio (``tests/test_velocity_peers.py``: to 1e-10 on UR5 and Panda).
 """
 
 from __future__ import annotations
