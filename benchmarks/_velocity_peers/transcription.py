@@ -46,6 +46,10 @@ from .result import PeerResult, Vector
 INTERVALS = 100
 #: IPOPT's convergence tolerance and iteration limit.
 IPOPT_TOL, IPOPT_MAX_ITER = 1e-8, 3000
+#: IPOPT's ``max_wall_time`` [s] per solve: an arm's iteration takes 1-3 s on this
+#: shared 2-core machine, so a solve that wanders is stopped (status
+#: ``Maximum_WallTime_Exceeded``, a failure) rather than holding the benchmark for an hour.
+IPOPT_MAX_WALL_TIME = 600.0
 #: Time scale of the second start (``"toppra_faster"``).
 FASTER = 0.8
 #: The starts :func:`initial_guesses` makes by default.
@@ -83,8 +87,8 @@ class VelocityTranscription:
         Pinocchio model (its gravity is used); one-DoF revolute or prismatic joints.
     intervals
         Number of shooting intervals ``N``.
-    tol, max_iter
-        IPOPT's ``tol`` and ``max_iter``.
+    tol, max_iter, max_wall_time
+        IPOPT's ``tol``, ``max_iter`` and ``max_wall_time`` [s].
     """
 
     def __init__(
@@ -94,6 +98,7 @@ class VelocityTranscription:
         *,
         tol: float = IPOPT_TOL,
         max_iter: int = IPOPT_MAX_ITER,
+        max_wall_time: float = IPOPT_MAX_WALL_TIME,
     ) -> None:
         start = time.perf_counter()
         self.model, self.intervals = model, intervals
@@ -119,6 +124,7 @@ class VelocityTranscription:
             "ipopt.print_level": 0,
             "ipopt.sb": "yes",
             "ipopt.max_iter": max_iter,
+            "ipopt.max_wall_time": max_wall_time,
             "ipopt.tol": tol,
         }
         self.solver = ca.nlpsol("velocity_minimum_time", "ipopt", nlp, options)
