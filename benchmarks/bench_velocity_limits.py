@@ -25,9 +25,10 @@ timed once); the NLP build, once per robot, is reported apart. The 1-minute
 load average before and after each motion is in the JSON: compare figures of one
 run, not across runs.
 
-``python benchmarks/bench_velocity_limits.py [--motions UR5-M1 ...]`` (needs
-``pip install -e ".[bench]"``) writes ``benchmarks/results/velocity_limits.json``
-and prints a Markdown table.
+``python benchmarks/bench_velocity_limits.py [--motions UR5-M1 ...] [--append]
+[--max-wall-time S]`` (needs ``pip install -e ".[bench]"``) writes
+``benchmarks/results/velocity_limits.json`` (``--append``: replaces only the rows of
+the motions run, and lists each run under ``invocations``) and prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ import pinocchio as pin
 from _velocity_peers.toppra_ import GRIDPOINTS, solve_toppra
 from _velocity_peers.transcription import (
     INTERVALS,
+    IPOPT_MAX_WALL_TIME,
     VelocityTranscription,
     initial_guesses,
     solve_transcription,
@@ -169,7 +171,9 @@ def medians(walls: list[float], cpus: list[float]) -> dict[str, Any]:
 
 
 def run_motion(
-    motion: VelocityMotion, transcriptions: dict[str, VelocityTranscription]
+    motion: VelocityMotion,
+    transcriptions: dict[str, VelocityTranscription],
+    max_wall_time: float = IPOPT_MAX_WALL_TIME,
 ) -> dict[str, Any]:
     robot = motion.load_robot()
     model = robot.model
@@ -222,7 +226,7 @@ def run_motion(
 
     # the direct transcription, from TOPP-RA's trajectory
     if motion.robot not in transcriptions:
-        transcriptions[motion.robot] = VelocityTranscription(model)
+        transcriptions[motion.robot] = VelocityTranscription(model, max_wall_time=max_wall_time)
     transcription = transcriptions[motion.robot]
     if trajectory is None:
         row["direct_transcription"] = {"skipped": "TOPP-RA found no trajectory to start from"}
@@ -234,7 +238,11 @@ def run_motion(
             direct, _ = solve_transcription(transcription, start, goal, tau_max, v_max, guesses)
             walls.append(direct.wall_time)
             cpus.append(direct.cpu_time)
-        row["direct_transcription"] = {**direct.summary(), **medians(walls, cpus)}
+        row["direct_transcription"] = {
+            **direct.summary(),
+            **medians(walls, cpus),
+            "max_wall_time_s": max_wall_time,
+        }
     row["ratios"] = ratios(row)
     row["load_after"] = os.getloadavg()[0]
     return row
@@ -269,20 +277,47 @@ def _commit() -> str:
     return out.stdout.strip()
 
 
+def _invocation(results: dict[str, Any]) -> dict[str, Any]:
+    keys = ("commit", "started", "settings", "total_wall_s")
+    return {
+        **{k: results.get(k) for k in keys},
+        "motions": [r["motion"] for r in results["motions"]],
+    }
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--motions", nargs="*", help="names of the motions to run (default all)")
+    parser.add_argument(
+        "--max-wall-time",
+        type=float,
+        default=IPOPT_MAX_WALL_TIME,
+        help=f"IPOPT's max_wall_time per solve [s] (default {IPOPT_MAX_WALL_TIME:g})",
+    )
+    parser.add_argument(
+        "--append",
+        action="store_true",
+        help="replace only these motions' rows of the existing JSON (each run is listed "
+        "under 'invocations')",
+    )
     args = parser.parse_args(argv)
     motions = [m for m in VELOCITY_MOTIONS if not args.motions or m.name in args.motions]
     unknown = set(args.motions or ()) - {m.name for m in VELOCITY_MOTIONS}
     if unknown:
-        parser.error(f"unknown motions {sorted(unknown)}; choose from "
-                     f"{[m.name for m in VELOCITY_MOTIONS]}")  # fmt: skip
+        names = [m.name for m in VELOCITY_MOTIONS]
+        parser.error(f"unknown motions {sorted(unknown)}; choose from {names}")
+    kept: list[dict[str, Any]] = []
+    invocations: list[dict[str, Any]] = []
+    if args.append and RESULTS.is_file():
+        previous = json.loads(RESULTS.read_text())
+        invocations = previous.get("invocations") or [_invocation(previous)]
+        kept = [r for r in previous["motions"] if r["motion"] not in {m.name for m in motions}]
     start = time.perf_counter()
     transcriptions: dict[str, VelocityTranscription] = {}
     rows: list[dict[str, Any]] = []
     results: dict[str, Any] = {
         "commit": _commit(),
+        "started": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         "python": platform.python_version(),
         "pinocchio": pin.__version__,
         "toppra": importlib.metadata.version("toppra"),
@@ -297,16 +332,21 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "lagbang_timeout_s": LAGBANG_TIMEOUT,
             "toppra_gridpoints": GRIDPOINTS,
             "intervals": INTERVALS,
+            "ipopt_max_wall_time_s": args.max_wall_time,
             "limit_samples": LIMIT_SAMPLES,
         },
-        "motions": rows,
     }
+    order = {m.name: k for k, m in enumerate(VELOCITY_MOTIONS)}
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     for motion in motions:  # the JSON is rewritten after each motion
         print(f"{motion.name} ...", flush=True)
-        rows.append(run_motion(motion, transcriptions))
+        rows.append(run_motion(motion, transcriptions, args.max_wall_time))
         results["build_s"] = {name: t.build_time for name, t in transcriptions.items()}
         results["total_wall_s"] = time.perf_counter() - start
+        results["motions"] = rows
+        this = _invocation(results)
+        results["invocations"] = [*invocations, this] if invocations else [this]
+        results["motions"] = sorted(kept + rows, key=lambda r: order[r["motion"]])
         RESULTS.write_text(json.dumps(results, indent=2) + "\n")
     print(markdown_table(results))
     print(f"results written to {RESULTS}; `python benchmarks/velocity_report.py` quotes them")
