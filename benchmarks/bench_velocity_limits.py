@@ -249,11 +249,15 @@ def run_motion(
 
 
 def ratios(row: dict[str, Any]) -> dict[str, float | None]:
-    """t_f and median-wall-time ratios between the three methods (None where one is missing)."""
+    """t_f and median-wall-time ratios between the three methods (None where one is
+    missing or failed: IPOPT stopped by its time limit, say)."""
 
     def get(method: str, key: str) -> float:
+        """The figure, NaN when missing or when the method failed (a t_f that is no minimum)."""
         value = row[method].get(key, math.nan)
-        return float(value) if value is not None else math.nan
+        if value is None or not row[method].get("success", False):
+            return math.nan
+        return float(value)
 
     tf = {m: get(m, "final_time") for m in ("lagbang", "toppra", "direct_transcription")}
     wall = {m: get(m, "median_wall_s") for m in tf}

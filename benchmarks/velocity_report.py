@@ -1,0 +1,125 @@
+"""The README's velocity-limit tables, generated from ``results/velocity_limits.json``.
+
+``python benchmarks/velocity_report.py`` rewrites the block of ``benchmarks/README.md``
+between :data:`BEGIN` and :data:`END` from the committed JSON, so the README quotes
+exactly the run it names (``tests/test_velocity_peers.py`` checks that it does).
+Needs only the standard library.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results" / "velocity_limits.json"
+README = HERE / "README.md"
+BEGIN = "<!-- velocity_limits.json: begin (python benchmarks/velocity_report.py) -->"
+END = "<!-- velocity_limits.json: end -->"
+
+
+def _fmt(value: Any, spec: str) -> str:
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return "–"
+    return format(value, spec)
+
+
+def _lagbang(lag: dict[str, Any], key: str, spec: str) -> str:
+    if not lag["available"]:
+        return "n/a"
+    return _fmt(lag.get(key), spec)
+
+
+def _times(method: dict[str, Any], spec: str) -> str:
+    """``median wall (median CPU)`` [s]."""
+    if "median_wall_s" not in method:
+        return "n/a" if method.get("available") is False else "–"
+    return f"{_fmt(method['median_wall_s'], spec)} ({_fmt(method['median_cpu_s'], spec)})"
+
+
+def markdown_table(results: dict[str, Any]) -> str:
+    """t_f [s] and median wall (CPU) time [s] of each method, and the t_f ratios, per motion."""
+    lines = [
+        "| motion | TOPP-RA t_f | wall (CPU) | direct t_f | wall (CPU) | IPOPT | lagbang t_f "
+        "| wall (CPU) | lagbang/TOPP-RA | lagbang/direct | direct/TOPP-RA |",
+        "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|",
+    ]
+    for row in results["motions"]:
+        t, d, lag, r = row["toppra"], row["direct_transcription"], row["lagbang"], row["ratios"]
+        ipopt = f"{d['status']}, {d['iterations']} it" if "status" in d else d.get("skipped")
+        lines.append(
+            f"| {row['motion']} | {_fmt(t.get('final_time'), '.4f')} | {_times(t, '.3f')} "
+            f"| {_fmt(d.get('final_time'), '.4f')} | {_times(d, '.1f')} "
+            f"| {ipopt} | {_lagbang(lag, 'final_time', '.4f')} | {_times(lag, '.3f')} "
+            f"| {_fmt(r['tf_lagbang_over_toppra'], '.3f')} "
+            f"| {_fmt(r['tf_lagbang_over_direct'], '.3f')} "
+            f"| {_fmt(r['tf_direct_over_toppra'], '.3f')} |"
+        )
+    return "\n".join(lines)
+
+
+def checks_table(results: dict[str, Any]) -> str:
+    """The independent checks: largest velocity and torque ratios and the goal error."""
+    lines = [
+        "| motion | TOPP-RA max v/vmax | max τ/τmax | direct max v/vmax | max τ/τmax "
+        "| goal error | lagbang max v/vmax | max τ/τmax |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for row in results["motions"]:
+        t = row["toppra"].get("check") or {}
+        d = row["direct_transcription"].get("check") or {}
+        lag = row["lagbang"]
+        lines.append(
+            f"| {row['motion']} | {_fmt(t.get('max_velocity_ratio'), '.6f')} "
+            f"| {_fmt(t.get('max_torque_ratio'), '.6f')} "
+            f"| {_fmt(d.get('max_velocity_ratio'), '.6f')} "
+            f"| {_fmt(d.get('max_torque_ratio'), '.6f')} | {_fmt(d.get('goal_error'), '.1e')} "
+            f"| {_lagbang(lag, 'max_velocity_ratio', '.6f')} "
+            f"| {_lagbang(lag, 'max_torque_ratio', '.6f')} |"
+        )
+    return "\n".join(lines)
+
+
+def _run(run: dict[str, Any]) -> str:
+    """One invocation: commit, duration, IPOPT's time limit and the motions it ran."""
+    cap = run["settings"].get("ipopt_max_wall_time_s")
+    names = [m if isinstance(m, str) else m["motion"] for m in run["motions"]]
+    return (
+        f"commit `{run['commit']}`, {run['total_wall_s'] / 60:.0f} min, IPOPT "
+        f"{f'stopped after {cap:g} s' if cap else 'without a time limit'}: {', '.join(names)}"
+    )
+
+
+def readme_block(results: dict[str, Any]) -> str:
+    """The text between :data:`BEGIN` and :data:`END`."""
+    runs = "; ".join(_run(run) for run in results.get("invocations", [results]))
+    return "\n\n".join(
+        [
+            f"Runs: {runs}. t_f in [s]; wall (CPU) = median wall and CPU time [s] (IPOPT: "
+            "of its solves, one on the arms).",
+            markdown_table(results),
+            "Independent checks (ratio 1 is on the limit; the transcription's goal error "
+            "[rad, rad/s] is of the replay):",
+            checks_table(results),
+        ]
+    )
+
+
+def update_readme(results_path: Path = RESULTS, readme: Path = README) -> bool:
+    """Rewrite the README block from ``results_path``; True if the README changed."""
+    results = json.loads(results_path.read_text())
+    text = readme.read_text()
+    head, rest = text.split(BEGIN, 1)
+    _, tail = rest.split(END, 1)
+    new = f"{head}{BEGIN}\n{readme_block(results)}\n{END}{tail}"
+    if new == text:
+        return False
+    readme.write_text(new)
+    return True
+
+
+if __name__ == "__main__":
+    changed = update_readme()
+    print(f"{README} {'updated' if changed else 'already current'}")
