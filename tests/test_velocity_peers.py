@@ -23,6 +23,7 @@ def motion(name):
     return next(m for m in VELOCITY_MOTIONS if m.name == name)
 
 
+@pytest.mark.slow  # loads the four robots: ~8 s on the shared machine
 def test_motions_are_inside_the_position_limits_with_positive_velocity_limits():
     from velocity_motions import VELOCITY_MOTIONS
 
