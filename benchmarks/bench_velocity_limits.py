@@ -88,6 +88,9 @@ LAGBANG_TIMEOUT = 120.0
 ROW_BUDGET = 30.0
 #: IPOPT solves repeat (up to REPEATS) while they fit in this [s]; an arm's takes longer.
 DIRECT_BUDGET = 20.0
+#: lagbang's own budget per plan [s] (``plan(max_time=...)``): an arm's search that
+#: does not settle ends there with its status, instead of at LAGBANG_TIMEOUT.
+LAGBANG_MAX_TIME = 60.0
 #: Instants at which lagbang's trajectory is sampled against the limits.
 LIMIT_SAMPLES = 4001
 
@@ -174,7 +177,10 @@ def run_motion(
     motion: VelocityMotion,
     transcriptions: dict[str, VelocityTranscription],
     max_wall_time: float = IPOPT_MAX_WALL_TIME,
+    previous: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
+    """One motion's row; with ``previous`` (its row of an earlier run) only lagbang is
+    run, and the peers' figures are kept from that row."""
     robot = motion.load_robot()
     model = robot.model
     start, goal = motion.start_array, motion.goal_array
@@ -193,11 +199,11 @@ def run_motion(
     def toppra_run() -> Any:
         return solve_toppra(model, start, goal, tau_max, v_max)
 
-    toppra, trajectory = toppra_run()  # the untimed warm-up, kept as the result
+    toppra, trajectory = toppra_run() if previous is None else (None, None)  # warm-up
     reason = lagbang_velocity_keyword()
 
     def lagbang_run() -> Any:
-        return lagbang.plan(robot, start, goal, velocity_limits=v_max)
+        return lagbang.plan(robot, start, goal, velocity_limits=v_max, max_time=LAGBANG_MAX_TIME)
 
     lag: dict[str, Any] = {"available": reason is None}
     if reason is not None:
@@ -212,16 +218,24 @@ def run_motion(
     t_walls, t_cpus, l_walls, l_cpus = [], [], [], []
     loop = time.perf_counter()
     for _ in range(REPEATS):
-        again, _ = toppra_run()  # its own times: the solve, not the check
-        t_walls.append(again.wall_time)
-        t_cpus.append(again.cpu_time)
+        if previous is None:
+            again, _ = toppra_run()  # its own times: the solve, not the check
+            t_walls.append(again.wall_time)
+            t_cpus.append(again.cpu_time)
         if "first_run_wall_s" in lag and time.perf_counter() - loop <= ROW_BUDGET:
             wall, cpu = timed(lagbang_run)
             l_walls.append(wall)
             l_cpus.append(cpu)
-    row["toppra"] = {**toppra.summary(), **medians(t_walls, t_cpus)}
     if l_walls:
         lag.update(medians(l_walls, l_cpus))
+    if previous is not None:  # lagbang only: the peers' figures of an earlier run
+        lag["commit"] = _commit()
+        row = {**previous, "lagbang": lag, "load_before": row["load_before"]}
+        row["ratios"] = ratios(row)
+        row["load_after"] = os.getloadavg()[0]
+        return row
+    assert toppra is not None
+    row["toppra"] = {**toppra.summary(), **medians(t_walls, t_cpus)}
     row["lagbang"] = lag
 
     # the direct transcription, from TOPP-RA's trajectory
@@ -299,6 +313,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         help=f"IPOPT's max_wall_time per solve [s] (default {IPOPT_MAX_WALL_TIME:g})",
     )
     parser.add_argument(
+        "--lagbang-only",
+        action="store_true",
+        help="with --append: rerun only lagbang on these motions, keeping the peers' "
+        "figures of the earlier run (lagbang's entry then names its own commit)",
+    )
+    parser.add_argument(
         "--append",
         action="store_true",
         help="replace only these motions' rows of the existing JSON (each run is listed "
@@ -312,10 +332,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         parser.error(f"unknown motions {sorted(unknown)}; choose from {names}")
     kept: list[dict[str, Any]] = []
     invocations: list[dict[str, Any]] = []
+    earlier: dict[str, dict[str, Any]] = {}
+    if args.lagbang_only and not (args.append and RESULTS.is_file()):
+        parser.error("--lagbang-only needs --append and an existing results file")
     if args.append and RESULTS.is_file():
         previous = json.loads(RESULTS.read_text())
         invocations = previous.get("invocations") or [_invocation(previous)]
         kept = [r for r in previous["motions"] if r["motion"] not in {m.name for m in motions}]
+        if args.lagbang_only:
+            earlier = {r["motion"]: r for r in previous["motions"]}
     start = time.perf_counter()
     transcriptions: dict[str, VelocityTranscription] = {}
     rows: list[dict[str, Any]] = []
@@ -344,7 +369,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     RESULTS.parent.mkdir(parents=True, exist_ok=True)
     for motion in motions:  # the JSON is rewritten after each motion
         print(f"{motion.name} ...", flush=True)
-        rows.append(run_motion(motion, transcriptions, args.max_wall_time))
+        rows.append(
+            run_motion(motion, transcriptions, args.max_wall_time, earlier.get(motion.name))
+        )
         results["build_s"] = {name: t.build_time for name, t in transcriptions.items()}
         results["total_wall_s"] = time.perf_counter() - start
         results["motions"] = rows
