@@ -48,7 +48,7 @@ DEFAULT_LIMIT_SAMPLES = 2001
 DEFAULT_LIMIT_TOL = 1e-9
 
 #: Limit kinds of :class:`LimitViolation`.
-LIMIT_KINDS = ("position_lower", "position_upper", "velocity")
+LIMIT_KINDS = ("position_lower", "position_upper", "velocity", "torque")
 
 
 def joint_units(robot: Robot) -> list[str]:
@@ -66,12 +66,13 @@ class LimitViolation:
     joint : str
         Joint name.
     kind : str
-        ``"position_lower"``, ``"position_upper"`` or ``"velocity"`` (``|v|`` above
-        the velocity limit).
+        ``"position_lower"``, ``"position_upper"``, ``"velocity"`` (``|v|`` above
+        the velocity limit) or ``"torque"`` (a holding torque outside the torque
+        limits, on an arc that rides a speed limit).
     time : float
         Time [s] of the worst sample of the stretch.
     value : float
-        Position [rad or m] or velocity [rad/s or m/s] there.
+        Position [rad or m], velocity [rad/s or m/s] or torque [N·m or N] there.
     bound : float
         The limit exceeded (for ``"velocity"``: the speed limit, ``> 0``).
     start, end : float
@@ -91,6 +92,9 @@ class LimitViolation:
         if self.kind == "velocity":
             rate = f" {unit}/s" if unit else ""
             shown = f"speed {abs(self.value):.6g}{rate} > limit {self.bound:.6g}{rate}"
+        elif self.kind == "torque":
+            force = {"rad": " N·m", "m": " N"}.get(unit, "")
+            shown = f"holding torque {self.value:.6g}{force} beyond limit {self.bound:.6g}{force}"
         else:
             side = "<" if self.kind == "position_lower" else ">"
             length = f" {unit}" if unit else ""
@@ -107,8 +111,10 @@ def check_limits(
     states: Matrix,
     tol: float = DEFAULT_LIMIT_TOL,
     velocity_limit: Vector | None = None,
+    torques: Matrix | None = None,
 ) -> list[LimitViolation]:
-    """Every stretch of samples on which a joint position or velocity leaves its limits.
+    """Every stretch of samples on which a joint position, velocity or torque leaves its
+    limits.
 
     Parameters
     ----------
@@ -123,6 +129,9 @@ def check_limits(
         A sample violates a limit when it exceeds it by more than ``tol``.
     velocity_limit : ndarray, shape (nv,), optional
         Speed limits [rad/s or m/s] instead of the URDF's.
+    torques : ndarray, shape (N, m), optional
+        Actuated torques [N·m or N] at ``times``, checked against the robot's torque
+        bounds (a plan's holding torques; bang arcs are at the bounds by construction).
 
     Returns
     -------
@@ -133,11 +142,18 @@ def check_limits(
     q, v = states[:, :n], states[:, n:]
     tol = positive_number(tol, "tol", zero=True)
     speed = robot.velocity_limit if velocity_limit is None else velocity_limit
-    checks = (
+    checks = [
         ("position_lower", robot.position_lower - q, q, robot.position_lower),
         ("position_upper", q - robot.position_upper, q, robot.position_upper),
         ("velocity", np.abs(v) - speed, v, speed),
-    )
+    ]
+    if torques is not None:  # in joint columns; unactuated joints are unbounded
+        columns = [robot.joint_names.index(name) for name in robot.actuated_joint_names]
+        tau = np.zeros((times.size, n))
+        tau[:, columns] = torques
+        upper, lower = np.full(n, np.inf), np.full(n, -np.inf)
+        upper[columns], lower[columns] = robot.upper, robot.lower
+        checks += [("torque", tau - upper, tau, upper), ("torque", lower - tau, tau, lower)]
     found: list[tuple[float, int, LimitViolation]] = []
     for kind, excess, values, bounds in checks:
         for i in range(n):
@@ -721,9 +737,10 @@ def _attempt_limits(
     )
     budget = left if reached or left is None else max(left, ATTEMPT_CHECK_GRACE)
     try:
+        torques = None
         with time_budget(budget):
             if bounds is not None and schedule.holds:
-                states = sample_bounded(robot, bounds, x0, schedule, times)[0]
+                states, torques = sample_bounded(robot, bounds, x0, schedule, times)
             else:
                 states = sample_states(robot, x0, schedule, times)
     except OutOfTime as error:
@@ -739,4 +756,4 @@ def _attempt_limits(
             raise
         return [], False
     velocity_limit = None if bounds is None else joint_speed_limits(robot, bounds)
-    return check_limits(robot, times, states, tol, velocity_limit), True
+    return check_limits(robot, times, states, tol, velocity_limit, torques), True

@@ -175,6 +175,7 @@ def _resimulate(
         np.concatenate([[0.0], *schedule.switch_times]),
     )
     certificate: Certificate | BoundedCertificate | None = None
+    torques = None
     try:
         if bounds is None:
             error = simulate(robot, start, schedule).terminal_state - goal
@@ -183,7 +184,7 @@ def _resimulate(
             arcs = Arcs.of(schedule)
             flow = simulate_bounded(robot, bounds, start, arcs, False, DEFAULT_RTOL, DEFAULT_ATOL)
             error = flow.terminal_state - goal
-            states = sample_bounded(robot, bounds, start, schedule, times)[0]
+            states, torques = sample_bounded(robot, bounds, start, schedule, times)
         reached = np.max(np.abs(error)) <= goal_tol  # else it would fail on the target anyway
         if reached and schedule.final_time > 0.0:  # t_f = 0: nothing to certify
             certificate = (
@@ -196,7 +197,8 @@ def _resimulate(
     except FloatingPointError as exc:  # the trajectory diverges
         return np.full(start.size, np.inf), None, [], f"; re-simulating it failed: {exc}"
     speeds = None if bounds is None else joint_speed_limits(robot, bounds)
-    return error, certificate, check_limits(robot, times, states, velocity_limit=speeds), ""
+    violations = check_limits(robot, times, states, velocity_limit=speeds, torques=torques)
+    return error, certificate, violations, ""
 
 
 def _verdict(

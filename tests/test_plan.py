@@ -381,3 +381,16 @@ def test_plan_refuses_what_is_not_a_robot():
 def test_a_goal_equal_to_the_start_takes_zero_seconds_with_velocity_limits_too():
     made = plan(pendulum_robot(), PENDULUM_START, PENDULUM_START, velocity_limits="urdf")
     assert (made.status, made.success, made.final_time) == ("at_target", True, 0.0)
+
+
+def test_check_limits_reports_holding_torques_beyond_the_torque_limits():
+    robot = pendulum_robot()  # 350 and 100 N·m
+    times = np.linspace(0.0, 1.0, 5)
+    states = np.zeros((5, 4))
+    torques = np.array([[0, 50], [0, 99], [0, 120], [0, 101], [-360, 0]], dtype=float)
+    found = check_limits(robot, times, states, torques=torques)
+    assert [(v.joint, v.kind, v.time, v.value, v.bound) for v in found] == [
+        ("joint2", "torque", 0.5, 120.0, 100.0),
+        ("joint1", "torque", 1.0, -360.0, -350.0),
+    ]
+    assert "holding torque 120 N·m beyond limit 100 N·m" in found[0].describe("rad")
