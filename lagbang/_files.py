@@ -95,6 +95,10 @@ def check_path(path: str | os.PathLike[str], name: str = "path") -> str:
         If ``path`` is empty, a directory, ends with a slash, or its directory
         (a symlink's: its target's) does not exist.
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidInputError(
+            name, f"must be a file name (str or path), got {type(path).__name__}: {path!r}"
+        )
     text = os.fspath(path)
     if not isinstance(text, str) or not text.strip():
         raise InvalidInputError(

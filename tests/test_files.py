@@ -186,3 +186,10 @@ def test_a_regular_file_under_dev_is_replaced_not_appended_to():
         assert path.read_text() == "second"
     finally:
         path.unlink(missing_ok=True)
+
+
+@pytest.mark.parametrize("path", [None, 0, 1.5, ["plan.json"]])
+def test_a_path_that_is_not_a_file_name_is_a_typed_error(path):
+    with pytest.raises(InvalidInputError, match="must be a file name"):
+        with atomic_write(path):
+            pass
