@@ -110,8 +110,8 @@ def plan_summary(
     (``goal``, shape (nv,) [rad or m]; limits [N·m or N], [rad/s or m/s])."""
     n = robot.n_joints
     times = np.linspace(0.0, plan.final_time, LIMIT_SAMPLES)
-    states = np.array([plan.state(t) for t in times])
-    torques = np.array([plan.torque(t) for t in times])
+    states = plan.state(times)  # one integration of the whole trajectory, not one per sample
+    torques = plan.torque(times)
     return {
         "success": bool(plan.success),
         "status": str(plan.status),

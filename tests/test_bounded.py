@@ -3,6 +3,9 @@ the search and the certificate (lagbang/bounded/)."""
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -15,6 +18,8 @@ from lagbang.exceptions import InvalidInputError, InvalidScheduleError
 from lagbang.schedule import HOLD_UPPER
 from lagbang.simulate import Arcs
 
+#: The velocity-limit benchmark's figures: TOPP-RA and the direct transcription.
+PEERS = Path(__file__).resolve().parents[1] / "benchmarks" / "results" / "velocity_limits.json"
 A, VMAX = 2.0, 1.0  # the double integrator's |u| <= A and |v| <= VMAX
 
 
@@ -219,6 +224,12 @@ def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
     assert result.status == "certified", result.message
     np.testing.assert_array_equal(result.schedule.arc_kinds(1), [1, 2, 1, -1, 1])
     assert result.final_time > 0.4599741  # the torque-only optimum
+    # the peers on the same motion (benchmarks/bench_velocity_limits.py, committed run)
+    rows = json.loads(PEERS.read_text())["motions"]
+    row = next(r for r in rows if r["motion"] == "pendulum-5.4-elbow")
+    assert row["velocity_limits"] == [4.0, 6.0]
+    assert result.final_time <= row["toppra"]["final_time"]
+    assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
     x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
     np.testing.assert_allclose(x, goal, atol=1e-6)
     assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
