@@ -90,7 +90,7 @@ ROW_BUDGET = 30.0
 DIRECT_BUDGET = 20.0
 #: lagbang's own budget per plan [s] (``plan(max_time=...)``): an arm's search that
 #: does not settle ends there with its status, instead of at LAGBANG_TIMEOUT.
-LAGBANG_MAX_TIME = 60.0
+LAGBANG_MAX_TIME = 30.0
 #: Instants at which lagbang's trajectory is sampled against the limits.
 LIMIT_SAMPLES = 4001
 
@@ -107,7 +107,10 @@ def plan_summary(
     plan: Any, robot: Robot, goal: np.ndarray, tau_max: np.ndarray, v_max: np.ndarray
 ) -> dict:
     """A :class:`lagbang.Plan`'s verdict and its trajectory against both limits
-    (``goal``, shape (nv,) [rad or m]; limits [N·m or N], [rad/s or m/s])."""
+    (``goal``, shape (nv,) [rad or m]; limits [N·m or N], [rad/s or m/s]); a plan
+    stopped by its budget (:class:`lagbang.OutOfTime`) is a ``time_limit`` verdict."""
+    if isinstance(plan, lagbang.OutOfTime):
+        return {"success": False, "status": "time_limit", "message": str(plan)}
     n = robot.n_joints
     times = np.linspace(0.0, plan.final_time, LIMIT_SAMPLES)
     states = plan.state(times)  # one integration of the whole trajectory, not one per sample
@@ -203,7 +206,12 @@ def run_motion(
     reason = lagbang_velocity_keyword()
 
     def lagbang_run() -> Any:
-        return lagbang.plan(robot, start, goal, velocity_limits=v_max, max_time=LAGBANG_MAX_TIME)
+        try:
+            return lagbang.plan(
+                robot, start, goal, velocity_limits=v_max, max_time=LAGBANG_MAX_TIME
+            )
+        except lagbang.OutOfTime as error:  # the budget ran out while checking the limits
+            return error
 
     lag: dict[str, Any] = {"available": reason is None}
     if reason is not None:

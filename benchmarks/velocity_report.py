@@ -39,12 +39,19 @@ def _times(method: dict[str, Any], spec: str) -> str:
     return f"{_fmt(method['median_wall_s'], spec)} ({_fmt(method['median_cpu_s'], spec)})"
 
 
+def _status(lag: dict[str, Any]) -> str:
+    """lagbang's verdict: its plan's status, or why it has none."""
+    if not lag["available"]:
+        return "n/a"
+    return str(lag.get("status") or lag.get("skipped") or lag.get("error") or "–")
+
+
 def markdown_table(results: dict[str, Any]) -> str:
     """t_f [s] and median wall (CPU) time [s] of each method, and the t_f ratios, per motion."""
     lines = [
         "| motion | TOPP-RA t_f | wall (CPU) | direct t_f | wall (CPU) | IPOPT | lagbang t_f "
-        "| wall (CPU) | lagbang/TOPP-RA | lagbang/direct | direct/TOPP-RA |",
-        "|---|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|",
+        "| wall (CPU) | lagbang status | lagbang/TOPP-RA | lagbang/direct | direct/TOPP-RA |",
+        "|---|---:|---:|---:|---:|---|---:|---:|---|---:|---:|---:|",
     ]
     for row in results["motions"]:
         t, d, lag, r = row["toppra"], row["direct_transcription"], row["lagbang"], row["ratios"]
@@ -53,7 +60,7 @@ def markdown_table(results: dict[str, Any]) -> str:
             f"| {row['motion']} | {_fmt(t.get('final_time'), '.4f')} | {_times(t, '.3f')} "
             f"| {_fmt(d.get('final_time'), '.4f')} | {_times(d, '.1f')} "
             f"| {ipopt} | {_lagbang(lag, 'final_time', '.4f')} | {_times(lag, '.3f')} "
-            f"| {_fmt(r['tf_lagbang_over_toppra'], '.3f')} "
+            f"| {_status(lag)} | {_fmt(r['tf_lagbang_over_toppra'], '.3f')} "
             f"| {_fmt(r['tf_lagbang_over_direct'], '.3f')} "
             f"| {_fmt(r['tf_direct_over_toppra'], '.3f')} |"
         )
