@@ -1,0 +1,118 @@
+"""Repairs of a schedule against its state bounds: where a bang arc crosses a bound,
+and where a holding control leaves its own bounds (:func:`lagbang.minimum_time_bounded`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..schedule import COAST, Schedule
+from ..system import ControlAffineSystem
+from .bounds import StateBounds
+
+Vector = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """Control ``control``'s component leaves its bound on ``[start, end]`` [s], sign ``sign``."""
+
+    control: int
+    start: float
+    end: float
+    sign: int
+
+
+def crossings(
+    bounds: StateBounds, schedule: Schedule, times: Vector, states: Vector, tol: float
+) -> list[Crossing]:
+    """The first stretch per bounded control where a non-held arc leaves the bound."""
+    signs = schedule.signs(times)
+    out = []
+    for b in range(bounds.size):
+        j, i, c = int(bounds.controls[b]), int(bounds.states[b]), float(bounds.limits[b])
+        x = states[:, i]
+        over = (np.abs(x) > c * (1.0 + tol)) & (np.abs(signs[:, j]) != 2)  # coasts too
+        if not over.any():
+            continue
+        first = int(np.argmax(over))
+        sign = int(np.sign(x[first]))
+        inside = np.flatnonzero(sign * x[first:] <= c)
+        last = first + int(inside[0]) if inside.size else times.size - 1
+        # linear interpolation of the crossings between samples
+        start = _interpolate(times, sign * x - c, first - 1, first) if first else 0.0
+        end = _interpolate(times, sign * x - c, last - 1, last)
+        out.append(Crossing(j, start, end, sign))
+    return out
+
+
+def _interpolate(t: Vector, g: Vector, a: int, b: int) -> float:
+    if g[a] == g[b]:
+        return float(t[b])
+    return float(t[a] + (t[b] - t[a]) * g[a] / (g[a] - g[b]))
+
+
+def saturations(
+    system: ControlAffineSystem, schedule: Schedule, times: Vector, controls: Vector
+) -> list[Crossing]:
+    """The first stretch per control where its holding value leaves the control bounds
+    (``sign``: the bound it exceeds), on arcs where a bang arc of that sign is the
+    repair: a coast, or a bound held with that sign (the bound cannot be held there, the
+    control saturates and the component falls back inside). Holding an upper bound
+    with a control below its lower bound has no such repair (the certificate fails)."""
+    signs = schedule.signs(times)
+    out = []
+    for j in range(system.n_controls):
+        u = controls[:, j]
+        held = np.abs(signs[:, j]) >= 2
+        coast = signs[:, j] == COAST
+        above = held & (u > system.upper[j]) & (coast | (signs[:, j] > 0))
+        below = held & (u < system.lower[j]) & (coast | (signs[:, j] < 0))
+        if not (above.any() or below.any()):
+            continue
+        first = int(np.argmax(above | below))
+        sign = 1 if above[first] else -1
+        limit = system.upper[j] if sign > 0 else system.lower[j]
+        g = sign * (u - limit)
+        inside = np.flatnonzero((g[first:] <= 0.0) | ~held[first:])
+        last = first + int(inside[0]) if inside.size else times.size - 1
+        start = (
+            _interpolate(times, g, first - 1, first) if first and held[first - 1] else times[first]
+        )
+        end = _interpolate(times, g, last - 1, last) if held[last] else times[last]
+        out.append(Crossing(j, float(start), float(end), sign))
+    return out
+
+
+def with_arc(schedule: Schedule, control: int, start: float, end: float, kind: int) -> Schedule:
+    """``schedule`` with ``control`` on an arc of ``kind`` over ``[start, end]`` [s].
+
+    After a new held arc, an arc that would drive the component further out (the
+    bound's own sign) is turned towards the other bound.
+    """
+    tf = schedule.final_time
+    kinds, times = [], []
+    for c in range(schedule.n_controls):
+        k, s = schedule.arc_kinds(c), schedule.switch_times[c]
+        if c != control:
+            kinds.append(k)
+            times.append(s)
+            continue
+        ends = np.concatenate([[0.0], s, [tf]])
+        arcs = [(int(kind_), a, b) for kind_, a, b in zip(k, ends[:-1], ends[1:])]
+        before = [(kind_, a, min(b, start)) for kind_, a, b in arcs if a < start]
+        after = [(kind_, max(a, end), b) for kind_, a, b in arcs if b > end]
+        if abs(kind) == 2 and after and after[0][0] == np.sign(kind):
+            after[0] = (-int(np.sign(kind)), after[0][1], after[0][2])
+        merged: list[tuple[int, float, float]] = []
+        for arc in [*before, (kind, start, end), *after]:
+            if merged and merged[-1][0] == arc[0]:
+                merged[-1] = (arc[0], merged[-1][1], arc[2])
+            else:
+                merged.append(arc)
+        kinds.append(np.array([arc[0] for arc in merged]))
+        times.append(np.array([arc[1] for arc in merged[1:]]))
+    initial = [int(np.sign(k[0])) for k in kinds]
+    return Schedule(initial, times, tf, kinds)

@@ -1,0 +1,41 @@
+"""Repairs of a schedule against its state bounds (lagbang/bounded/repairs.py)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import lagbang
+from lagbang.bounded import StateBounds
+from lagbang.bounded.repairs import crossings, saturations, with_arc
+from lagbang.bounded.sampling import sample_bounded
+
+
+def test_a_bang_bang_peak_above_the_bound_becomes_a_held_arc() -> None:
+    """Double integrator |u| <= 1 rest to rest over 4 in 4 s: v peaks at 2 at t = 2; with
+    |v| <= 1.5 the crossings are at 1.5 and 2.5 s (v = t, then 4 - t)."""
+    di = lagbang.LinearSystem([[0, 1], [0, 0]], [[0], [1]], lower=[-1], upper=[1])
+    bounds = StateBounds([1], [1.5], [0])
+    schedule = lagbang.Schedule([1], [[2.0]], 4.0)
+    times = np.linspace(0.0, 4.0, 4001)
+    states, _ = sample_bounded(di, bounds, np.zeros(2), schedule, times)
+    (found,) = crossings(bounds, schedule, times, states, 1e-9)
+    assert (found.control, found.sign) == (0, 1)
+    np.testing.assert_allclose([found.start, found.end], [1.5, 2.5], atol=1e-9)
+    held = with_arc(schedule, 0, found.start, found.end, 2 * found.sign)
+    np.testing.assert_array_equal(held.arc_kinds(0), [1, 2, -1])
+    np.testing.assert_allclose(held.switch_times[0], [1.5, 2.5], atol=1e-9)
+
+
+def test_a_holding_control_beyond_its_bound_becomes_that_bang_arc() -> None:
+    """x' = x + u, |u| <= 1, from x = -3: after 1 s at u = +1, x = -2e - 1; coasting
+    there needs u = 2e + 1 > 1 on the whole coast, which becomes the upper bang arc."""
+    system = lagbang.LinearSystem([[1.0]], [[1.0]], lower=[-1], upper=[1])
+    bounds = StateBounds([0], [np.inf], [0])
+    coasting = lagbang.Schedule([1], [[1.0]], 2.0, kinds=[[1, 3]])
+    times = np.linspace(0.0, 2.0, 201)
+    _, controls = sample_bounded(system, bounds, np.array([-3.0]), coasting, times)
+    np.testing.assert_allclose(controls[times >= 1.0, 0], 2 * np.e + 1, rtol=1e-9)
+    (found,) = saturations(system, coasting, times, controls)
+    assert found.sign == 1 and found.start == 1.0 and found.end == 2.0
+    repaired = with_arc(coasting, 0, found.start, found.end, found.sign)
+    assert repaired.kinds is None and repaired.switch_counts == (0,)  # one +1 arc
