@@ -41,6 +41,23 @@ from lagbang.thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
 Vector = NDArray[np.float64]
 
 
+def shooting_nlp(dynamics: ca.Function, n: int, m: int, intervals: int) -> dict[str, Any]:
+    """The free-final-time multiple-shooting NLP: variables ``[t_f, vec(X), vec(U)]`` with
+    ``X`` (n, N + 1) and ``U`` (m, N), objective :math:`t_f`, constraints the RK4 defects
+    :math:`X_{k+1} - \\mathrm{RK4}(X_k, U_k, t_f/N)` (bounds are the caller's)."""
+    x, u, h = ca.SX.sym("x", n), ca.SX.sym("u", m), ca.SX.sym("h")
+    k1 = dynamics(x, u)
+    k2 = dynamics(x + 0.5 * h * k1, u)
+    k3 = dynamics(x + 0.5 * h * k2, u)
+    k4 = dynamics(x + h * k3, u)
+    step = ca.Function("rk4", [x, u, h], [x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    tf = ca.MX.sym("tf")
+    X = ca.MX.sym("X", n, intervals + 1)
+    U = ca.MX.sym("U", m, intervals)
+    defects = X[:, 1:] - step.map(intervals)(X[:, :intervals], U, tf / intervals)
+    return {"x": ca.vertcat(tf, ca.vec(X), ca.vec(U)), "f": tf, "g": ca.vec(defects)}
+
+
 @dataclass(frozen=True)
 class CasadiModel:
     """Symbolic dynamics :math:`\\dot x = f(x, u)` with box-bounded controls.
@@ -244,23 +261,7 @@ class DirectTranscription:
         start = time.perf_counter()
         n, m, N = model.n_states, model.n_controls, intervals
         self.model, self.intervals = model, N
-        x, u, h = ca.SX.sym("x", n), ca.SX.sym("u", m), ca.SX.sym("h")
-        f = model.dynamics
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        step = ca.Function("rk4", [x, u, h], [x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)])
-
-        tf = ca.MX.sym("tf")
-        X = ca.MX.sym("X", n, N + 1)
-        U = ca.MX.sym("U", m, N)
-        defects = X[:, 1:] - step.map(N)(X[:, :N], U, tf / N)
-        nlp: dict[str, Any] = {
-            "x": ca.vertcat(tf, ca.vec(X), ca.vec(U)),
-            "f": tf,
-            "g": ca.vec(defects),
-        }
+        nlp = shooting_nlp(model.dynamics, n, m, N)
         options: dict[str, Any] = {
             "print_time": False,
             "ipopt.print_level": 0,

@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from _casadi_models import shooting_nlp
 from numpy.typing import ArrayLike
 
 from .casadi_dynamics import ca, forward_dynamics
@@ -103,22 +104,7 @@ class VelocityTranscription:
         start = time.perf_counter()
         self.model, self.intervals = model, intervals
         n, N = model.nv, intervals
-        f = forward_dynamics(model)
-        x, u, h = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n), ca.SX.sym("h")
-        k1 = f(x, u)
-        k2 = f(x + 0.5 * h * k1, u)
-        k3 = f(x + 0.5 * h * k2, u)
-        k4 = f(x + h * k3, u)
-        step = ca.Function("rk4", [x, u, h], [x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)])
-        tf = ca.MX.sym("tf")
-        X = ca.MX.sym("X", 2 * n, N + 1)
-        U = ca.MX.sym("U", n, N)
-        defects = X[:, 1:] - step.map(N)(X[:, :N], U, tf / N)
-        nlp: dict[str, Any] = {
-            "x": ca.vertcat(tf, ca.vec(X), ca.vec(U)),
-            "f": tf,
-            "g": ca.vec(defects),
-        }
+        nlp = shooting_nlp(forward_dynamics(model), 2 * n, n, N)
         options: dict[str, Any] = {
             "print_time": False,
             "ipopt.print_level": 0,
