@@ -267,3 +267,10 @@ def test_compiled_held_arcs_agree_with_the_python_field() -> None:
     np.testing.assert_allclose(compiled[0], python[0], atol=1e-9)
     np.testing.assert_allclose(compiled[1], python[1], atol=1e-8)
     np.testing.assert_allclose(compiled[0][[7, 9, 11]], x[[7, 9, 11]], atol=1e-12)
+
+
+def test_a_guess_with_held_arcs_is_solved_from_where_it_is() -> None:
+    guess = lagbang.Schedule([1], [[0.4, 3.3]], 3.8, kinds=[[1, 2, -1]])  # off the optimum
+    result = minimum_time_bounded(double_integrator(), [0, 0], [3.0, 0], di_bounds(), guess)
+    assert result.status == "certified", result.message
+    np.testing.assert_allclose(result.final_time, 3.0 / VMAX + VMAX / A, atol=1e-9)

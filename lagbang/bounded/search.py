@@ -177,7 +177,7 @@ def minimum_time_bounded(
     started = time.perf_counter()
     deadline = math.inf if max_time is None else started + max_time
     search = _Search(system, bounds, x0, target, deadline, rtol, atol)
-    starts: list[tuple[Schedule, bool]] = []  # (schedule, by continuation)
+    starts: list[tuple[Schedule, bool, bool]] = []  # (schedule, by continuation, solved)
     if guess is None:
         unbounded = minimum_time(system, x0, target, max_time=max_time, rtol=rtol, atol=atol)
         search.iterations += unbounded.iterations
@@ -189,7 +189,7 @@ def minimum_time_bounded(
             return stay
         reached = bool(np.isfinite(unbounded.terminal_error).all())
         if reached:
-            starts.append((unbounded.schedule, True))
+            starts.append((unbounded.schedule, True, True))
         synchronised = (
             synchronised_start(system, bounds, x0, target) if isinstance(system, Robot) else None
         )
@@ -198,20 +198,21 @@ def minimum_time_bounded(
                 reached
                 and _peak_ratio(system, bounds, x0, unbounded.schedule) > CONTINUATION_LIMIT
             )
-            starts.insert(0 if far else len(starts), (synchronised, False))
+            starts.insert(0 if far else len(starts), (synchronised, False, False))
         if not starts:
             return _failed(unbounded, started, search, "unreachable", unbounded.message)
     else:
-        starts.append((guess, True))
+        starts.append((guess, True, False))
     best: tuple[Schedule, BoundedCertificate, str] | None = None
-    for start, continued in starts:
+    for start, continued, solved in starts:
         schedule, message = start, ""
         try:
             with time_budget(None if max_time is None else _left(deadline)):  # in simulations
                 steps = _continuation(system, bounds, x0, start) if continued else [bounds]
                 for scaled in steps:
                     search.bounds = scaled
-                    schedule, message = _rounds(search, schedule, max_rounds, continued)
+                    schedule, message = _rounds(search, schedule, max_rounds, solved)
+                    solved = True
                     if progress is not None:
                         progress(
                             f"speed limits x{float((scaled.limits / bounds.limits).max()):.3g}: "
