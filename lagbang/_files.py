@@ -60,11 +60,7 @@ def atomic_write(path: str | os.PathLike[str], binary: bool = False) -> Iterator
     except OSError as error:
         raise _failed(name, error) from error
     try:
-        stream = (
-            os.fdopen(descriptor, "wb")
-            if binary
-            else os.fdopen(descriptor, "w", encoding="utf-8", newline="")
-        )
+        stream = _stream(descriptor, binary)
         with stream:
             yield stream
             stream.flush()
@@ -137,6 +133,13 @@ def _special(name: str) -> bool:
     return True
 
 
+def _stream(descriptor: int, binary: bool) -> IO[Any]:
+    """A stream on an open descriptor: bytes, or UTF-8 text with newlines as written."""
+    if binary:
+        return os.fdopen(descriptor, "wb")
+    return os.fdopen(descriptor, "w", encoding="utf-8", newline="")
+
+
 @contextlib.contextmanager
 def _written_through(name: str, binary: bool) -> Iterator[IO[Any]]:
     """A stream on the special file ``name`` itself, appending (a redirected stdout
@@ -146,11 +149,7 @@ def _written_through(name: str, binary: bool) -> Iterator[IO[Any]]:
     except OSError as error:
         raise _failed(name, error) from error
     try:
-        stream = (
-            os.fdopen(descriptor, "wb")
-            if binary
-            else os.fdopen(descriptor, "w", encoding="utf-8", newline="")
-        )
+        stream = _stream(descriptor, binary)
         with stream:
             yield stream
             stream.flush()
