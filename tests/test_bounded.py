@@ -148,7 +148,14 @@ def test_double_integrator_short_move_never_reaches_the_bound() -> None:
     np.testing.assert_allclose(result.final_time, 2 * np.sqrt(d / A), atol=1e-9)
 
 
-def test_certificate_rejects_a_schedule_that_is_not_extremal() -> None:
+def test_a_control_that_holds_without_a_bound_is_an_invalid_schedule() -> None:
+    system = lagbang.LinearSystem(np.zeros((2, 2)), np.eye(2), lower=[-1, -1], upper=[1, 1])
+    bounds = StateBounds([0], [1.0], [0])  # control 1 holds nothing
+    with pytest.raises(InvalidScheduleError, match="no state bound names it"):
+        ArcField(system, bounds, np.array([1, 3]))
+
+
+def test_certificate_rejects_a_schedule_that_misses_the_target() -> None:
     d = 3.0
     slow = lagbang.Schedule([1], [[0.5, 3.2]], 3.7, kinds=[[1, 2, -1]])  # cruises too long
     cert = certify_bounded(double_integrator(), di_bounds(), [0, 0], slow, target=[d, 0])
