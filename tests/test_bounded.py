@@ -220,6 +220,29 @@ def test_r_theta_with_a_binding_angular_speed_limit() -> None:
     assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
 
 
+@pytest.mark.slow
+def test_r_theta_pulls_its_radius_in_while_theta_accelerates() -> None:
+    """Ex. 5.2 with theta' <= 1 rad/s and r' <= 0.3 m/s (``r_theta-5.2`` of the
+    benchmark): r coasting is no extremal (its switching function does not vanish),
+    the reshaped coast pulls r in at its speed limit while theta accelerates and
+    pushes it out while theta brakes, as the direct transcription does."""
+    robot = lagbang.Robot.from_urdf("robots/r_theta.urdf", gravity=0)
+    vmax = np.array([1.0, 0.3])
+    x0, goal = np.array([0, 1.0, 0, 0]), np.array([np.pi / 2, 1.0, 0, 0])
+    result = minimum_time_bounded(robot, x0, goal, velocity_bounds(2, [0, 1], vmax))
+    assert result.status == "certified", result.message
+    np.testing.assert_array_equal(result.schedule.arc_kinds(0), [1, 2, -1])
+    np.testing.assert_array_equal(result.schedule.arc_kinds(1), [-1, -2, 1, 2, -1])
+    rows = json.loads(PEERS.read_text())["motions"]
+    row = next(r for r in rows if r["motion"] == "r_theta-5.2")
+    assert row["velocity_limits"] == [1.0, 0.3]
+    assert result.final_time <= row["toppra"]["final_time"]
+    assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
+    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
+    np.testing.assert_allclose(x, goal, atol=1e-6)
+    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+
+
 def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
     """Ex. 5.4's arm rest to rest to (-60 deg, 120 deg) with |v| <= (4, 6) rad/s (the
     torque-only optimum peaks at 3.2 and 6.1 rad/s): joint 2 rides +6 rad/s until its

@@ -116,3 +116,61 @@ def with_arc(schedule: Schedule, control: int, start: float, end: float, kind: i
         times.append(np.array([arc[1] for arc in merged[1:]]))
     initial = [int(np.sign(k[0])) for k in kinds]
     return Schedule(initial, times, tf, kinds)
+
+
+def reshaped_coasts(
+    schedule: Schedule,
+    times: Vector,
+    switching_functions: Vector,
+    tol: float,
+    fraction: float,
+) -> Schedule | None:
+    r"""``schedule`` with every coast whose switching function does not vanish reshaped.
+
+    A coasting control is interior, so the minimum principle needs
+    :math:`\sigma_j = 0` there; where :math:`|\sigma_j|` exceeds ``tol`` (relative
+    to its largest value on the schedule) the control is not free: it should push
+    its joint the way :math:`-\operatorname{sign}\sigma_j` says (e.g. the radius
+    of an r-θ arm pulled in while θ accelerates). The coast ``[a, b]`` becomes
+    ``s C -s C s`` with ``s = -sign σ_j`` at its largest :math:`|\sigma_j|`, bang
+    arcs of ``fraction (b - a)`` at its ends and twice that in its middle: the
+    same end velocity and (to first order) the same displacement, so the target
+    stays near and the switching-time problem can grow the arcs that lower
+    :math:`t_f`. None when no coast fails.
+
+    Parameters
+    ----------
+    schedule
+        The schedule the certificate sampled.
+    times : ndarray, shape (N,)
+        The certificate's sample times [s].
+    switching_functions : ndarray, shape (N, m)
+        :math:`\sigma` at ``times``.
+    tol
+        Relative size of :math:`\sigma_j` above which a coast fails.
+    fraction
+        Length of the end bang arcs relative to the coast.
+    """
+    signs = schedule.signs(times)
+    tf = schedule.final_time
+    candidate, changed = schedule, False
+    for j in range(schedule.n_controls):
+        sigma = switching_functions[:, j]
+        scale = float(abs(sigma).max(initial=0.0))
+        if scale == 0.0:
+            continue
+        ends = np.concatenate([[0.0], schedule.switch_times[j], [tf]])
+        for kind, a, b in zip(schedule.arc_kinds(j), ends[:-1], ends[1:]):
+            inside = (times > a) & (times < b) & (signs[:, j] == COAST)
+            if kind != COAST or not inside.any():
+                continue
+            k = int(np.argmax(np.where(inside, abs(sigma), -1.0)))
+            if abs(sigma[k]) <= tol * scale:
+                continue
+            s = -int(np.sign(sigma[k]))
+            d, m = fraction * (b - a), 0.5 * (a + b)
+            candidate = with_arc(candidate, j, a, a + d, s)
+            candidate = with_arc(candidate, j, m - d, m + d, -s)
+            candidate = with_arc(candidate, j, b - d, b, s)
+            changed = True
+    return candidate if changed else None

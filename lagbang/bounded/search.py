@@ -49,7 +49,7 @@ from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
 from .certificate import BoundedCertificate, certify_bounded
 from .problem import BoundedProblem
-from .repairs import crossings, saturations, with_arc
+from .repairs import crossings, reshaped_coasts, saturations, with_arc
 from .sampling import sample_bounded
 from .starts import synchronised_start
 
@@ -63,6 +63,12 @@ CROSSING_SAMPLES = 2001
 SEARCH_RTOL = 1e-6
 #: Largest ratio by which one continuation step lowers a bound.
 CONTINUATION_STEP = 1.1
+#: Reshapes of failing coasts tried per start (:func:`_reshaped`).
+MAX_RESHAPES = 4
+#: Relative size of a coasting control's switching function above which it is reshaped.
+RESHAPE_TOL = 1e-3
+#: Length of the bang arcs a reshape puts at a coast's ends, relative to the coast.
+RESHAPE_FRACTION = 0.01
 #: Above this ratio of the torque-only optimum's peak to a bound, the synchronised
 #: start (:mod:`lagbang.bounded.starts`, robots) is tried before the continuation.
 CONTINUATION_LIMIT = 2.0
@@ -93,6 +99,17 @@ class _Search:
             atol=atol,
             deadline=self.deadline,
             bounds=self.bounds,
+        )
+
+    def certify(self, schedule: Schedule) -> BoundedCertificate:
+        return certify_bounded(
+            self.system,
+            self.bounds,
+            self.x0,
+            schedule,
+            target=self.target,
+            rtol=self.rtol,
+            atol=self.atol,
         )
 
     def solve(self, schedule: Schedule) -> Schedule | None:
@@ -220,6 +237,7 @@ def minimum_time_bounded(
                         )
                     if message:
                         break
+                schedule, message = _reshaped(search, schedule, message, max_rounds)
         except OutOfTime:
             message = f"max_time={max_time} s spent; raise it"
         certificate = certify_bounded(
@@ -346,6 +364,36 @@ def _rounds(
             )
         schedule, solved = result, True
     return schedule, f"still crossing a bound after {max_rounds} rounds; raise max_rounds"
+
+
+def _reshaped(
+    search: _Search, schedule: Schedule, message: str, max_rounds: int
+) -> tuple[Schedule, str]:
+    """``schedule`` after at most :data:`MAX_RESHAPES` reshapes of the coasts whose
+    switching functions do not vanish (:func:`~lagbang.bounded.repairs.reshaped_coasts`),
+    each repaired and re-solved, while the result is better (:func:`_better`)."""
+    certificate = search.certify(schedule)
+    for _ in range(MAX_RESHAPES):
+        if message or certificate.ok or "coast" not in certificate.failed_checks:
+            break
+        reshaped = reshaped_coasts(
+            schedule,
+            certificate.times,
+            certificate.switching_functions,
+            RESHAPE_TOL,
+            RESHAPE_FRACTION,
+        )
+        if reshaped is None:
+            break
+        solved = search.solve(reshaped)  # first near the old trajectory, then repaired
+        if solved is None:
+            break
+        candidate, why = _rounds(search, solved, max_rounds)
+        checked = search.certify(candidate)
+        if not _better(candidate, checked, why, schedule, certificate, message):
+            break
+        schedule, certificate, message = candidate, checked, why
+    return schedule, message
 
 
 def describe_kinds(schedule: Schedule) -> str:
