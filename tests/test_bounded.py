@@ -176,7 +176,7 @@ def _resimulate(
         M = pin.crba(model, data, q)
         M = np.triu(M) + np.triu(M, 1).T
         h = pin.nle(model, data, q, v)
-        held = np.abs(kinds) == 2
+        held = np.abs(kinds) >= 2  # at a bound, or coasting
         free = ~held
         tau = np.where(kinds > 0, tau_max, -tau_max).astype(float)
         a = np.zeros(n)
@@ -259,6 +259,32 @@ def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
     row = next(r for r in rows if r["motion"] == "pendulum-5.4-elbow")
     assert row["velocity_limits"] == [4.0, 6.0]
     assert result.final_time <= row["toppra"]["final_time"]
+    assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
+    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
+    np.testing.assert_allclose(x, goal, atol=1e-6)
+    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+
+
+def test_a_bound_entered_as_another_joint_switches_is_certified() -> None:
+    """Ex. 5.4's arm with |v| <= (2.5, 4) rad/s (``pendulum-5.4``) from a guess near
+    the direct transcription's structure: joint 2 enters +4 rad/s the instant joint 1
+    starts to coast (the solve leaves them nanoseconds apart, an arc on which holding
+    joint 2 while joint 1 is still at -350 N·m would take -139 N·m: they are made one
+    instant). Certified, below the transcription's t_f (N = 100)."""
+    robot = lagbang.Robot.from_urdf("robots/double_pendulum.urdf")
+    vmax = np.array([2.5, 4.0])
+    x0, goal = np.zeros(4), np.array([-np.pi / 3, 2 * np.pi / 3, 0, 0])
+    guess = lagbang.Schedule(
+        [-1, 1], [[0.04, 0.49], [0.045, 0.49]], 0.5924, kinds=[[-1, 3, 1], [1, 2, -1]]
+    )
+    bounds = velocity_bounds(2, [0, 1], vmax)
+    result = minimum_time_bounded(robot, x0, goal, bounds, guess=guess)
+    assert result.status == "certified", result.message
+    switches = result.schedule.switch_times
+    assert switches[1][0] == switches[0][0]
+    rows = json.loads(PEERS.read_text())["motions"]
+    row = next(r for r in rows if r["motion"] == "pendulum-5.4")
+    assert row["velocity_limits"] == [2.5, 4.0]
     assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
     x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
     np.testing.assert_allclose(x, goal, atol=1e-6)

@@ -63,6 +63,9 @@ CROSSING_SAMPLES = 2001
 SEARCH_RTOL = 1e-6
 #: Largest ratio by which one continuation step lowers a bound.
 CONTINUATION_STEP = 1.1
+#: Switches of different controls closer than this fraction of :math:`t_f` are one instant
+#: (:func:`_coincident`).
+COINCIDENT = 1e-8
 #: Reshapes of failing coasts tried per start (:func:`_reshaped`).
 MAX_RESHAPES = 4
 #: Relative size of a coasting control's switching function above which it is reshaped.
@@ -129,7 +132,7 @@ class _Search:
         self.iterations += final.iterations
         if not np.isfinite(final.residual).all() or abs(final.residual).max() > 1e-8:
             return None
-        result = tight.schedule(final.T).without_void_switches(1e-9)[0]
+        result = _coincident(tight.schedule(final.T).without_void_switches(1e-9)[0])
         self.structures.append(
             (tuple(int(s) for s in result.initial), result.switch_counts, result.final_time)
         )
@@ -268,6 +271,34 @@ def minimum_time_bounded(
         search.structures,
     )
     return result
+
+
+def _coincident(schedule: Schedule) -> Schedule:
+    """``schedule`` with switches of different controls closer than
+    :data:`COINCIDENT` (relative to :math:`t_f`) moved to their mean.
+
+    At an optimum where a bound is entered the instant another control switches, the
+    solve leaves the two switches nanoseconds apart: an arc on which the holding
+    control need not be feasible (and is not, e.g. on Ex. 5.4's arm). The terminal
+    error this makes is of the order of the gap.
+    """
+    owners = [(t, j, i) for j, s in enumerate(schedule.switch_times) for i, t in enumerate(s)]
+    if len(owners) < 2:
+        return schedule
+    owners.sort()
+    switches = [s.copy() for s in schedule.switch_times]
+    gap = COINCIDENT * schedule.final_time
+    group = [owners[0]]
+    for owner in [*owners[1:], (math.inf, -1, -1)]:
+        if owner[0] - group[-1][0] < gap:
+            group.append(owner)
+            continue
+        if len({j for _, j, _ in group}) > 1:
+            mean = float(np.mean([t for t, _, _ in group]))
+            for _, j, i in group:
+                switches[j][i] = mean
+        group = [owner]
+    return Schedule(schedule.initial, switches, schedule.final_time, schedule.kinds)
 
 
 def _better(
