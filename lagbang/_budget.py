@@ -23,6 +23,9 @@ from .exceptions import InvalidInputError, OutOfTime
 #: The clock of the deadlines [s]: a reference of our own, so that a test faking
 #: :func:`time.perf_counter` (the solvers' between-simulation checks) leaves it alone.
 _clock: Callable[[], float] = time.monotonic
+#: Wall-time budget [s] of :func:`lagbang.plan`, :func:`lagbang.minimum_time` and
+#: :func:`lagbang.minimum_time_bounded` (and the CLI's ``--max-time``) when none is given.
+DEFAULT_MAX_TIME = 60.0
 _deadline: ContextVar[float] = ContextVar("lagbang_deadline", default=math.inf)
 _Rhs = TypeVar("_Rhs", bound=Callable[..., object])
 

@@ -47,7 +47,7 @@ from typing import Any, NoReturn, TextIO
 import numpy as np
 import pinocchio as pin
 
-from ._budget import time_budget
+from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._files import check_path
 from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelError
 from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
@@ -60,10 +60,6 @@ _VALUE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad
 _NEGATIVE = re.compile(r"^-\.?\d")
 #: Frames of the progress indicator.
 _SPINNER = "|/-\\"
-#: Default wall-time budget of ``lagbang plan`` [s]: a motion that no generated start
-#: reaches otherwise sweeps for many minutes (a UR10 lift with its weak wrists ran
-#: 12 min without a result); the library's own default is no budget.
-DEFAULT_MAX_TIME = 60.0
 #: Frames per second [1/s] of ``play`` and ``--html`` (of the plan's time, at ``--speed 1``).
 FRAME_RATE = 60.0
 

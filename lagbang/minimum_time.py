@@ -69,7 +69,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize
 
-from ._budget import time_budget
+from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._threads import single_threaded_blas
 from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .certificate import Certificate, certify
@@ -261,7 +261,7 @@ def minimum_time(
     max_rounds: int = 12,
     max_switches: int | None = None,
     max_starts: int = 6,
-    max_time: float | None = None,
+    max_time: float | None = DEFAULT_MAX_TIME,
     maxiter: int = 200,
     certificate_options: dict[str, float] | None = None,
     progress: Callable[[str], None] | None = None,
@@ -297,7 +297,7 @@ def minimum_time(
         and at every integrator step (the start generator's, the polish's and
         the certificate's included): when it is spent the best schedule
         certified-checked so far is returned, with a message that says so.
-        Default: no budget.
+        Default :data:`DEFAULT_MAX_TIME` (60 s); None: no budget.
     maxiter
         SLSQP iteration limit per round.
     certificate_options

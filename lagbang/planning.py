@@ -26,8 +26,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._budget import time_budget
-from ._validation import as_vector, check_keywords, count, positive_number
+from ._budget import DEFAULT_MAX_TIME, time_budget
+from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .bounded.bounds import StateBounds, velocity_bounds
 from .bounded.sampling import sample_bounded
 from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
@@ -253,24 +253,35 @@ class Plan:
         """True when the goal is reached and no joint limit is violated (read from a
         file: when re-checking certifies it, :attr:`check`)."""
         reached = self.solver_success if self.check is None else self.check.success
-        return reached and not self.limit_violations
+        return reached and self.limits_checked and not self.limit_violations
 
     @property
     def status(self) -> str:
-        """``"limit_violation"`` if the goal is reached but a limit is violated, else the
-        solver's status (an attempt that misses the goal keeps ``"unreachable"``).
+        """``"limit_violation"`` if the goal is reached but a limit is violated,
+        ``"time_limit"`` if it is reached but the budget ran out before the limits were
+        checked, else the solver's status (an attempt that misses the goal keeps
+        ``"unreachable"``).
 
         Read from a file, the re-check's :class:`~lagbang.plan_check.CheckStatus`
         stands for the solver's, and ``"goal_missed"`` comes before ``"limit_violation"``.
         """
         verdict = self.solver_status if self.check is None else str(self.check.status)
         missed = verdict in (CheckStatus.GOAL_MISSED, "unreachable")
-        return "limit_violation" if self.limit_violations and not missed else verdict
+        if missed:
+            return verdict
+        if self.limit_violations:
+            return "limit_violation"
+        return verdict if self.limits_checked or self.check is not None else "time_limit"
 
     @property
     def message(self) -> str:
         """The solver's (or re-check's) message, then each limit violation and what to change."""
         said = self.solver_message if self.check is None else self.check.message
+        if self.status == "time_limit" and not self.limits_checked and self.solver_success:
+            return (
+                f"{said}; the joint limits were not checked: the time budget ran out after "
+                "the solve (raise max_time)"
+            )
         if not self.limit_violations:
             return said
         return f"{said}; {limit_message(self)}"
@@ -629,7 +640,11 @@ def plan(
         Excess over a limit [rad, m, rad/s or m/s] tolerated as round-off.
     **solver_options
         Passed to :func:`lagbang.minimum_time` (``guess``, tolerances, ...); its
-        ``max_time`` [s] covers the limit check after the solve too.
+        ``max_time`` [s] (default :data:`DEFAULT_MAX_TIME`, 60 s; None: no budget)
+        covers the limit check after the solve too (which gets at least
+        :data:`LIMIT_CHECK_SHARE` of it, so the call returns within that share past
+        the budget); a plan whose limits could not be checked in time has status
+        ``"time_limit"``.
 
     Returns
     -------
@@ -643,8 +658,6 @@ def plan(
         names the joint).
     LimitViolationError
         With ``strict_limits=True``, if the trajectory violates a limit.
-    OutOfTime
-        If ``max_time`` runs out while the limits are checked, after the solve.
     """
     if not isinstance(robot, Robot):
         raise InvalidInputError("robot", f"must be a lagbang.Robot, got {type(robot).__name__}")
@@ -656,7 +669,7 @@ def plan(
     from .minimum_time import minimum_time  # imports the optimiser only when planning
 
     result: Any
-    max_time = solver_options.get("max_time")
+    max_time = optional_duration(solver_options.get("max_time", DEFAULT_MAX_TIME), "max_time")
     started = time.monotonic()
     if bounds is None:
         check_keywords(solver_options, minimum_time, "solver_options", extra=("guess",))
@@ -672,10 +685,12 @@ def plan(
         bounds.check_state(target, "goal_velocity")
         result = minimum_time_bounded(robot, x0, target, bounds, **solver_options)
     schedule: Schedule = result.schedule
-    left = None if max_time is None else max(max_time - (time.monotonic() - started), 0.0)
-    violations, checked = _attempt_limits(
-        robot, bounds, x0, result, (samples, tolerance), left, max_time
+    left = (
+        None
+        if max_time is None  # the limit check gets at least its share of the budget
+        else max(max_time - (time.monotonic() - started), LIMIT_CHECK_SHARE * max_time)
     )
+    violations, checked = _attempt_limits(robot, bounds, x0, result, (samples, tolerance), left)
     made = Plan(
         robot=robot,
         start=x0,
@@ -701,10 +716,9 @@ def plan(
     return made
 
 
-#: Seconds [s] the limits of an attempt that misses the goal may take when the search
-#: spent the whole ``max_time`` on it (the usual end of an unreachable search): the
-#: check is short (limit_samples states), and "not checked" is the answer after that.
-ATTEMPT_CHECK_GRACE = 1.0
+#: Share of ``max_time`` the limit check after the solve may take even if the solve
+#: spent the whole budget.
+LIMIT_CHECK_SHARE = 0.05
 
 
 def _attempt_limits(
@@ -714,17 +728,11 @@ def _attempt_limits(
     result: Any,
     check: tuple[int, float],
     left: float | None,
-    max_time: float | None,
 ) -> tuple[list[LimitViolation], bool]:
     """The limit violations of ``result``'s schedule, reaching the goal or not, at
     ``check = (samples, tol)``'s samples and every switch, within ``left`` [s] of the
     caller's ``max_time`` [s]; and whether they were checked at all (not when nothing
-    was simulated or an attempt ran out of time).
-
-    Raises
-    ------
-    OutOfTime
-        If ``left`` runs out while a schedule that reaches the goal is checked.
+    was simulated or the budget ran out).
     """
     if not np.all(np.isfinite(result.terminal_error)):
         return [], False  # no start was simulated: there is no trajectory
@@ -735,22 +743,15 @@ def _attempt_limits(
         np.linspace(0.0, schedule.final_time, samples),
         np.concatenate([[0.0], *schedule.switch_times]),
     )
-    budget = left if reached or left is None else max(left, ATTEMPT_CHECK_GRACE)
     try:
         torques = None
-        with time_budget(budget):
+        with time_budget(left):
             if bounds is not None and schedule.holds:
                 states, torques = sample_bounded(robot, bounds, x0, schedule, times)
             else:
                 states = sample_states(robot, x0, schedule, times)
-    except OutOfTime as error:
-        if not reached:
-            return [], False
-        raise OutOfTime(
-            f"the time budget max_time={max_time} s ran out while checking the joint "
-            f"limits along the {schedule.final_time:.3g} s trajectory; raise max_time",
-            error.max_time,
-        ) from error
+    except OutOfTime:
+        return [], False
     except FloatingPointError:  # an attempt that diverges at the final tolerances
         if reached:
             raise

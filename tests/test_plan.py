@@ -286,13 +286,13 @@ def test_plan_needs_urdf_velocity_limits_when_asked_for_them(tmp_path):
 
 def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
     """A 'solve' that returns a schedule of 1e6 s: sampling it for the limit check would
-    take minutes; plan(max_time=0.5) stops it with OutOfTime within the budget plus 3 s."""
+    take minutes; plan(max_time=0.5) returns within the budget plus 1 s, status
+    time_limit (the limits were not checked: no success), not an exception."""
     import sys
     import time
     import types
 
     from lagbang import Schedule
-    from lagbang.exceptions import OutOfTime
 
     result = types.SimpleNamespace(
         schedule=Schedule([1, 1], [[3e5], [6e5]], 1e6),
@@ -304,13 +304,15 @@ def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
         iterations=0,
         wall_time=0.0,
     )
+
     module = types.ModuleType("lagbang.minimum_time")
     module.minimum_time = lambda *args, **options: result  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "lagbang.minimum_time", module)
     started = time.perf_counter()
-    with pytest.raises(OutOfTime, match="max_time=0.5 s ran out while checking the joint"):
-        plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], max_time=0.5)
-    assert time.perf_counter() - started < 0.5 + 3.0
+    made = plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], max_time=0.5)
+    assert time.perf_counter() - started < 0.5 + 1.0
+    assert made.status == "time_limit" and not made.success and not made.limits_checked
+    assert "the joint limits were not checked" in made.message
 
 
 # -- issue 23: honest results and typed errors ----------------------------------------

@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .._budget import time_budget
-from .._validation import as_vector
+from .._budget import DEFAULT_MAX_TIME, time_budget
+from .._validation import as_vector, optional_duration
 from ..exceptions import InvalidInputError, OutOfTime
 from ..minimum_time import MinimumTimeResult, _left, _slsqp, minimum_time
 from ..optimize._gauss_newton import solve_gauss_newton
@@ -146,7 +146,7 @@ def minimum_time_bounded(
     bounds: StateBounds,
     guess: Schedule | None = None,
     *,
-    max_time: float | None = None,
+    max_time: float | None = DEFAULT_MAX_TIME,
     max_rounds: int = 12,
     progress: Callable[[str], None] | None = None,
     rtol: float = DEFAULT_RTOL,
@@ -168,7 +168,8 @@ def minimum_time_bounded(
     guess
         A schedule to start from (kinds allowed); default the torque-only optimum.
     max_time
-        Wall-time budget [s] of the whole search (checked before every simulation).
+        Wall-time budget [s] of the whole search (checked before every simulation);
+        default :data:`DEFAULT_MAX_TIME` (60 s), None: no budget.
     max_rounds
         Limit on insert-and-solve rounds per continuation step.
     progress
@@ -191,6 +192,7 @@ def minimum_time_bounded(
     target = as_vector(target, "target", system.n_states)
     if not isinstance(bounds, StateBounds):
         raise InvalidInputError("bounds", "must be a lagbang.StateBounds")
+    optional_duration(max_time, "max_time")
     bounds.check(system)
     bounds.check_state(x0, "x0")
     bounds.check_state(target, "target")
