@@ -396,3 +396,29 @@ def test_check_limits_reports_holding_torques_beyond_the_torque_limits():
         ("joint1", "torque", 1.0, -360.0, -350.0),
     ]
     assert "holding torque 120 N·m beyond limit 100 N·m" in found[0].describe("rad")
+
+
+# -- issue 19: bounded time -----------------------------------------------------------
+@pytest.mark.slow
+def test_the_default_budget_query_returns_within_its_budget():
+    """The double pendulum, [1.838, 1.165] -> [-1.312, 1.803] rad rest to rest with
+    gravity: no result after 8 minutes without a budget. With max_time=5 s, plan
+    returns within 10 % of it, with a result (not an exception) that says what it is."""
+    import time
+
+    started = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        made = plan(pendulum_robot(), [1.838, 1.165], [-1.312, 1.803], max_time=5.0)
+    elapsed = time.perf_counter() - started
+    assert elapsed < 5.0 * 1.1, elapsed
+    assert made.status in ("certified", "not_certified", "unreachable", "time_limit")
+    assert made.success == (made.status == "certified")
+
+
+@pytest.mark.parametrize("budget", [0.0, -1.0, float("nan"), "60"])
+def test_a_budget_that_is_no_duration_is_refused(budget):
+    with pytest.raises(InvalidInputError, match="max_time"):
+        plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], max_time=budget)
+    with pytest.raises(InvalidInputError, match="max_time"):
+        plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], velocity_limits="urdf", max_time=budget)
