@@ -413,3 +413,32 @@ def test_wrong_typed_robot_arguments_raise_typed_errors(load, match) -> None:
 def test_an_example_robot_name_that_is_not_a_string_lists_the_names() -> None:
     with pytest.raises(RobotModelError, match="unknown example robot None"):
         Robot.from_example_robot_data(None)  # type: ignore[arg-type]
+
+
+def test_three_link_urdf_is_the_arm_its_comment_states() -> None:
+    """robots/three_link.urdf (issue 19): at the straight horizontal pose the mass matrix
+    is the planar chain's, M_ik = sum over links j >= max(i, k) of
+    m_j (c_j - p_i)(c_j - p_k) + I_j (c: centres, p: joint positions along x), and
+    gravity needs the holding torques its comment quotes."""
+    robot = Robot.from_urdf(Path(__file__).resolve().parents[1] / "robots" / "three_link.urdf")
+    assert robot.joint_names == ["shoulder", "elbow", "wrist"]
+    np.testing.assert_array_equal(robot.upper, [150.0, 80.0, 30.0])
+    np.testing.assert_array_equal(robot.velocity_limit, [6.0, 6.0, 6.0])
+    lengths, masses = np.array([0.5, 0.4, 0.3]), np.array([8.0, 5.0, 2.0])
+    joints = np.concatenate([[0.0], np.cumsum(lengths)[:-1]])
+    centres = joints + lengths / 2
+    inertias = masses * lengths**2 / 12
+    M = np.zeros((3, 3))
+    for i in range(3):
+        for k in range(3):
+            for j in range(max(i, k), 3):
+                M[i, k] += masses[j] * (centres[j] - joints[i]) * (centres[j] - joints[k])
+                M[i, k] += inertias[j]
+    model, data = robot.model, robot.model.createData()
+    q = np.zeros(3)
+    np.testing.assert_allclose(pin.crba(model, data, q), M, atol=1e-12)
+    gravity = 9.81 * np.array(
+        [sum(masses[j] * (centres[j] - joints[i]) for j in range(i, 3)) for i in range(3)]
+    )
+    np.testing.assert_allclose(pin.rnea(model, data, q, q, q), gravity, atol=1e-9)
+    np.testing.assert_allclose(gravity, [74.556, 20.601, 2.943], atol=1e-3)
