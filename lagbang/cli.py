@@ -49,6 +49,7 @@ import pinocchio as pin
 
 from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._files import check_path
+from .effort import EFFORTS
 from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelError
 from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
 from .planning import plan as make_plan
@@ -205,6 +206,14 @@ def build_parser() -> argparse.ArgumentParser:
         "so; outputs that cannot be written in what is left are an error",
     )
     planner.add_argument(
+        "--effort",
+        choices=sorted(EFFORTS),
+        default="quick",
+        help="quick (default): the first certified extremal ends the search; thorough: "
+        "more starts, every one taken, the fastest certified extremal kept (torque-only "
+        "plans)",
+    )
+    planner.add_argument(
         "--strict-limits",
         action="store_true",
         help="fail, writing nothing, if a joint position or velocity limit is violated",
@@ -333,8 +342,13 @@ def summary(plan: Plan) -> str:
     nearest = "" if reached else " of the nearest attempt, which misses the goal"
     solver = (
         f"solver: {plan.solver_status} after {plan.iterations} iterations, "
-        f"{plan.wall_time:.2f} s; terminal error {np.linalg.norm(plan.terminal_error):.3g}"
+        f"{plan.wall_time:.2f} s, {plan.starts} start(s); terminal error "
+        f"{np.linalg.norm(plan.terminal_error):.3g}"
     )
+    if len(plan.extremals) > 1:
+        solver += "; certified extremals found: " + ", ".join(
+            f"{e.final_time:.6g} s ({e.structure})" for e in plan.extremals
+        )
     if not attempted:
         return "\n".join(
             [
@@ -415,6 +429,7 @@ def _run_plan(args: argparse.Namespace) -> int:
                 strict_limits=args.strict_limits,
                 progress=report,
                 max_time=args.max_time,
+                **({} if args.effort == "quick" else {"effort": args.effort}),
             )
     print(summary(result))
     # Refused up front, before anything is written: outputs with too many samples.

@@ -73,6 +73,7 @@ from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._threads import single_threaded_blas
 from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .certificate import Certificate, certify
+from .effort import Extremal, add_extremal, effort_named
 from .exceptions import InvalidInputError, OutOfTime
 from .optimize import SwitchingTimeResult, solve_switching_times
 from .optimize._kkt import kkt_multipliers, solve_kkt
@@ -220,6 +221,11 @@ class MinimumTimeResult(Generic[CertificateT]):
         Seconds.
     structures : list of tuple
         ``(initial signs, switch counts, t_f)`` after every round.
+    extremals : list of Extremal
+        Every distinct certified extremal found, fastest first (the optimality
+        report: with ``effort="thorough"`` the result is the first of them).
+    starts : int
+        Starts that reached the target and went through the rounds.
     """
 
     schedule: Schedule
@@ -233,6 +239,8 @@ class MinimumTimeResult(Generic[CertificateT]):
     rounds: int
     wall_time: float
     structures: list[Structure] = field(repr=False)
+    extremals: list[Extremal] = field(default_factory=list, repr=False)
+    starts: int = 0
 
     @property
     def structure(self) -> str:
@@ -260,7 +268,8 @@ def minimum_time(
     merge_tol: float = 1e-6,
     max_rounds: int = 12,
     max_switches: int | None = None,
-    max_starts: int = 6,
+    max_starts: int | None = None,
+    effort: str = "quick",
     max_time: float | None = DEFAULT_MAX_TIME,
     maxiter: int = 200,
     certificate_options: dict[str, float] | None = None,
@@ -290,8 +299,13 @@ def minimum_time(
         Limit on switches per control, ``>= 1``; default ``2 n`` or the most
         switches of one control of ``guess``. A guess with more is refused.
     max_starts
-        Starting schedules that reach the target to try when none gives a
-        certified result (the guess first, then generated ones).
+        Starting schedules that reach the target to try (the guess first, then
+        generated ones); default ``effort``'s.
+    effort
+        ``"quick"`` (default: the first certified extremal ends the search, at most
+        6 starts) or ``"thorough"`` (24 starts, every one taken through its rounds,
+        the fastest certified extremal returned); :data:`lagbang.effort.EFFORTS`.
+        Every distinct certified extremal found is in the result's ``extremals``.
     max_time
         Wall-time budget [s] of the whole call, checked before every simulation
         and at every integrator step (the start generator's, the polish's and
@@ -330,6 +344,8 @@ def minimum_time(
     for name, value in (("tol", tol), ("merge_tol", merge_tol), ("rtol", rtol), ("atol", atol)):
         positive_number(value, name)
     optional_duration(max_time, "max_time")
+    level = effort_named(effort)
+    max_starts = level.starts if max_starts is None else max_starts
     for name, number in (
         ("max_rounds", max_rounds),
         ("max_starts", max_starts),
@@ -378,6 +394,7 @@ def minimum_time(
     generated = _generated_guesses(system, x0v, target_v, limit, deadline)
     starts = itertools.chain([guess] if guess is not None else [], generated)
     iterations, feasible_starts = 0, 0
+    extremals: list[Extremal] = []
     chatter: str | None = None
     best: tuple[Schedule, Certificate, list[Structure]] | None = None
     nearest: SwitchingTimeResult | None = None  # of the starts, when none is certified-checked
@@ -419,9 +436,12 @@ def minimum_time(
                 )
                 iterations += its
                 chatter = chattered or chatter
+                if certificate.ok:
+                    found = Extremal(schedule.final_time, describe_structure(schedule), schedule)
+                    add_extremal(extremals, found)
                 if best is None or _better(schedule, certificate, best[0], best[1]):
                     best = (schedule, certificate, structures)
-                if certificate.ok or feasible_starts >= max_starts:
+                if (certificate.ok and level.stop_at_certified) or feasible_starts >= max_starts:
                     break
     except OutOfTime:
         interrupted = True
@@ -445,6 +465,7 @@ def minimum_time(
             iterations,
             [],
             None if nearest is None else nearest.terminal_error,
+            starts=feasible_starts,
         )
     schedule, certificate, structures = best
     stopped = (
@@ -461,6 +482,8 @@ def minimum_time(
         stopped + certificate.message + budget,
         iterations,
         structures,
+        extremals=extremals,
+        starts=feasible_starts,
     )
 
 
@@ -663,6 +686,8 @@ def _result(
     iterations: int,
     structures: list[Structure],
     error: Vector | None = None,
+    extremals: list[Extremal] | None = None,
+    starts: int = 0,
 ) -> MinimumTimeResult:
     """The result of ``schedule`` with its certificate, whose simulation gives the
     terminal error; an unreachable target comes with the nearest start and its
@@ -694,6 +719,8 @@ def _result(
         rounds=len(structures),
         wall_time=time.perf_counter() - start,
         structures=structures,
+        extremals=[] if extremals is None else extremals,
+        starts=starts,
     )
 
 

@@ -20,7 +20,7 @@ import logging
 import os
 import time
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -30,6 +30,7 @@ from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .bounded.bounds import StateBounds, velocity_bounds
 from .bounded.sampling import sample_bounded
+from .effort import Extremal
 from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .robot import _PRISMATIC, Robot
@@ -224,6 +225,12 @@ class Plan:
         False when there was no trajectory to check (no start was simulated, it
         could not be sampled, or the time budget ran out on an attempt that misses
         the goal): then ``limit_violations`` is empty and proves nothing.
+    extremals : list of Extremal
+        The optimality report: every distinct certified extremal the search found,
+        fastest first (:class:`lagbang.effort.Extremal`; empty for a plan read from
+        a file); ``schedule`` is the first of them when the search was thorough.
+    starts : int
+        Starts the search took through its rounds (0 for a plan read from a file).
     """
 
     robot: Robot
@@ -241,6 +248,8 @@ class Plan:
     velocity_bounds: StateBounds | None = None
     check: PlanCheck | None = None
     limits_checked: bool = True
+    extremals: list[Extremal] = field(default_factory=list)
+    starts: int = 0
 
     # -- summary -------------------------------------------------------------
     @property
@@ -706,6 +715,8 @@ def plan(
         limit_violations=violations,
         velocity_bounds=bounds,
         limits_checked=checked,
+        extremals=list(result.extremals),
+        starts=int(result.starts),
     )
     logger.info("planned %s: t_f = %.6g s, status %s", robot.name, made.final_time, made.status)
     if violations:

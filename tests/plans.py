@@ -71,6 +71,8 @@ def solve(
         status=result.status,
         message=result.message,
         terminal_error=result.terminal_error,
+        extremals=[],
+        starts=1,
     )
 
 

@@ -102,6 +102,13 @@ def test_unknown_robot():
     assert_clean_failure(result, "'no_such_robot' is neither a URDF file", "ur5")
 
 
+def test_an_unknown_effort_is_refused_naming_the_levels():
+    result = run("plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0.1", "0",
+                 "--effort", "exhaustive")  # fmt: skip
+    assert result.returncode == 2 and "Traceback" not in result.stderr
+    assert "invalid choice: 'exhaustive' (choose from 'quick', 'thorough')" in result.stderr
+
+
 def test_unreadable_urdf(tmp_path):
     broken = tmp_path / "broken.urdf"
     broken.write_text("<robot name='x'><link name='a'>")

@@ -303,8 +303,9 @@ def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
         success=True,
         iterations=0,
         wall_time=0.0,
+        extremals=[],
+        starts=1,
     )
-
     module = types.ModuleType("lagbang.minimum_time")
     module.minimum_time = lambda *args, **options: result  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "lagbang.minimum_time", module)

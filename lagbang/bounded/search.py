@@ -40,6 +40,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._budget import DEFAULT_MAX_TIME, time_budget
 from .._validation import as_vector, optional_duration
+from ..effort import Extremal, add_extremal
 from ..exceptions import InvalidInputError, OutOfTime
 from ..minimum_time import MinimumTimeResult, _left, _slsqp, minimum_time
 from ..optimize._gauss_newton import solve_gauss_newton
@@ -226,6 +227,8 @@ def minimum_time_bounded(
     else:
         starts.append((guess, True, False))
     best: tuple[Schedule, BoundedCertificate, str] | None = None
+    extremals: list[Extremal] = []
+    tried = 0
     for start, continued, solved in starts:
         schedule, message = start, ""
         try:
@@ -248,6 +251,11 @@ def minimum_time_bounded(
         certificate = certify_bounded(
             system, bounds, x0, schedule, target=target, rtol=rtol, atol=atol
         )
+        tried += 1
+        if certificate.ok and not message:
+            add_extremal(
+                extremals, Extremal(schedule.final_time, describe_kinds(schedule), schedule)
+            )
         if best is None or _better(schedule, certificate, message, *best):
             best = (schedule, certificate, message)
         if (certificate.ok and not message) or message.startswith("max_time"):
@@ -271,6 +279,8 @@ def minimum_time_bounded(
         len(search.structures),
         time.perf_counter() - started,
         search.structures,
+        extremals,
+        tried,
     )
     return result
 

@@ -1,0 +1,79 @@
+"""How hard :func:`lagbang.minimum_time` searches, and what it found: effort levels
+and the report of the distinct certified extremals."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from .exceptions import InvalidInputError
+from .schedule import Schedule
+
+
+@dataclass(frozen=True)
+class Effort:
+    """A search effort level.
+
+    Attributes
+    ----------
+    name : str
+    starts : int
+        Starts that reach the target to take through the structure rounds (the
+        default of ``max_starts``).
+    stop_at_certified : bool
+        Whether the first certified extremal ends the search (``"quick"``) or every
+        start is taken and the fastest certified extremal kept (``"thorough"``).
+    """
+
+    name: str
+    starts: int
+    stop_at_certified: bool
+
+
+#: The effort levels of ``minimum_time(effort=...)`` and ``plan(effort=...)``.
+EFFORTS = {
+    "quick": Effort("quick", starts=6, stop_at_certified=True),
+    "thorough": Effort("thorough", starts=24, stop_at_certified=False),
+}
+
+
+def effort_named(name: Any) -> Effort:
+    """The :class:`Effort` called ``name``.
+
+    Raises
+    ------
+    InvalidInputError
+        If ``name`` is not one of :data:`EFFORTS`.
+    """
+    if not isinstance(name, str) or name not in EFFORTS:
+        raise InvalidInputError("effort", f"must be one of {sorted(EFFORTS)}, got {name!r}")
+    return EFFORTS[name]
+
+
+@dataclass(frozen=True)
+class Extremal:
+    """A certified extremal the search found.
+
+    Attributes
+    ----------
+    final_time : float
+        :math:`t_f` [s].
+    structure : str
+        Signs of every arc of every control, e.g. ``"u1: -+ | u2: +-+"``.
+    schedule : Schedule
+    """
+
+    final_time: float
+    structure: str
+    schedule: Schedule
+
+
+def add_extremal(found: list[Extremal], extremal: Extremal, rtol: float = 1e-4) -> None:
+    """Add ``extremal`` to ``found`` (kept sorted by :math:`t_f`) unless one of the
+    same structure and :math:`t_f` within ``rtol`` is there."""
+    for other in found:
+        same_time = abs(other.final_time - extremal.final_time) <= rtol * other.final_time
+        if other.structure == extremal.structure and same_time:
+            return
+    found.append(extremal)
+    found.sort(key=lambda e: e.final_time)
