@@ -88,6 +88,10 @@ class NumericalError(LagbangError, FloatingPointError):
     """
 
 
+class PerformanceWarning(UserWarning):
+    """A system will be slow as written, and how to make it fast (shown once per call site)."""
+
+
 class MeshcatServerError(LagbangError):
     """The meshcat server subprocess failed to start, died, or stopped answering."""
 

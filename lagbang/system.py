@@ -17,12 +17,11 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.differentiate import jacobian as _richardson_jacobian
 from scipy.integrate import ode, solve_ivp
 
 from ._budget import checked, expired, out_of_time, remaining
 from ._validation import as_vector, check_bounds, count
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, PerformanceWarning
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -33,27 +32,35 @@ DEFAULT_RTOL = 1e-10
 DEFAULT_ATOL = 1e-12
 
 
-def _numerical_jacobian(func: Callable[[Vector], Any], x: Vector) -> Matrix:
-    """Jacobian of ``func`` at ``x`` by Richardson-extrapolated central differences.
+#: Relative step of :func:`central_differences`: the cube root of machine epsilon
+#: balances the stencil's truncation error (~h²) against round-off (~eps/h).
+DIFFERENCE_STEP = float(np.finfo(float).eps ** (1.0 / 3.0))
 
-    Uses :func:`scipy.differentiate.jacobian` (order-8 stencils, adaptive step),
-    which is accurate to about 1e-10 on smooth, well-scaled functions. ``func`` need
-    not be vectorised: it is called once per stencil point.
+
+def central_differences(
+    func: Callable[[Vector], Any], x: Vector, step: float = DIFFERENCE_STEP
+) -> NDArray[np.float64]:
+    """Jacobian of ``func`` at ``x`` by central differences on a fixed stencil: 2n calls.
+
+    Coordinate ``k`` moves by ``h_k = step * max(1, |x_k|)`` either way (the step
+    actually represented in floating point is the one divided by). The error is
+    about ``step**2`` relative (1e-10 for smooth, well-scaled functions); the cost
+    is bounded, unlike an adaptive scheme's.
 
     Returns
     -------
     ndarray, shape (*out_shape, n)
         ``J[..., k] = d func / d x_k``.
     """
-
-    def batched(points: Vector) -> Vector:
-        flat = points.reshape(points.shape[0], -1)
-        values = [np.asarray(func(flat[:, i]), dtype=float) for i in range(flat.shape[1])]
-        out = np.stack(values, axis=-1)
-        return out.reshape(out.shape[:-1] + points.shape[1:])
-
-    result = _richardson_jacobian(batched, x, initial_step=1e-2)
-    return np.asarray(result.df, dtype=float)
+    x = np.asarray(x, dtype=float)
+    columns = []
+    for k in range(x.size):
+        ahead, behind = x.copy(), x.copy()
+        ahead[k] += step * max(1.0, abs(x[k]))
+        behind[k] -= step * max(1.0, abs(x[k]))
+        difference = np.asarray(func(ahead), dtype=float) - np.asarray(func(behind), dtype=float)
+        columns.append(difference / (ahead[k] - behind[k]))
+    return np.stack(columns, axis=-1)
 
 
 class ControlAffineSystem:
@@ -69,9 +76,10 @@ class ControlAffineSystem:
         Control bounds, shape ``(m,)``; ``lower < upper`` elementwise.
     drift_jacobian
         :math:`\partial G/\partial X`: ``drift_jacobian(x) -> (n, n)``. When
-        omitted it is computed by Richardson-extrapolated central differences
-        (:func:`scipy.differentiate.jacobian`, about 1e-10 accuracy on
-        smooth functions, but tens of evaluations of ``drift`` per call).
+        omitted it is computed by :func:`central_differences` (2n evaluations
+        of ``drift`` per call, about 1e-10 relative accuracy on smooth
+        functions), with a one-time
+        :class:`~lagbang.exceptions.PerformanceWarning`.
     input_jacobian
         :math:`\partial F/\partial X`: ``input_jacobian(x) -> (n, m, n)`` with
         ``[i, j, k] = d F[i, j] / d x[k]``. Same fallback as ``drift_jacobian``.
@@ -102,6 +110,15 @@ class ControlAffineSystem:
         self._input_matrix = input_matrix
         self._drift_jacobian = drift_jacobian
         self._input_jacobian = input_jacobian
+        if drift_jacobian is None or input_jacobian is None:
+            warnings.warn(
+                "no drift_jacobian or input_jacobian given: they are computed by central "
+                "differences (2n model calls each) and the system is integrated by SciPy "
+                "with Python at every step; ControlAffineSystem.from_sympy gives exact "
+                "Jacobians and a compiled integrator (docs/symbolic.md)",
+                PerformanceWarning,
+                stacklevel=2,
+            )
         self.lower = as_vector(lower, "lower")
         if self.lower.size == 0:
             raise InvalidInputError("lower", "a system needs at least one control; got none")
@@ -225,13 +242,13 @@ class ControlAffineSystem:
     def drift_jacobian(self, x: Vector) -> Matrix:
         r""":math:`\partial G/\partial x`, shape ``(n, n)``."""
         if self._drift_jacobian is None:
-            return _numerical_jacobian(self.drift, x)
+            return central_differences(self.drift, x)
         return _returned(self._drift_jacobian(x), (self.n_states, self.n_states), "drift_jacobian")
 
     def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
         r""":math:`\partial F/\partial x`, shape ``(n, m, n)``."""
         if self._input_jacobian is None:
-            return _numerical_jacobian(self.input_matrix, x)
+            return central_differences(self.input_matrix, x)
         shape = (self.n_states, self.n_controls, self.n_states)
         return _returned(self._input_jacobian(x), shape, "input_jacobian")
 

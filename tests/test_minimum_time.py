@@ -662,8 +662,15 @@ def test_chattering_rounds_end_the_start_with_the_reason(monkeypatch):
 
 def _escaping_system() -> ControlAffineSystem:
     """x' = x^2 + u, |u| <= 1, with the numerical drift Jacobian: from x = 4 the free
-    motion escapes at t = 0.25 s, the first generated horizon."""
-    return ControlAffineSystem(lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0])
+    motion escapes at t = 0.25 s, the first generated horizon. The drift takes 2 ms a
+    call, so that DOP853 shrinking its steps into the escape runs for long (the fixed
+    central-difference stencil alone no longer makes it slow)."""
+
+    def slow_square(x):
+        time.sleep(2e-3)
+        return x**2
+
+    return ControlAffineSystem(slow_square, lambda x: np.ones((1, 1)), [-1.0], [1.0])
 
 
 @pytest.mark.slow

@@ -46,7 +46,7 @@ def test_linear_system_validates_shapes():
 
 @pytest.mark.parametrize("factory", [thesis.r_theta, thesis.satellite, thesis.double_pendulum])
 def test_hand_coded_jacobians_match_the_numerical_fallback(factory):
-    """Analytic Jacobians of the thesis systems vs Richardson central differences."""
+    """Analytic Jacobians of the thesis systems vs the central-difference fallback."""
     system = factory()
     fallback = ControlAffineSystem(
         system.drift,
@@ -203,28 +203,32 @@ def test_linear_arcs_refuse_bad_arguments():
 
 
 def test_the_scipy_integrator_stops_at_its_budget_inside_an_arc():
-    """x' = x^2 from x = 1 escapes at t = 1: with the numerical Jacobian (tens of drift
-    calls per step) SciPy's DOP853 took more than 100 s to give up on the arc. Under a
-    0.5 s budget it stops after the first step past the deadline, for the state alone,
+    """A slow model (1 ms a call, x' = -x + u over 100 s: thousands of calls) under a
+    0.5 s budget stops after the first step past the deadline, for the state alone,
     with the transition matrix, and sampled."""
     from lagbang._budget import time_budget
     from lagbang.exceptions import OutOfTime
 
-    system = ControlAffineSystem(lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0])
+    def slow_drift(x):
+        time.sleep(1e-3)
+        return -x
+
+    system = ControlAffineSystem(slow_drift, lambda x: np.ones((1, 1)), [-1.0], [1.0])
     x, u = np.ones(1), np.zeros(1)
     calls = [
-        lambda: system.propagate(x, u, 1.0, True),
-        lambda: system.propagate_arcs(x, np.zeros((2, 1)), np.array([0.5, 0.5]), True),
-        lambda: system.sample_arc(x, u, 1.0, 8),
+        lambda: system.propagate(x, u, 100.0, True),
+        lambda: system.propagate_arcs(x, np.zeros((2, 1)), np.array([50.0, 50.0]), True),
+        lambda: system.sample_arc(x, u, 100.0, 8),
     ]
     for call in calls:
         started = time.perf_counter()
         with pytest.raises(OutOfTime, match="ran past its wall-time budget"):
             with time_budget(0.5):
                 call()
-        assert time.perf_counter() - started < 0.5 + 3.0  # the budget, and a margin
-    x_end, _ = system.propagate(np.array([0.5]), u, 1.0)  # no budget: x = 1 / (1/x0 - t)
-    np.testing.assert_allclose(x_end, [1.0], rtol=1e-8)
+        assert time.perf_counter() - started < 0.5 + 0.5  # the budget, and a margin
+    fast = ControlAffineSystem(lambda x: -x, lambda x: np.ones((1, 1)), [-1.0], [1.0])
+    x_end, _ = fast.propagate(x, u, 2.0)  # no budget: x = exp(-t)
+    np.testing.assert_allclose(x_end, [np.exp(-2.0)], rtol=1e-8)
 
 
 # -- issue 23: empty systems are refused with a typed error ----------------------------
