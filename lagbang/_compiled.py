@@ -17,13 +17,14 @@ each step (it raises :class:`lagbang.exceptions.OutOfTime`).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ._budget import remaining
-from .system import DEFAULT_ATOL, DEFAULT_RTOL
+from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -140,3 +141,60 @@ class CompiledArcs:
         return self._flow.sample_arc(
             x, self._compiled_controls(u), duration, samples, rtol, atol, remaining()
         )
+
+
+class CompiledEquations(CompiledArcs, ControlAffineSystem):
+    r"""A system whose equations are compiled: a flow object of :mod:`lagbang._equations`.
+
+    The thesis's systems hold one whose right-hand side, state Jacobian,
+    :math:`F` and :math:`\partial F/\partial x` are written by hand in
+    ``src/equations.cpp``; :mod:`lagbang.symbolic` holds a ``GeneratedFlow``
+    whose functions are generated C. An arc (with its transition matrix) is one
+    call to the compiled integrator that :class:`lagbang.Robot` uses
+    (``src/arc_integrator.hpp``), so no Python runs inside an integration.
+    :math:`G` and :math:`\partial G/\partial x` are the dynamics at :math:`u = 0`.
+    """
+
+    def __init__(
+        self,
+        equations: Any,
+        lower: ArrayLike,
+        upper: ArrayLike,
+        state_names: Sequence[str],
+        control_names: Sequence[str],
+    ) -> None:
+        self._flow = equations
+        self._zero = np.zeros(equations.n_controls)
+        super().__init__(
+            self.drift,
+            self.input_matrix,
+            lower,
+            upper,
+            self.drift_jacobian,
+            self.input_jacobian,
+            state_names=state_names,
+            control_names=control_names,
+        )
+
+    def dynamics(self, x: Vector, u: Vector) -> Vector:
+        return self._flow.dynamics(x, u)
+
+    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
+        return self._flow.dynamics_and_jacobian(x, u)
+
+    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
+        return self._flow.dynamics_and_jacobian(x, u)[1]
+
+    def drift(self, x: Vector) -> Vector:
+        """:math:`G(x)`, the dynamics at zero control, shape ``(n,)``."""
+        return self._flow.dynamics(x, self._zero)
+
+    def drift_jacobian(self, x: Vector) -> Matrix:
+        r""":math:`\partial G/\partial x`, the state Jacobian at zero control, shape ``(n, n)``."""
+        return self._flow.dynamics_and_jacobian(x, self._zero)[1]
+
+    def input_matrix(self, x: Vector) -> Matrix:
+        return self._flow.input_matrix(x)
+
+    def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
+        return self._flow.input_jacobian(x)

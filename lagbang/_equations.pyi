@@ -1,7 +1,5 @@
 """Type stub of the compiled extension built from src/equations.cpp."""
 
-from typing import ClassVar
-
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -56,14 +54,31 @@ class LinearFlow(_Arcs):
     def __init__(self, A: ArrayLike, B: ArrayLike) -> None: ...
 
 class _EquationFlow(_Arcs):
-    n_states: ClassVar[int]
-    n_controls: ClassVar[int]
+    @property
+    def n_states(self) -> int: ...
+    @property
+    def n_controls(self) -> int: ...
     def dynamics(self, x: ArrayLike, u: ArrayLike) -> _Array: ...
     def dynamics_and_jacobian(self, x: ArrayLike, u: ArrayLike) -> tuple[_Array, _Array]: ...
     def input_matrix(self, x: ArrayLike) -> _Array: ...
     def input_matrices(self, states: ArrayLike) -> _Array: ...
     def velocities(self, states: ArrayLike, controls: ArrayLike) -> _Array: ...
     def input_jacobian(self, x: ArrayLike) -> _Array: ...
+
+class GeneratedFlow(_EquationFlow):
+    """Generated C functions (lagbang.symbolic), by their addresses: see
+    src/generated_equations.hpp for their signatures."""
+
+    def __init__(
+        self,
+        n: int,
+        m: int,
+        velocity: int,
+        dynamics: int,
+        transition: int,
+        input_matrix: int,
+        input_jacobian: int,
+    ) -> None: ...
 
 class RTheta(_EquationFlow):
     def __init__(self) -> None: ...

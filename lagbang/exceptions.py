@@ -56,6 +56,25 @@ class PlanFileError(InvalidInputError):
         )
 
 
+class SymbolicModelError(InvalidInputError):
+    """Symbolic equations that cannot define a control-affine system (:mod:`lagbang.symbolic`).
+
+    Parameters
+    ----------
+    name
+        The offending argument (``"rates"``, ``"controls"``, ``"actuated"``...).
+    offending
+        The symbol or expression at fault, kept as :attr:`offending`; the message
+        names it.
+    message
+        What is wrong with it and how to fix it.
+    """
+
+    def __init__(self, name: str, offending: object, message: str) -> None:
+        self.offending = offending
+        super().__init__(name, message)
+
+
 class InvalidScheduleError(InvalidInputError):
     """A switching schedule is not admissible (unordered, outside ``[0, t_f]``...)."""
 
@@ -85,6 +104,14 @@ class NumericalError(LagbangError, FloatingPointError):
 
     A subclass of :class:`FloatingPointError`, which the integrators raise on
     diverging dynamics. The message names the quantity and what to rescale.
+    """
+
+
+class CompilationError(LagbangError):
+    """Generated C (:mod:`lagbang.symbolic`) could not be compiled or loaded.
+
+    The message holds the compiler's command and output, and names the fix: a
+    working compiler in ``LAGBANG_CC``, or ``backend="numpy"``.
     """
 
 

@@ -79,7 +79,8 @@ class ControlAffineSystem:
         omitted it is computed by :func:`central_differences` (2n evaluations
         of ``drift`` per call, about 1e-10 relative accuracy on smooth
         functions), with a one-time
-        :class:`~lagbang.exceptions.PerformanceWarning`.
+        :class:`~lagbang.exceptions.PerformanceWarning` recommending
+        :meth:`from_sympy`, whose Jacobians are exact and compiled.
     input_jacobian
         :math:`\partial F/\partial X`: ``input_jacobian(x) -> (n, m, n)`` with
         ``[i, j, k] = d F[i, j] / d x[k]``. Same fallback as ``drift_jacobian``.
@@ -156,6 +157,41 @@ class ControlAffineSystem:
             "and input_matrix(x) shape (n, m) for x of shape (n,); pass "
             "state_dimension=n explicitly",
         )
+
+    @classmethod
+    def from_sympy(
+        cls,
+        states: Sequence[Any],
+        controls: Sequence[Any],
+        rates: Sequence[Any],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        **options: Any,
+    ) -> ControlAffineSystem:
+        r"""The system :math:`\dot x = f(x, u)` written in SymPy, compiled, with exact Jacobians.
+
+        :func:`lagbang.symbolic.from_sympy`, which documents the ``options``
+        (``parameters``, ``state_names``, ``control_names``, ``backend``);
+        ``docs/symbolic.md`` shows how to write a system.
+        """
+        from .symbolic import from_sympy
+
+        return from_sympy(states, controls, rates, lower, upper, **options)
+
+    @classmethod
+    def from_lagrange(
+        cls,
+        method: Any,
+        actuated: Sequence[Any],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        **options: Any,
+    ) -> ControlAffineSystem:
+        """The system of a :class:`sympy.physics.mechanics.LagrangesMethod` with torques on the
+        ``actuated`` coordinates (Ch. IV): :func:`lagbang.symbolic.from_lagrange`."""
+        from .symbolic import from_lagrange
+
+        return from_lagrange(method, actuated, lower, upper, **options)
 
     @staticmethod
     def _names(names: Sequence[str] | None, prefix: str, size: int, label: str) -> list[str]:

@@ -8,16 +8,15 @@ result. State orders follow the thesis: ``x = [x1, x2, ...]``.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from . import _equations
-from ._compiled import CompiledArcs
+from ._compiled import CompiledEquations
 from .exceptions import RobotModelError
 from .linear import LinearSystem
 from .schedule import Schedule
@@ -110,62 +109,6 @@ def harmonic_oscillator() -> LinearSystem:
     )
 
 
-class _CompiledEquations(CompiledArcs, ControlAffineSystem):
-    r"""A thesis system whose equations are compiled: :mod:`lagbang._equations`.
-
-    ``src/equations.cpp`` writes each right-hand side, its state Jacobian,
-    :math:`F` and :math:`\partial F/\partial x` once, in scalar arithmetic; an
-    arc (with its transition matrix) is one call to the compiled integrator
-    that :class:`lagbang.Robot` uses (``src/arc_integrator.hpp``), so no
-    Python runs inside an integration. :math:`G` and :math:`\partial G/\partial x`
-    are the dynamics at :math:`u = 0`.
-    """
-
-    def __init__(
-        self,
-        equations: Any,
-        lower: ArrayLike,
-        upper: ArrayLike,
-        state_names: Sequence[str],
-        control_names: Sequence[str],
-    ) -> None:
-        self._flow = equations
-        self._zero = np.zeros(equations.n_controls)
-        super().__init__(
-            self.drift,
-            self.input_matrix,
-            lower,
-            upper,
-            self.drift_jacobian,
-            self.input_jacobian,
-            state_names=state_names,
-            control_names=control_names,
-        )
-
-    def dynamics(self, x: Vector, u: Vector) -> Vector:
-        return self._flow.dynamics(x, u)
-
-    def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:
-        return self._flow.dynamics_and_jacobian(x, u)
-
-    def state_jacobian(self, x: Vector, u: Vector) -> Matrix:
-        return self._flow.dynamics_and_jacobian(x, u)[1]
-
-    def drift(self, x: Vector) -> Vector:
-        """:math:`G(x)`, the dynamics at zero control, shape ``(n,)``."""
-        return self._flow.dynamics(x, self._zero)
-
-    def drift_jacobian(self, x: Vector) -> Matrix:
-        r""":math:`\partial G/\partial x`, the state Jacobian at zero control, shape ``(n, n)``."""
-        return self._flow.dynamics_and_jacobian(x, self._zero)[1]
-
-    def input_matrix(self, x: Vector) -> Matrix:
-        return self._flow.input_matrix(x)
-
-    def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
-        return self._flow.input_jacobian(x)
-
-
 def r_theta() -> ControlAffineSystem:
     r"""Eq. (5.4): r-theta manipulator, ``x = [r, rdot, theta, thetadot]``, :math:`|u_i| \le 1`.
 
@@ -173,7 +116,7 @@ def r_theta() -> ControlAffineSystem:
     :math:`\ddot r = r \dot\theta^2 + u_1`,
     :math:`\ddot\theta = -2 \dot r \dot\theta / r + u_2 / r^2`.
     """
-    return _CompiledEquations(
+    return CompiledEquations(
         _equations.RTheta(),
         [-1.0, -1.0],
         [1.0, 1.0],
@@ -192,7 +135,7 @@ def satellite() -> ControlAffineSystem:
     Inertia ratios :data:`SATELLITE_INERTIA` and control gains :data:`SATELLITE_GAIN`;
     ``F = [0; diag(SATELLITE_GAIN)]`` is constant.
     """
-    return _CompiledEquations(
+    return CompiledEquations(
         _equations.Satellite(SATELLITE_INERTIA, SATELLITE_GAIN),
         -np.ones(3),
         np.ones(3),
@@ -227,7 +170,7 @@ def double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
     :math:`\partial M^{-1} = -M^{-1}\,\partial M\,M^{-1}`; the URDF route
     replaces all of this with Pinocchio.
     """
-    return _CompiledEquations(
+    return CompiledEquations(
         _equations.DoublePendulum(**PENDULUM, gravity=gravity),
         [-350.0, -100.0],
         [350.0, 100.0],

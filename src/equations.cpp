@@ -10,6 +10,9 @@
 // exponential of Eigen's MatrixFunctions (Pade scaling and squaring, the algorithm family
 // of SciPy's expm) per arc, all of a schedule's arcs in one call.
 //
+// GeneratedFlow puts equations generated at run time (lagbang.symbolic, reached through C
+// function pointers: src/generated_equations.hpp) on the same integrator.
+//
 // An equation type E has static constexpr n (states) and m (controls) and
 //   void dynamics(const double *x, const double *u, double *xdot, double *jacobian) const
 //     (jacobian row-major n x n, or nullptr when not wanted),
@@ -27,6 +30,7 @@
 
 #include "arc_integrator.hpp"
 #include "bindings.hpp"
+#include "generated_equations.hpp"
 
 namespace py = pybind11;
 
@@ -35,6 +39,13 @@ namespace {
 using lagbang::RowMatrix;
 using lagbang::State;
 using lagbang::Vector;
+
+/// Refuse a state x that is not of size n, or controls u (when given) not of size m.
+void check_sizes(const Vector &x, long n, const Vector *u = nullptr, long m = 0) {
+  if (x.size() != n || (u && u->size() != m))
+    throw std::invalid_argument("x needs n = " + std::to_string(n) + " entries" +
+                                (u ? " and u m = " + std::to_string(m) : std::string()));
+}
 
 /// Eq. (5.4): x = [r, rdot, theta, thetadot], unit point mass.
 struct RTheta {
@@ -207,11 +218,7 @@ class EquationFlow : public lagbang::ArcIntegrator<EquationFlow<E>> {
   long inputs() const { return m; }
   void fill_input_matrix(const double *x, double *F) const { equations_.input_matrix(x, F); }
 
-  void check_arc(const Vector &x, const Vector &u) const {
-    if (x.size() != n || u.size() != m)
-      throw std::invalid_argument("x needs n = " + std::to_string(n) + " entries and u m = " +
-                                  std::to_string(m));
-  }
+  void check_arc(const Vector &x, const Vector &u) const { check_sizes(x, n, &u, m); }
 
   /// y' for the stacked state [x; Phi] (or x alone): Phi' = (df/dx) Phi.
   void rhs(const State &y, State &dy, const Vector &u) {
@@ -259,11 +266,61 @@ class EquationFlow : public lagbang::ArcIntegrator<EquationFlow<E>> {
   const E &equations() const { return equations_; }
 
  private:
-  void check_state(const Vector &x) const {
-    if (x.size() != n) throw std::invalid_argument("x needs n = " + std::to_string(n) + " entries");
-  }
+  void check_state(const Vector &x) const { check_sizes(x, n); }
 
   E equations_;
+};
+
+/// Equations generated at run time (src/generated_equations.hpp), on the arc integrator: the
+/// EquationFlow of sizes known only when the library is loaded.
+class GeneratedFlow : public lagbang::ArcIntegrator<GeneratedFlow> {
+ public:
+  explicit GeneratedFlow(const lagbang::GeneratedEquations &equations) : e_(equations) {}
+
+  long states() const { return e_.n; }
+  long inputs() const { return e_.m; }
+  void fill_input_matrix(const double *x, double *F) const { e_.input_matrix(x, F); }
+  void check_arc(const Vector &x, const Vector &u) const { check_sizes(x, e_.n, &u, e_.m); }
+
+  /// y' for the stacked state [x; Phi] (or x alone), by the generated functions.
+  void rhs(const State &y, State &dy, const Vector &u) const {
+    if (y.size() == static_cast<std::size_t>(e_.n))
+      e_.velocity(y.data(), u.data(), dy.data());
+    else
+      e_.transition(y.data(), u.data(), dy.data());
+  }
+
+  Vector dynamics(const Vector &x, const Vector &u) const {
+    check_arc(x, u);
+    Vector f(e_.n);
+    e_.velocity(x.data(), u.data(), f.data());
+    return f;
+  }
+
+  std::pair<Vector, RowMatrix> dynamics_and_jacobian(const Vector &x, const Vector &u) const {
+    check_arc(x, u);
+    Vector f(e_.n);
+    RowMatrix jacobian(e_.n, e_.n);
+    e_.dynamics(x.data(), u.data(), f.data(), jacobian.data());
+    return {f, jacobian};
+  }
+
+  RowMatrix input_matrix(const Vector &x) const {
+    check_sizes(x, e_.n);
+    RowMatrix F(e_.n, e_.m);
+    e_.input_matrix(x.data(), F.data());
+    return F;
+  }
+
+  py::array_t<double> input_jacobian(const Vector &x) const {
+    check_sizes(x, e_.n);
+    py::array_t<double> dF(std::vector<py::ssize_t>{e_.n, e_.m, e_.n});
+    e_.input_jacobian(x.data(), dF.mutable_data());
+    return dF;
+  }
+
+ private:
+  lagbang::GeneratedEquations e_;
 };
 
 /// x' = A x + B u, propagated exactly: expm([[A, B], [0, 0]] t) = [[Phi, Gamma], [0, I]].
@@ -379,12 +436,12 @@ class LinearFlow {
   Eigen::MatrixXd augmented_;
 };
 
-template <class E>
-py::class_<EquationFlow<E>> bind(py::module_ &m, const char *name, const char *doc) {
-  using F = EquationFlow<E>;
+/// The Python class of a flow F: EquationFlow<E> or GeneratedFlow.
+template <class F>
+py::class_<F> bind(py::module_ &m, const char *name, const char *doc) {
   return py::class_<F>(m, name, doc)
-      .def_property_readonly_static("n_states", [](py::object) { return F::n; })
-      .def_property_readonly_static("n_controls", [](py::object) { return F::m; })
+      .def_property_readonly("n_states", &F::states)
+      .def_property_readonly("n_controls", &F::inputs)
       .def("dynamics", &F::dynamics, py::arg("x"), py::arg("u"), "x' = f(x, u), shape (n,).")
       .def("dynamics_and_jacobian", &F::dynamics_and_jacobian, py::arg("x"), py::arg("u"),
            "(f(x, u) (n,), df/dx (n, n)).")
@@ -445,17 +502,28 @@ PYBIND11_MODULE(_equations, m) {
            py::arg("max_time") = lagbang::kNoBudget,
            "(times (samples + 1,), states, transitions from the arc's start) at `samples` "
            "equal sub-intervals.");
-  bind<RTheta>(m, "RTheta", "Eq. (5.4), the r-theta manipulator.").def(py::init([] {
+  bind<GeneratedFlow>(m, "GeneratedFlow",
+                      "Equations generated at run time (lagbang.symbolic), by the addresses "
+                      "of their C functions (src/generated_equations.hpp).")
+      .def(py::init([](long n, long m, std::uintptr_t velocity, std::uintptr_t dynamics,
+                       std::uintptr_t transition, std::uintptr_t input_matrix,
+                       std::uintptr_t input_jacobian) {
+             return GeneratedFlow(lagbang::GeneratedEquations::from_addresses(
+                 n, m, velocity, dynamics, transition, input_matrix, input_jacobian));
+           }),
+           py::arg("n"), py::arg("m"), py::arg("velocity"), py::arg("dynamics"),
+           py::arg("transition"), py::arg("input_matrix"), py::arg("input_jacobian"));
+  bind<EquationFlow<RTheta>>(m, "RTheta", "Eq. (5.4), the r-theta manipulator.").def(py::init([] {
     return EquationFlow<RTheta>(RTheta{});
   }));
-  bind<Satellite>(m, "Satellite", "Eq. (5.5), satellite attitude.")
+  bind<EquationFlow<Satellite>>(m, "Satellite", "Eq. (5.5), satellite attitude.")
       .def(py::init([](const Eigen::Vector3d &inertia, const Eigen::Vector3d &gain) {
              return EquationFlow<Satellite>(Satellite{{inertia[0], inertia[1], inertia[2]},
                                                       {gain[0], gain[1], gain[2]}});
            }),
            py::arg("inertia"), py::arg("gain"));
   using Pendulum = EquationFlow<DoublePendulum>;
-  bind<DoublePendulum>(m, "DoublePendulum", "Eq. (5.6) with H on the left, M qdd + H = u.")
+  bind<Pendulum>(m, "DoublePendulum", "Eq. (5.6) with H on the left, M qdd + H = u.")
       .def(py::init([](double l1, double l2, double m1, double m2, double I1, double I2,
                        double gravity) {
              return Pendulum(DoublePendulum{l1, l2, m1, m2, I1, I2, gravity});

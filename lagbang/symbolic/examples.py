@@ -1,0 +1,80 @@
+r"""The thesis's Ex. 5.2-5.4 systems written in SymPy, through :mod:`lagbang.symbolic`.
+
+The same equations as :mod:`lagbang.thesis` (whose closed forms are written by
+hand in ``src/equations.cpp``), in the same state orders, with their derivatives
+generated: eqs. (5.4) and (5.5) as rates, eq. (5.6) from its Lagrangian (Ch. IV)
+by :func:`~lagbang.symbolic.lagrange.from_lagrange`. ``benchmarks/bench_symbolic.py``
+races the two; ``tests/test_symbolic.py`` checks that they agree.
+"""
+
+from __future__ import annotations
+
+import sympy
+from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
+
+from ..system import ControlAffineSystem
+from ..thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
+from .lagrange import from_lagrange
+from .system import Backend, from_sympy
+
+
+def r_theta(backend: Backend = "auto") -> ControlAffineSystem:
+    r"""Eq. (5.4): ``x = [r, rdot, theta, thetadot]``, :math:`|u_i| \le 1`."""
+    r, rd, th, thd, u1, u2 = sympy.symbols("r rdot theta thetadot u1 u2", real=True)
+    rates = [rd, r * thd**2 + u1, thd, -2 * rd * thd / r + u2 / r**2]
+    return from_sympy([r, rd, th, thd], [u1, u2], rates, [-1, -1], [1, 1], backend=backend)
+
+
+def satellite(backend: Backend = "auto") -> ControlAffineSystem:
+    r"""Eq. (5.5): three attitude angles and three body rates, :math:`|u_i| \le 1`."""
+    x = sympy.symbols("x1:7", real=True)
+    u = sympy.symbols("u1:4", real=True)
+    (x1, x2, _, x4, x5, x6), (I4, I5, I6), k = x, SATELLITE_INERTIA, SATELLITE_GAIN
+    w = sympy.sin(x1) * x5 + sympy.cos(x1) * x6
+    rates = [
+        x4 + sympy.tan(x2) * w,
+        sympy.cos(x1) * x5 - sympy.sin(x1) * x6,
+        w / sympy.cos(x2),
+        I4 * x5 * x6 + k[0] * u[0],
+        I5 * x4 * x6 + k[1] * u[1],
+        I6 * x4 * x5 + k[2] * u[2],
+    ]
+    return from_sympy(x, u, rates, [-1, -1, -1], [1, 1, 1], backend=backend)
+
+
+def double_pendulum_lagrangian(gravity: float = 9.81) -> LagrangesMethod:
+    r"""Ex. 5.4's arm as a :class:`~sympy.physics.mechanics.LagrangesMethod`.
+
+    Two links in a vertical plane, angles ``q1`` (from the horizontal) and ``q2``
+    (relative to link 1), centres of mass at mid-length, parameters
+    :data:`lagbang.thesis.PENDULUM`, ``gravity`` [m/s²]:
+    :math:`L = T - V` with
+    :math:`T = \sum_i \tfrac12 m_i |v_i|^2 + \tfrac12 I_i \omega_i^2`,
+    :math:`V = g \sum_i m_i z_i`.
+    """
+    q1, q2 = dynamicsymbols("q1 q2")
+    t = dynamicsymbols._t
+    p = {k: sympy.Float(v) for k, v in PENDULUM.items()}
+    l1, l2, m1, m2, I1, I2 = (p[k] for k in ("l1", "l2", "m1", "m2", "I1", "I2"))
+    centre1 = sympy.Matrix([l1 / 2 * sympy.cos(q1), l1 / 2 * sympy.sin(q1)])
+    centre2 = sympy.Matrix(
+        [
+            l1 * sympy.cos(q1) + l2 / 2 * sympy.cos(q1 + q2),
+            l1 * sympy.sin(q1) + l2 / 2 * sympy.sin(q1 + q2),
+        ]
+    )
+    v1, v2 = centre1.diff(t), centre2.diff(t)
+    w1, w2 = q1.diff(t), q1.diff(t) + q2.diff(t)
+    kinetic = (m1 * v1.dot(v1) + I1 * w1**2 + m2 * v2.dot(v2) + I2 * w2**2) / 2
+    potential = sympy.Float(gravity) * (m1 * centre1[1] + m2 * centre2[1])
+    return LagrangesMethod(kinetic - potential, [q1, q2])
+
+
+def double_pendulum(gravity: float = 9.81, backend: Backend = "auto") -> ControlAffineSystem:
+    r"""Eq. (5.6) from its Lagrangian: ``x = [q1, q1dot, q2, q2dot]``,
+    :math:`|u_1| \le 350`, :math:`|u_2| \le 100` N·m."""
+    method = double_pendulum_lagrangian(gravity)
+    q1, q2 = method.q
+    return from_lagrange(
+        method, [q1, q2], [-350.0, -100.0], [350.0, 100.0], interleaved=True, backend=backend
+    )
