@@ -53,13 +53,14 @@ def central_differences(
         ``J[..., k] = d func / d x_k``.
     """
     x = np.asarray(x, dtype=float)
-    columns = []
-    for k in range(x.size):
-        ahead, behind = x.copy(), x.copy()
-        ahead[k] += step * max(1.0, abs(x[k]))
-        behind[k] -= step * max(1.0, abs(x[k]))
-        difference = np.asarray(func(ahead), dtype=float) - np.asarray(func(behind), dtype=float)
-        columns.append(difference / (ahead[k] - behind[k]))
+    steps = step * np.maximum(1.0, np.abs(x))
+    ahead, behind = x + np.diag(steps), x - np.diag(steps)  # row k: x_k moved
+    widths = np.diagonal(ahead) - np.diagonal(behind)
+    columns = [
+        (np.asarray(func(ahead[k]), dtype=float) - np.asarray(func(behind[k]), dtype=float))
+        / widths[k]
+        for k in range(x.size)
+    ]
     return np.stack(columns, axis=-1)
 
 
@@ -298,10 +299,16 @@ class ControlAffineSystem:
         .. math:: \partial \dot x/\partial x = \partial G/\partial x
                   + \sum_j u_j\, \partial F_j/\partial x
 
+        Without either Jacobian callable it is the central differences of the
+        dynamics themselves (2n calls of ``drift`` and of ``input_matrix``, no
+        :math:`\partial F/\partial x` tensor).
+
         Returns
         -------
         ndarray, shape (n, n)
         """
+        if self._drift_jacobian is None and self._input_jacobian is None:
+            return central_differences(lambda y: self.dynamics(y, u), x)
         return self.drift_jacobian(x) + u @ self.input_jacobian(x)
 
     def dynamics_and_jacobian(self, x: Vector, u: Vector) -> tuple[Vector, Matrix]:

@@ -3,16 +3,21 @@ r"""The thesis's Ex. 5.2-5.4 systems written in SymPy, through :mod:`lagbang.sym
 The same equations as :mod:`lagbang.thesis` (whose closed forms are written by
 hand in ``src/equations.cpp``), in the same state orders, with their derivatives
 generated: eqs. (5.4) and (5.5) as rates, eq. (5.6) from its Lagrangian (Ch. IV)
-by :func:`~lagbang.symbolic.lagrange.from_lagrange`. ``benchmarks/bench_symbolic.py``
-races the two; ``tests/test_symbolic.py`` checks that they agree.
+by :func:`~lagbang.symbolic.lagrange.from_lagrange`; and eq. (5.6) once more as plain
+NumPy callables without Jacobians (:func:`plain_double_pendulum`), the path a user
+without this module takes. ``benchmarks/bench_symbolic.py`` races the three;
+``tests/test_symbolic.py`` checks that they agree.
 """
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 import sympy
 from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
 
-from ..system import ControlAffineSystem
+from ..system import ControlAffineSystem, Matrix, Vector
 from ..thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
 from .lagrange import from_lagrange
 from .system import Backend, from_sympy
@@ -77,4 +82,46 @@ def double_pendulum(gravity: float = 9.81, backend: Backend = "auto") -> Control
     q1, q2 = method.q
     return from_lagrange(
         method, [q1, q2], [-350.0, -100.0], [350.0, 100.0], interleaved=True, backend=backend
+    )
+
+
+def plain_double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
+    """Eq. (5.6) as a user without this module writes it: NumPy callables, no Jacobians.
+
+    The drift :math:`G = [\\dot q_1, a_1, \\dot q_2, a_2]` with :math:`a = -M^{-1} H`
+    and :math:`F = [0; M^{-1}]` interleaved, from the closed forms of
+    :func:`double_pendulum_lagrangian`'s arm; the Jacobians are the base class's
+    central differences (``benchmarks/bench_symbolic.py`` times this path).
+    """
+    l1, l2, m1, m2, I1, I2 = (PENDULUM[k] for k in ("l1", "l2", "m1", "m2", "I1", "I2"))
+
+    def inverse_mass_and_bias(x: Vector) -> tuple[float, float, float, float, float]:
+        """M^-1's (i11, i12, i22) and H's (h1, h2), in scalars (a 2x2 inverse by hand)."""
+        q1, v1, q2, v2 = x
+        c2, s2, c12 = math.cos(q2), math.sin(q2), math.cos(q1 + q2)
+        m11 = I1 + I2 + (m1 * l1**2 + m2 * l2**2) / 4 + m2 * l1**2 + m2 * l1 * l2 * c2
+        m12 = I2 + m2 * l2**2 / 4 + m2 * l1 * l2 * c2 / 2
+        m22 = I2 + m2 * l2**2 / 4
+        h1 = -m2 * l1 * l2 * s2 * (v2**2 / 2 + v1 * v2) + gravity * (
+            m2 * l2 * c12 / 2 + l1 * (m1 / 2 + m2) * math.cos(q1)
+        )
+        h2 = m2 * l1 * l2 * s2 * v1**2 / 2 + gravity * m2 * l2 * c12 / 2
+        det = m11 * m22 - m12 * m12
+        return m22 / det, -m12 / det, m11 / det, h1, h2
+
+    def drift(x: Vector) -> Vector:
+        i11, i12, i22, h1, h2 = inverse_mass_and_bias(x)
+        return np.array([x[1], -(i11 * h1 + i12 * h2), x[3], -(i12 * h1 + i22 * h2)])
+
+    def input_matrix(x: Vector) -> Matrix:
+        i11, i12, i22, _, _ = inverse_mass_and_bias(x)
+        return np.array([[0.0, 0.0], [i11, i12], [0.0, 0.0], [i12, i22]])
+
+    return ControlAffineSystem(
+        drift,
+        input_matrix,
+        [-350.0, -100.0],
+        [350.0, 100.0],
+        state_names=["q1", "q1dot", "q2", "q2dot"],
+        control_names=["u1", "u2"],
     )

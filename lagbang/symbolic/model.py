@@ -112,15 +112,15 @@ def build_model(
     replace = dict(zip(states + controls, x + u))
     constants = {sympy.sympify(k): sympy.Float(v) for k, v in (parameters or {}).items()}
     exprs = tuple(sympy.sympify(r).xreplace(constants).xreplace(replace) for r in rates)
-    for original, expr in zip(rates, exprs):
-        _check_symbols(original, expr, set(x + u))
+    for i, (original, expr) in enumerate(zip(rates, exprs)):
+        _check_symbols(f"rate {i} ({_short(original)})", expr, set(x + u))
     F = sympy.Matrix([[sympy.diff(expr, uj) for uj in u] for expr in exprs])
     for (i, j), entry in zip(((i, j) for i in range(len(x)) for j in range(len(u))), F):
         if entry.free_symbols & set(u):
             raise SymbolicModelError(
                 "rates",
                 rates[i],
-                f"rate {i} ({rates[i]}) is not affine in the controls: its derivative "
+                f"rate {i} ({_short(rates[i])}) is not affine in the controls: its derivative "
                 f"with respect to {controls[j]} is {entry}, which still depends on the "
                 "controls; a control-affine system has rates G(x) + F(x) u",
             )
@@ -167,7 +167,13 @@ def _check_distinct(values: list[sympy.Expr]) -> None:
         seen.add(value)
 
 
-def _check_symbols(original: sympy.Expr, expr: sympy.Expr, allowed: set[sympy.Symbol]) -> None:
+def _short(expr: sympy.Expr, width: int = 72) -> str:
+    """``expr`` printed, cut to ``width`` characters (Lagrange's rates run to pages)."""
+    text = str(expr)
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _check_symbols(rate: str, expr: sympy.Expr, allowed: set[sympy.Symbol]) -> None:
     """Refuse a rate that still mentions anything but the states and controls."""
     unknown = sorted(expr.free_symbols - allowed, key=str)
     functions = sorted(expr.atoms(AppliedUndef, sympy.Derivative), key=str)
@@ -176,6 +182,6 @@ def _check_symbols(original: sympy.Expr, expr: sympy.Expr, allowed: set[sympy.Sy
         raise SymbolicModelError(
             "rates",
             stray[0],
-            f"the rate {original} mentions {stray[0]}, which is neither a state nor a "
+            f"{rate} mentions {stray[0]}, which is neither a state nor a "
             "control: add it to the states or controls, or give its value in parameters",
         )
