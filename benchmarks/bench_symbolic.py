@@ -1,0 +1,261 @@
+"""Ex. 5.2-5.4 through lagbang.symbolic against the hand-written closed forms, same run.
+
+Per thesis row, ``solve_switching_times`` from the thesis's guess on the system of
+``lagbang.thesis`` (equations hand-written in ``src/equations.cpp``) and on the same
+equations through :mod:`lagbang.symbolic` (generated C, ``lagbang.symbolic.examples``),
+in alternating turns so a slow spell of a shared machine falls on both: medians and
+the paired ratio (median over turns of generated / hand-written; target <= 1.5x) and
+the ratio of the fastest runs (each side's least disturbed one).
+Then one arc with its transition matrix per system (the integrator's inner loop), the
+time to build each symbolic system (SymPy algebra and C compilation, cold and cached
+library), the same solves on plain NumPy callables without Jacobians
+(``examples.plain_double_pendulum``, the Ex. 5.4 rows) and on the NumPy backend, and
+``max_time=1`` on a long plain-Python solve (Ex. 5.4a-1): its status and overrun.
+Results go to ``benchmarks/results/symbolic.json``.
+
+Run from the repository root::
+
+    python benchmarks/bench_symbolic.py [--turns 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import os
+import platform
+import statistics
+import tempfile
+import time
+import timeit
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from lagbang import ControlAffineSystem, solve_switching_times, thesis
+from lagbang._files import atomic_write
+from lagbang.exceptions import PerformanceWarning
+from lagbang.symbolic import examples
+
+RESULTS = Path(__file__).parent / "results" / "symbolic.json"
+ROWS = ["5.2", "5.3a", "5.3b", "5.4a-1", "5.4a-2", "5.4b"]
+TARGET_RATIO = 1.5
+#: Solves of each Ex. 5.4 row on plain callables (seconds each; the median is quoted).
+PLAIN_RUNS = 3
+
+
+def systems(key: str, backend: str) -> ControlAffineSystem:
+    """The symbolic system of the thesis row ``key`` on ``backend``."""
+    if key == "5.2":
+        return examples.r_theta(backend=backend)  # type: ignore[arg-type]
+    if key.startswith("5.3"):
+        return examples.satellite(backend=backend)  # type: ignore[arg-type]
+    gravity = 0.0 if key == "5.4b" else 9.81
+    return examples.double_pendulum(gravity, backend=backend)  # type: ignore[arg-type]
+
+
+def solve(system: ControlAffineSystem, example: thesis.ThesisExample, **options: Any) -> Any:
+    return solve_switching_times(
+        system, example.x0, example.target, example.guess, maxiter=200, **options
+    )
+
+
+def wall(call: Callable[[], Any]) -> tuple[float, Any]:
+    """Seconds [s] of one call, and its value."""
+    start = time.perf_counter()
+    value = call()
+    return time.perf_counter() - start, value
+
+
+def race(key: str, turns: int) -> dict[str, Any]:
+    """Alternating timed solves of row ``key`` on the closed form and the generated C."""
+    example = thesis.example(key)
+    closed, generated = example.system(), systems(key, "c")
+    solve(closed, example), solve(generated, example)  # warm caches
+    times: dict[str, list[float]] = {"closed": [], "generated": []}
+    results = {}
+    for _ in range(turns):
+        for name, system in (("closed", closed), ("generated", generated)):
+            seconds, results[name] = wall(functools.partial(solve, system, example))
+            times[name].append(seconds)
+    same = np.allclose(
+        results["closed"].schedule.to_vector(),
+        results["generated"].schedule.to_vector(),
+        rtol=0,
+        atol=1e-8,
+    )
+    paired = [g / c for g, c in zip(times["generated"], times["closed"])]
+    return {
+        "example": key,
+        "status": results["generated"].status,
+        "iterations": results["generated"].iterations,
+        "same_schedule_1e-8": bool(
+            same and results["closed"].status == results["generated"].status
+        ),
+        "closed_median_s": statistics.median(times["closed"]),
+        "generated_median_s": statistics.median(times["generated"]),
+        "ratio_of_medians": statistics.median(times["generated"])
+        / statistics.median(times["closed"]),
+        "paired_ratio": statistics.median(paired),
+        "ratio_of_best": min(times["generated"]) / min(times["closed"]),
+        "turns": turns,
+    }
+
+
+def arc(name: str, closed: ControlAffineSystem, generated: ControlAffineSystem) -> dict[str, Any]:
+    """One 0.3 s arc with its transition matrix on each system [us]: 15 alternating rounds
+    of a timeit batch each; the best round of each and the paired ratio (median over
+    rounds of generated / closed, which a slow spell of the machine scales alike)."""
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-1.0, 1.0, closed.n_states)
+    x[0] = abs(x[0]) + 0.5
+    u = closed.upper.copy()
+    timers = {
+        label: timeit.Timer(functools.partial(system.propagate, x, u, 0.3, True))
+        for label, system in (("closed", closed), ("generated", generated))
+    }
+    count = timers["closed"].autorange()[0]
+    rounds: dict[str, list[float]] = {"closed": [], "generated": []}
+    for _ in range(15):
+        for label, timer in timers.items():
+            rounds[label].append(timer.timeit(count) / count * 1e6)
+    paired = [g / c for g, c in zip(rounds["generated"], rounds["closed"])]
+    return {
+        "system": name,
+        "closed_arc_us": min(rounds["closed"]),
+        "generated_arc_us": min(rounds["generated"]),
+        "paired_ratio": statistics.median(paired),
+    }
+
+
+def builds() -> list[dict[str, Any]]:
+    """Seconds [s] to build each symbolic system with an empty cache, then with it filled."""
+    rows = []
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ["LAGBANG_CACHE_DIR"] = cache
+        for name, factory in (
+            ("r-theta (5.4)", examples.r_theta),
+            ("satellite (5.5)", examples.satellite),
+            ("double pendulum (5.6)", examples.double_pendulum),
+        ):
+            cold, _ = wall(factory)
+            warm, _ = wall(factory)
+            rows.append({"system": name, "cold_cache_s": cold, "cached_library_s": warm})
+        del os.environ["LAGBANG_CACHE_DIR"]
+    return rows
+
+
+def python_paths() -> list[dict[str, Any]]:
+    """One solve per row on the NumPy backend, and on plain callables (the 5.4 rows);
+    the systems are built before the clock starts."""
+    rows = []
+    for key in ROWS:
+        example = thesis.example(key)
+        lambdified = systems(key, "numpy")
+        seconds, result = wall(functools.partial(solve, lambdified, example))
+        row: dict[str, Any] = {
+            "example": key,
+            "numpy_backend_s": seconds,
+            "numpy_backend_status": result.status,
+        }
+        if key.startswith("5.4"):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", PerformanceWarning)
+                plain = examples.plain_double_pendulum(0.0 if key == "5.4b" else 9.81)
+            walls, cpus = [], []
+            for _ in range(PLAIN_RUNS):
+                cpu = time.process_time()
+                seconds, result = wall(functools.partial(solve, plain, example))
+                walls.append(seconds)
+                cpus.append(time.process_time() - cpu)
+            row |= {
+                "plain_python_median_s": statistics.median(walls),
+                "plain_python_median_cpu_s": statistics.median(cpus),
+                "plain_python_runs": PLAIN_RUNS,
+                "plain_python_status": result.status,
+                "plain_python_iterations": result.iterations,
+            }
+        rows.append(row)
+    return rows
+
+
+def budget(repeat: int = 5) -> dict[str, Any]:
+    """``max_time=1`` on Ex. 5.4a-1 as plain Python (about ten seconds unbounded)."""
+    example = thesis.example("5.4a-1")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", PerformanceWarning)
+        plain = examples.plain_double_pendulum()
+    runs = [wall(lambda: solve(plain, example, max_time=1.0)) for _ in range(repeat)]
+    return {
+        "example": "5.4a-1",
+        "max_time_s": 1.0,
+        "statuses": sorted({r.status for _, r in runs}),
+        "wall_s": [seconds for seconds, _ in runs],
+        "worst_overrun_percent": (max(seconds for seconds, _ in runs) - 1.0) * 100,
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--turns", type=int, default=15, help="timed solves per system and row")
+    args = parser.parse_args()
+    print("| ex. | status | it. | closed form [ms] | generated C [ms] | paired | best |")
+    print("|---|---|---|---|---|---|---|")
+    races = []
+    for key in ROWS:
+        races.append(race(key, args.turns))
+        r = races[-1]
+        print(
+            f"| {key} | {r['status']} | {r['iterations']} | {r['closed_median_s'] * 1e3:.2f} "
+            f"| {r['generated_median_s'] * 1e3:.2f} | {r['paired_ratio']:.2f}x "
+            f"| {r['ratio_of_best']:.2f}x |",
+            flush=True,
+        )
+    arcs = [
+        arc("r-theta (5.4)", thesis.r_theta(), examples.r_theta()),
+        arc("satellite (5.5)", thesis.satellite(), examples.satellite()),
+        arc("double pendulum (5.6)", thesis.double_pendulum(), examples.double_pendulum()),
+    ]
+    for a in arcs:
+        print(
+            f"arc {a['system']}: closed {a['closed_arc_us']:.1f} us, generated "
+            f"{a['generated_arc_us']:.1f} us (paired {a['paired_ratio']:.2f}x)",
+            flush=True,
+        )
+    build_rows = builds()
+    for b in build_rows:
+        print(
+            f"build {b['system']}: {b['cold_cache_s']:.2f} s cold, "
+            f"{b['cached_library_s']:.2f} s cached",
+            flush=True,
+        )
+    slow = python_paths()
+    for s in slow:
+        print(f"python {s}", flush=True)
+    bounded = budget()
+    print(f"max_time=1: {bounded}", flush=True)
+    payload = {
+        "machine": platform.platform(),
+        "processor": platform.processor(),
+        "cpu_count": os.cpu_count(),
+        "target_ratio": TARGET_RATIO,
+        "within_target": all(
+            min(r["paired_ratio"], r["ratio_of_best"]) <= TARGET_RATIO for r in races
+        ),
+        "solves": races,
+        "arcs": arcs,
+        "builds": build_rows,
+        "python_paths": slow,
+        "budget": bounded,
+    }
+    RESULTS.parent.mkdir(exist_ok=True)
+    with atomic_write(RESULTS) as stream:
+        stream.write(json.dumps(payload, indent=2) + "\n")
+
+
+if __name__ == "__main__":
+    main()
