@@ -195,6 +195,13 @@ def test_a_rate_in_an_undeclared_function_of_time_is_named():
         from_sympy([q, q.diff()], [v], [q.diff(), p + v], [-1.0], [1.0], backend="numpy")
 
 
+def test_a_parameter_that_is_not_a_finite_number_is_named():
+    for value in ("heavy", np.inf):
+        with pytest.raises(SymbolicModelError, match="the value of c") as raised:
+            from_sympy([a, b], [v], [b, c * v], [-1.0], [1.0], {c: value}, backend="numpy")
+        assert raised.value.offending == c
+
+
 def test_mismatched_bounds_are_refused():
     with pytest.raises(Exception, match="upper"):
         from_sympy([a, b], [v], [b, v], [-1.0], [1.0, 2.0], backend="numpy")

@@ -10,6 +10,7 @@ The model is inspectable on its own; :mod:`lagbang.symbolic._codegen` prints it 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -110,7 +111,7 @@ def build_model(
     u = _plain_symbols(controls, "controls", "u")
     _check_distinct(states + controls)
     replace = dict(zip(states + controls, x + u))
-    constants = {sympy.sympify(k): sympy.Float(v) for k, v in (parameters or {}).items()}
+    constants = _constants(parameters or {})
     exprs = tuple(sympy.sympify(r).xreplace(constants).xreplace(replace) for r in rates)
     for i, (original, expr) in enumerate(zip(rates, exprs)):
         _check_symbols(f"rate {i} ({_short(original)})", expr, set(x + u))
@@ -121,7 +122,7 @@ def build_model(
                 "rates",
                 rates[i],
                 f"rate {i} ({_short(rates[i])}) is not affine in the controls: its derivative "
-                f"with respect to {controls[j]} is {entry}, which still depends on the "
+                f"with respect to {controls[j]} is {_short(entry)}, which still depends on the "
                 "controls; a control-affine system has rates G(x) + F(x) u",
             )
     jacobian = sympy.Matrix(exprs).jacobian(x)
@@ -165,6 +166,22 @@ def _check_distinct(values: list[sympy.Expr]) -> None:
                 "states", value, f"{value} is named twice among the states and controls"
             )
         seen.add(value)
+
+
+def _constants(parameters: Mapping[sympy.Expr, float]) -> dict[sympy.Expr, sympy.Float]:
+    """The parameters as SymPy numbers; a value that is not a finite real is refused."""
+    constants = {}
+    for key, value in parameters.items():
+        try:
+            number = float(value)
+        except (TypeError, ValueError) as exc:
+            raise SymbolicModelError(
+                "parameters", key, f"the value of {key} must be a real number, got {value!r}"
+            ) from exc
+        if not math.isfinite(number):
+            raise SymbolicModelError("parameters", key, f"the value of {key} is {number}")
+        constants[sympy.sympify(key)] = sympy.Float(number)
+    return constants
 
 
 def _short(expr: sympy.Expr, width: int = 72) -> str:
