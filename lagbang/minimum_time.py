@@ -80,6 +80,7 @@ from .optimize._kkt import kkt_multipliers, solve_kkt
 from .optimize._problem import SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, check_system, simulate
+from .singular_arcs import describe_singular, singular_stretches
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 logger = logging.getLogger(__name__)
@@ -473,6 +474,9 @@ def minimum_time(
         if chatter is not None and not certificate.ok
         else ""
     )
+    stretches = [] if certificate.ok else singular_stretches(certificate)
+    if stretches:
+        stopped = describe_singular(stretches, system.control_names) + "; " + stopped
     return _result(
         start,
         system,
