@@ -64,3 +64,17 @@ def test_a_thorough_plan_reports_every_extremal_and_returns_the_fastest(start, g
         x0 = np.concatenate([start, [0.0, 0.0]])
         x = resimulate(robot, x0, extremal.schedule)
         np.testing.assert_allclose(x, np.concatenate([goal, [0.0, 0.0]]), atol=1e-6)
+
+
+def test_the_doc_quotes_the_committed_effort_json() -> None:
+    import importlib.util
+    import json
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_effort.py"
+    spec = importlib.util.spec_from_file_location("bench_effort", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    results = json.loads(bench.RESULTS.read_text())
+    assert bench.summary_block(results) in bench.DOC.read_text()
