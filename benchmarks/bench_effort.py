@@ -67,7 +67,7 @@ def main() -> dict[str, Any]:
     robot = lagbang.Robot.from_urdf(URDF)
     rows = []
     for start, goal in motions():
-        row = {"start": start, "goal": goal}
+        row: dict[str, Any] = {"start": start, "goal": goal}
         for effort in ("quick", "thorough"):
             row[effort] = run(robot, start, goal, effort)
         quick = row["quick"]
