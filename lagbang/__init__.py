@@ -28,6 +28,7 @@ from .planning import LimitViolation, Plan, plan
 from .robot import Robot
 from .schedule import Schedule
 from .simulate import Simulation, sample_states, simulate
+from .status import Status
 from .system import ControlAffineSystem
 
 logging.getLogger(__name__).addHandler(logging.NullHandler())
@@ -55,6 +56,7 @@ __all__ = [
     "Schedule",
     "Simulation",
     "StateBounds",
+    "Status",
     "SwitchingTimeResult",
     "certify",
     "certify_bounded",

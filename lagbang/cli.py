@@ -54,6 +54,7 @@ from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelEr
 from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
 from .planning import plan as make_plan
 from .robot import EXAMPLE_ROBOTS, Robot
+from .status import Status
 
 #: A joint value: a number, optionally with a ``deg`` or ``rad`` suffix.
 _VALUE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)?\s*$")
@@ -336,7 +337,7 @@ def summary(plan: Plan) -> str:
     robot = plan.robot
     units = dict(zip(robot.joint_names, joint_units(robot)))
     width = max(len(name) for name in robot.joint_names)
-    at_target = plan.solver_status == "at_target"
+    at_target = plan.solver_status == Status.AT_TARGET
     reached = plan.certificate is not None or at_target
     attempted = bool(np.all(np.isfinite(plan.terminal_error)))  # else nothing was simulated
     nearest = "" if reached else " of the nearest attempt, which misses the goal"

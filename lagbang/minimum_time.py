@@ -81,6 +81,7 @@ from .optimize._problem import SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, check_system, simulate
 from .singular_arcs import describe_singular, singular_stretches
+from .status import Status
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 logger = logging.getLogger(__name__)
@@ -389,7 +390,7 @@ def minimum_time(
             f"x0 is the target (|x0 - target| = {np.linalg.norm(offset):.3g} <= tol = {tol:g}): "
             "the minimum time is 0 s, no motion"
         )
-        return _result(start, system, stay, None, "at_target", message, 0, [], offset)
+        return _result(start, system, stay, None, Status.AT_TARGET, message, 0, [], offset)
 
     deadline = math.inf if max_time is None else start + float(max_time)
     generated = _generated_guesses(system, x0v, target_v, limit, deadline)
@@ -460,7 +461,7 @@ def minimum_time(
             system,
             None if nearest is None else nearest.schedule,
             None,
-            "unreachable",
+            Status.UNREACHABLE,
             "no switching structure tried reaches the target: check that the target is "
             "reachable with these control bounds, or pass a guess with more switches" + budget,
             iterations,
@@ -482,7 +483,7 @@ def minimum_time(
         system,
         schedule,
         certificate,
-        "certified" if certificate.ok else "not_certified",
+        Status.CERTIFIED if certificate.ok else Status.NOT_CERTIFIED,
         stopped + certificate.message + budget,
         iterations,
         structures,
@@ -704,9 +705,9 @@ def _result(
         error = certificate.terminal_error  # the certificate simulated this schedule
     if error is None:
         error = np.full(system.n_states, np.inf)
-    if status == "certified":
+    if status == Status.CERTIFIED:
         message = f"certified minimum time t_f = {schedule.final_time:.9g} s"
-    elif status == "not_certified":
+    elif status == Status.NOT_CERTIFIED:
         message = (
             f"reaches the target in t_f = {schedule.final_time:.9g} s but is not "
             f"certified time-optimal: {message}"
@@ -715,7 +716,7 @@ def _result(
         schedule=schedule,
         final_time=schedule.final_time,
         certificate=certificate,
-        success=status in ("certified", "at_target"),
+        success=status in (Status.CERTIFIED, Status.AT_TARGET),
         status=status,
         message=message,
         terminal_error=error,

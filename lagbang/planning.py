@@ -36,6 +36,7 @@ from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .robot import _PRISMATIC, Robot
 from .schedule import KIND_NAMES, Schedule
 from .simulate import sample_states
+from .status import Status
 
 logger = logging.getLogger(__name__)
 
@@ -275,18 +276,18 @@ class Plan:
         stands for the solver's, and ``"goal_missed"`` comes before ``"limit_violation"``.
         """
         verdict = self.solver_status if self.check is None else str(self.check.status)
-        missed = verdict in (CheckStatus.GOAL_MISSED, "unreachable")
+        missed = verdict in (CheckStatus.GOAL_MISSED, Status.UNREACHABLE)
         if missed:
             return verdict
         if self.limit_violations:
-            return "limit_violation"
-        return verdict if self.limits_checked or self.check is not None else "time_limit"
+            return Status.LIMIT_VIOLATION
+        return verdict if self.limits_checked or self.check is not None else Status.TIME_LIMIT
 
     @property
     def message(self) -> str:
         """The solver's (or re-check's) message, then each limit violation and what to change."""
         said = self.solver_message if self.check is None else self.check.message
-        if self.status == "time_limit" and not self.limits_checked and self.solver_success:
+        if self.status == Status.TIME_LIMIT and not self.limits_checked and self.solver_success:
             return (
                 f"{said}; the joint limits were not checked: the time budget ran out after "
                 "the solve (raise max_time)"
@@ -507,7 +508,7 @@ def limit_message(plan: Plan) -> str:
     hidden = len(plan.limit_violations) - len(shown)
     if hidden:
         listing += f"; and {hidden} more (Plan.limit_violations lists them all)"
-    what = "the trajectory" if plan.solver_status != "unreachable" else "the nearest attempt"
+    what = "the trajectory" if plan.solver_status != Status.UNREACHABLE else "the nearest attempt"
     return (
         f"{what} violates {len(plan.limit_violations)} joint limit(s): {listing}. "
         "Move the start/goal away from the limits, lower the torque limits "
@@ -748,7 +749,7 @@ def _attempt_limits(
     if not np.all(np.isfinite(result.terminal_error)):
         return [], False  # no start was simulated: there is no trajectory
     schedule: Schedule = result.schedule
-    reached = result.certificate is not None or result.status == "at_target"
+    reached = result.certificate is not None or result.status == Status.AT_TARGET
     samples, tol = check
     times = np.union1d(
         np.linspace(0.0, schedule.final_time, samples),

@@ -46,6 +46,7 @@ from ..minimum_time import MinimumTimeResult, _left, _slsqp, minimum_time
 from ..optimize._gauss_newton import solve_gauss_newton
 from ..robot import Robot
 from ..schedule import KIND_NAMES, Schedule
+from ..status import Status
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
 from .certificate import BoundedCertificate, certify_bounded
@@ -204,9 +205,9 @@ def minimum_time_bounded(
     if guess is None:
         unbounded = minimum_time(system, x0, target, max_time=max_time, rtol=rtol, atol=atol)
         search.iterations += unbounded.iterations
-        if unbounded.status == "at_target":  # no motion holds every bound x0 is within
+        if unbounded.status == Status.AT_TARGET:  # no motion holds every bound x0 is within
             stay: MinimumTimeResult[BoundedCertificate] = MinimumTimeResult(
-                unbounded.schedule, 0.0, None, True, "at_target", unbounded.message,
+                unbounded.schedule, 0.0, None, True, Status.AT_TARGET, unbounded.message,
                 unbounded.terminal_error, 0, 0, time.perf_counter() - started, [],
             )  # fmt: skip
             return stay
@@ -223,7 +224,7 @@ def minimum_time_bounded(
             )
             starts.insert(0 if far else len(starts), (synchronised, False, False))
         if not starts:
-            return _failed(unbounded, started, search, "unreachable", unbounded.message)
+            return _failed(unbounded, started, search, Status.UNREACHABLE, unbounded.message)
     else:
         starts.append((guess, True, False))
     best: tuple[Schedule, BoundedCertificate, str] | None = None
@@ -265,7 +266,7 @@ def minimum_time_bounded(
     error = certificate.terminal_error
     reached = error is not None and float(abs(error).max()) <= 1e-6
     ok = certificate.ok and reached and not message
-    status = "certified" if ok else ("not_certified" if reached else "unreachable")
+    status = Status.CERTIFIED if ok else (Status.NOT_CERTIFIED if reached else Status.UNREACHABLE)
     text = message or certificate.message
     result: MinimumTimeResult[BoundedCertificate] = MinimumTimeResult(
         schedule,
