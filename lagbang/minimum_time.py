@@ -67,7 +67,6 @@ from typing import Any, Generic, TypedDict, TypeVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize
 
 from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._threads import single_threaded_blas
@@ -76,7 +75,8 @@ from .certificate import Certificate, certify
 from .effort import Extremal, add_extremal, effort_named
 from .exceptions import InvalidInputError, OutOfTime
 from .optimize import SwitchingTimeResult, solve_switching_times
-from .optimize._kkt import kkt_multipliers, solve_kkt
+from .optimize._final_time import Evaluation, minimise_final_time
+from .optimize._kkt import solve_kkt
 from .optimize._problem import SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, check_system, simulate
@@ -87,8 +87,6 @@ from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 logger = logging.getLogger(__name__)
 
 Vector = NDArray[np.float64]
-#: Terminal error (n,) and terminal Jacobian (n, p) at a T vector, at the search's tolerances.
-Evaluation = tuple[Vector, NDArray[np.float64]]
 
 
 class _Tolerances(TypedDict):
@@ -146,34 +144,6 @@ START_ITERATIONS = 40
 #: Loosest terminal error [state units] and integrator tolerances of the search
 #: (start and SLSQP); the result is polished and certified at the caller's.
 SEARCH_TOL, SEARCH_RTOL, SEARCH_ATOL = 1e-6, 1e-6, 1e-8
-#: SLSQP has stalled when t_f changed by less than STALL_TF (relative) in
-#: STALL_ITERATIONS iterations at an iterate within STALL_ERROR [state units,
-#: max norm] of the target (see ``_slsqp``). At the search's rtol (1e-6) t_f
-#: jitters by ~1e-9 relative at the optimum (UR5: 34 more evaluations there).
-STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
-#: SLSQP also stops at an iterate within STALL_ERROR of the target that is a KKT
-#: point to round-off (``_exact_kkt_point``): the terminal conditions and the active
-#: constraints (slack <= KKT_TOL t_f) span the gradient of t_f to KKT_TOL, with the
-#: active constraints' multipliers >= -KKT_TOL. Measured on the 31 thesis runs of
-#: ``minimum_time`` (every guess, and no guess once a problem): 1107 search
-#: simulations against 1158 without the rule (Ex. 5.2 from its guess 18 -> 13,
-#: 5.2-urdf 15 -> 13, 5.4a-1 23 -> 19), t_f unchanged to 1e-10 s but on Ex. 5.3
-#: (5e-9 s lower). A loose tolerance is wrong, not just slower: at 3e-6 it stops
-#: Ex. 5.1a and 5.1b early at points the certificate rejects (1723 simulations).
-KKT_TOL = 1e-9
-#: SLSQP minimises t_f min(1, OBJECTIVE_SCALE / t_f0) (t_f0 [s]: its start's, the
-#: scale in seconds). Its quasi-Newton Hessian starts at the identity, so the
-#: objective's scale sets the length of its first steps. With t_f itself they
-#: overshoot on Ex. 5.1 (t_f ~ 5-9 s), whose zero-error set is a manifold: on 5.1a-2
-#: SLSQP zig-zagged for 18 iterations. Measured (search simulations, 29 thesis runs
-#: of minimum_time): 1149 with t_f, 1145 with this (5.1a-2 29 -> 20, 5.1b-1 18 -> 15;
-#: 5.3a 12 -> 16, 5.3b 21 -> 23); the robot motions (t_f0 < 3 s) keep t_f. Scaling
-#: short horizons up too (3 t_f / t_f0 throughout) helped the UR5 every-joint motion
-#: (296 -> 286) but took a Panda motion of benchmarks/bench_minimum_time.py from 20 s
-#: to 147 s (SLSQP at its iteration limit far from the target); scales 1 and 2 gave
-#: 5.1a-2 18 and 19 but 5.3a 19 and 17. A weight below 1 on short horizons
-#: (0.25-0.5) stalled the UR5 every-joint motion (6300 simulations).
-OBJECTIVE_SCALE = 3.0
 #: A failed certificate is refined by Newton's method on the optimality conditions
 #: (``_refine``) when its stationarity residual and sign violations are at most
 #: NEAR_EXTREMAL and the structure is right (``_near_extremal``): SLSQP stops at the
@@ -866,7 +836,7 @@ def _shortest(
         last = evaluated  # the search's residual and Jacobian at ``minimised``, if known
         if T.size > x0.size:  # else no more unknowns than terminal conditions: nothing to move
             problem = _problem(system, x0, target, schedule, search, deadline)
-            T, its, converged, last = _slsqp(problem, T, maxiter, evaluated)
+            T, its, converged, last = minimise_final_time(problem, T, maxiter, evaluated)
             iterations += its
             minimised = schedule.with_vector(problem.feasible(T))
         simplified, removed = minimised.without_void_switches(merge_tol)
@@ -918,137 +888,11 @@ def _without_void_columns(
     return kept
 
 
-def _slsqp(
-    problem: SwitchingTimeProblem,
-    T0: Vector,
-    maxiter: int,
-    evaluated: Evaluation | None = None,
-) -> tuple[Vector, int, bool, Evaluation | None]:
-    """Minimise t_f = T[-1] s.t. X(t_f) = X_d and N T <= b (eq. 3.3) with SciPy's SLSQP.
-
-    The objective is :math:`t_f` scaled by min(1, :data:`OBJECTIVE_SCALE` / t_f0)
-    (t_f0 the start's, in seconds): its scale sets the length of SLSQP's first steps.
-
-    ``evaluated``, the residual and Jacobian at ``T0`` (unit weights, the
-    problem's tolerances), spares that first simulation.
-
-    Besides SLSQP's own tests, it stops at the first iterate that misses the
-    target by at most :data:`STALL_ERROR` where :math:`t_f` has changed by less
-    than :data:`STALL_TF` (relative) over the last :data:`STALL_ITERATIONS`
-    iterations: SLSQP's tolerance is tighter than the search integration can
-    resolve, and at the optimum it could line search for hundreds of
-    iterations (seen on UR5: 200 iterations, 1217 simulations, 11 s). For the
-    same reason it also stops at an iterate within :data:`STALL_ERROR` that
-    moved :math:`t_f` by at most :data:`STALL_TF` (relative) when the line
-    search from it takes :data:`STALL_ITERATIONS` evaluations: it backtracks
-    below the integration's resolution (seen on Ex. 5.2: 15 evaluations at
-    :math:`t_f` = 1.964415 s for one iteration). And it stops at the first
-    iterate within :data:`STALL_ERROR` that is a KKT point to round-off
-    (:func:`_exact_kkt_point`): on Ex. 5.2 from its guess, the iterate that misses by
-    4e-7 where SLSQP took two more iterations to reach 3e-15.
-
-    A trial point whose dynamics diverge, or the problem's deadline, ends the
-    minimisation at the last iterate.
-
-    Returns
-    -------
-    T : ndarray
-        The last iterate.
-    iterations : int
-    converged : bool
-        Whether SLSQP ended at an optimum (its own test, a stall rule or a KKT point).
-    evaluation : tuple or None
-        The residual and Jacobian at ``T`` when SLSQP simulated it there.
-    """
-    cache: dict[bytes, Evaluation] = {} if evaluated is None else {T0.tobytes(): evaluated}
-    # whether the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF,
-    # and the evaluations of the line search from it
-    resolved, trials = [False], [0]
-
-    def evaluate(T: Vector) -> tuple[Vector, NDArray[np.float64]]:
-        key = T.tobytes()
-        if key not in cache:
-            cache.clear()
-            cache[key] = problem.residual_and_jacobian(T)
-            trials[0] += 1
-            if resolved[0] and trials[0] >= STALL_ITERATIONS:
-                raise _BelowResolution
-        return cache[key]
-
-    final_times: list[float] = []
-    last = [T0]  # the latest iterate, kept if a trial point diverges
-    stalled: list[bool] = []
-
-    def stop_early(T: Vector) -> None:
-        final_time = float(T[-1])
-        settled = abs(final_time - float(last[0][-1])) <= STALL_TF * final_time
-        last[0] = np.array(T)
-        final_times.append(final_time)
-        window = len(final_times) > STALL_ITERATIONS and (
-            abs(final_time - final_times[-1 - STALL_ITERATIONS]) <= STALL_TF * final_time
-        )
-        # the iterate's residual: SciPy has simulated it (the constraint Jacobian of the
-        # next iteration) before the callback; else simulated only when a stall test needs it
-        known = settled or window or T.tobytes() in cache
-        near = known and float(abs(evaluate(T)[0]).max()) <= STALL_ERROR
-        resolved[0], trials[0] = settled and near, 0
-        if near and (window or _exact_kkt_point(T, evaluate(T)[1], N, b)):
-            stalled.append(True)
-            raise StopIteration  # SciPy ends SLSQP at this iterate
-
-    gradient = np.zeros(T0.size)  # of the objective t_f min(1, OBJECTIVE_SCALE / t_f0)
-    gradient[-1] = min(1.0, OBJECTIVE_SCALE / float(T0[-1]))
-    N, b = problem.normals, problem.offsets
-    try:
-        solution = minimize(
-            lambda T: gradient[-1] * T[-1],
-            T0,
-            jac=lambda T: gradient,
-            method="SLSQP",
-            constraints=[
-                {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
-                {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
-            ],
-            callback=stop_early,
-            options={"maxiter": maxiter, "ftol": 1e-12},
-        )
-    except (FloatingPointError, OutOfTime):  # diverged, or out of time: the last iterate
-        return last[0], len(final_times), False, cache.get(last[0].tobytes())
-    except _BelowResolution:
-        return last[0], len(final_times), True, cache.get(last[0].tobytes())
-    T = solution.x
-    return T, int(solution.nit), bool(solution.success or stalled), cache.get(T.tobytes())
-
-
-def _exact_kkt_point(T: Vector, J: NDArray[np.float64], N: NDArray[np.float64], b: Vector) -> bool:
-    r"""Whether T is a KKT point of min :math:`t_f` s.t. :math:`X(t_f) = X_d`, N T <= b.
-
-    The gradient :math:`e_p` of :math:`t_f = T_p` must lie in the span of the
-    terminal Jacobian's rows ``J`` (n, p) and the normals of the active
-    constraints, :math:`e_p + J^T \nu + N_a^T \mu = 0`, with :math:`\mu \ge 0`
-    (each active constraint holds :math:`t_f` down), all to :data:`KKT_TOL`.
-    Where it lies in their span the linearisation has no direction that lowers
-    :math:`t_f` and keeps the conditions and the active constraints:
-    the rest of SLSQP's iterations would only shrink the terminal error, which
-    the polish does at the caller's tolerances. Where a direction stays free
-    (more unknowns than conditions, Ex. 5.1) the projected gradient only
-    vanishes to the integration's noise, which is far above the tolerance.
-    """
-    multipliers, stationarity, _ = kkt_multipliers(T, J, N, b, KKT_TOL)
-    return float(np.linalg.norm(stationarity)) <= KKT_TOL and bool(
-        (multipliers[J.shape[0] :] >= -KKT_TOL).all()
-    )
-
-
 def _evaluation(result: SwitchingTimeResult) -> Evaluation | None:
     """The terminal error and Jacobian at ``result.schedule``, when the solve simulated them."""
     if result.terminal_jacobian is None:
         return None
     return result.terminal_error, result.terminal_jacobian
-
-
-class _BelowResolution(Exception):
-    """Raised in :func:`_slsqp` when SLSQP line-searches below the search's resolution."""
 
 
 def _costate_schedule(certificate: Certificate, limit: int) -> Schedule | None:

@@ -154,7 +154,7 @@ def test_minimum_time_refines_where_slsqp_stops_short(monkeypatch) -> None:
         refined.append(refine(*args))
         return refined[-1]
 
-    monkeypatch.setattr(minimum_time_module, "_slsqp", stopped)
+    monkeypatch.setattr(minimum_time_module, "minimise_final_time", stopped)
     monkeypatch.setattr(minimum_time_module, "_refine", spy)
     system, T = _off_optimum(1e-4)
     guess = optimal_schedule(X0_B).with_vector(T)

@@ -26,6 +26,7 @@ from tests.resimulate import resimulate
 TF_21 = 1 + 2 * np.sqrt(1.5)
 # the module (lagbang.minimum_time is also the name of the function it exports)
 mt = importlib.import_module("lagbang.minimum_time")
+final_time_stage = importlib.import_module("lagbang.optimize._final_time")
 
 
 def check_reaches(result, example, atol=1e-7):
@@ -192,7 +193,7 @@ def test_describe_structure():
 
 def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
     """A trial whose simulation raises FloatingPointError ends the minimisation there."""
-    from lagbang.minimum_time import _slsqp
+    from lagbang.optimize._final_time import minimise_final_time
     from lagbang.optimize._problem import SwitchingTimeProblem
 
     ex = thesis.example("3.1-1")
@@ -208,7 +209,7 @@ def test_slsqp_keeps_its_last_iterate_when_a_trial_point_diverges():
 
     problem.residual_and_jacobian = diverging_after_two
     T0 = ex.guess.to_vector()
-    T, iterations, converged, _ = _slsqp(problem, T0, 50)
+    T, iterations, converged, _ = minimise_final_time(problem, T0, 50)
     assert calls[0] == 3
     assert np.all(np.isfinite(T)) and T.shape == T0.shape
     assert iterations <= 2 and not converged
@@ -235,10 +236,10 @@ class _JitteryProblem:
 def test_slsqp_stops_a_line_search_below_the_integrations_resolution():
     """At the optimum SLSQP's line search backtracks through points whose merit differs
     only by the jitter (33 evaluations without the rule); it stops at the iterate."""
-    from lagbang.minimum_time import _slsqp
+    from lagbang.optimize._final_time import minimise_final_time
 
     problem = _JitteryProblem()
-    T, _, converged, _ = _slsqp(problem, np.array([1.5, 3.0]), 200)
+    T, _, converged, _ = minimise_final_time(problem, np.array([1.5, 3.0]), 200)
     assert converged
     np.testing.assert_allclose(T, [0.5, 2.0], rtol=0, atol=1e-6)
     assert problem.evaluations <= 16
@@ -256,12 +257,12 @@ def test_slsqp_stops_a_line_search_below_the_integrations_resolution():
 def test_exact_kkt_points_of_min_tf_with_one_terminal_condition(t1, slope, kkt):
     """T = (t1, t_f) with 0 <= t1 <= t_f, one terminal condition of Jacobian (slope, -1):
     e_p + J^T nu + N_a^T mu = 0 gives nu = 1, mu = slope where t1 = 0 is active."""
-    from lagbang.minimum_time import _exact_kkt_point
+    from lagbang.optimize._final_time import exact_kkt_point
 
     normals = np.array([[1.0, -1.0], [-1.0, 0.0], [0.0, -1.0]])
     offsets = np.array([0.0, 0.0, -1e-9])
     J = np.array([[slope, -1.0]])
-    assert _exact_kkt_point(np.array([t1, 2.0]), J, normals, offsets) is kkt
+    assert exact_kkt_point(np.array([t1, 2.0]), J, normals, offsets) is kkt
 
 
 @pytest.mark.parametrize("key", ["5.2", "5.4a-1-urdf"])
@@ -274,7 +275,7 @@ def test_slsqp_stops_at_an_exact_kkt_point_for_the_same_minimum(monkeypatch, key
     runs = {}
     for rule in (True, False):
         if not rule:
-            monkeypatch.setattr(mt, "_exact_kkt_point", lambda *args: False)
+            monkeypatch.setattr(final_time_stage, "exact_kkt_point", lambda *args: False)
         calls[0] = 0
         result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
         assert result.status == "certified"
@@ -301,9 +302,9 @@ def test_slsqp_objective_scale_stops_the_zig_zag_on_ex_5_1a_2(monkeypatch):
         rtol=mt.SEARCH_RTOL,
         atol=mt.SEARCH_ATOL,
     )
-    for scale in (mt.OBJECTIVE_SCALE, None):
+    for scale in (final_time_stage.OBJECTIVE_SCALE, None):
         if scale is None:  # the objective t_f itself: the scale is the start's t_f0
-            monkeypatch.setattr(mt, "OBJECTIVE_SCALE", reached.schedule.final_time)
+            monkeypatch.setattr(final_time_stage, "OBJECTIVE_SCALE", reached.schedule.final_time)
         calls[0] = 0
         result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
         assert result.status == "certified"
@@ -318,7 +319,7 @@ def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
     """The Gauss-Newton solve that reaches the target leaves its last residual and
     Jacobian; SLSQP takes them (the same numbers a new simulation gives) and never
     simulates its start again."""
-    slsqp = mt._slsqp
+    slsqp = mt.minimise_final_time
     starts: list[bool] = []
 
     def watched(problem, T0, maxiter, evaluated=None):
@@ -335,7 +336,7 @@ def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
         problem.residual_and_jacobian = counted
         return slsqp(problem, T0, maxiter, evaluated)
 
-    monkeypatch.setattr(mt, "_slsqp", watched)
+    monkeypatch.setattr(mt, "minimise_final_time", watched)
     ex = thesis.example("5.1a-1")
     result = minimum_time(ex.system(), ex.x0, ex.target, guess=ex.guess)
     assert result.success
@@ -349,14 +350,14 @@ def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_sl
     schedule without it (initial sign flipped) is the same KKT point, so it is polished
     and certified without another SLSQP run, at the optimum t_f."""
     runs = []
-    slsqp = mt._slsqp
+    slsqp = mt.minimise_final_time
 
     def counted(problem, T0, maxiter, evaluated=None):
         out = slsqp(problem, T0, maxiter, evaluated)
         runs.append((problem.template.switch_counts, out[2]))
         return out
 
-    monkeypatch.setattr(mt, "_slsqp", counted)
+    monkeypatch.setattr(mt, "minimise_final_time", counted)
     ex = thesis.example("5.1a-2")
     result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
     assert runs == [((3,), True)]

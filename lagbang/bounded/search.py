@@ -42,7 +42,8 @@ from .._budget import DEFAULT_MAX_TIME, time_budget
 from .._validation import as_vector, optional_duration
 from ..effort import Extremal, add_extremal
 from ..exceptions import InvalidInputError, OutOfTime
-from ..minimum_time import MinimumTimeResult, _left, _slsqp, minimum_time
+from ..minimum_time import MinimumTimeResult, _left, minimum_time
+from ..optimize._final_time import minimise_final_time
 from ..optimize._gauss_newton import solve_gauss_newton
 from ..robot import Robot
 from ..schedule import KIND_NAMES, Schedule
@@ -126,7 +127,7 @@ class _Search:
         self.iterations += reach.iterations
         if not np.isfinite(reach.residual).all() or abs(reach.residual).max() > 1e-4:
             return None
-        T, nit, _, _ = _slsqp(problem, reach.T, 100)
+        T, nit, _, _ = minimise_final_time(problem, reach.T, 100)
         self.iterations += nit
         polished = problem.schedule(T).without_void_switches(1e-9)[0]
         tight = self.problem(polished, self.rtol, self.atol)
