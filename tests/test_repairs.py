@@ -39,3 +39,12 @@ def test_a_holding_control_beyond_its_bound_becomes_that_bang_arc() -> None:
     assert found.sign == 1 and found.start == 1.0 and found.end == 2.0
     repaired = with_arc(coasting, 0, found.start, found.end, found.sign)
     assert repaired.kinds is None and repaired.switch_counts == (0,)  # one +1 arc
+
+
+def test_a_stretch_whose_ends_cross_leaves_the_schedule_as_it_is() -> None:
+    """On UR5-M4 (benchmarks/velocity_motions.py) a saturation's interpolated end fell
+    8e-7 s before its start and with_arc built unsorted switch times
+    (InvalidScheduleError out of plan); such a stretch is no repair."""
+    schedule = lagbang.Schedule([1], [[0.2, 0.6]], 1.0, kinds=[[1, 3, -1]])
+    assert with_arc(schedule, 0, 0.62600145, 0.62600067, 1) is schedule
+    assert with_arc(schedule, 0, 0.5, 0.5, 1) is schedule

@@ -90,8 +90,12 @@ def with_arc(schedule: Schedule, control: int, start: float, end: float, kind: i
     """``schedule`` with ``control`` on an arc of ``kind`` over ``[start, end]`` [s].
 
     After a new held arc, an arc that would drive the component further out (the
-    bound's own sign) is turned towards the other bound.
+    bound's own sign) is turned towards the other bound. A stretch with
+    ``end <= start`` (a crossing between two samples whose interpolated ends cross)
+    leaves ``schedule`` as it is.
     """
+    if end <= start:
+        return schedule
     tf = schedule.final_time
     kinds, times = [], []
     for c in range(schedule.n_controls):
