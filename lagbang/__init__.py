@@ -7,9 +7,11 @@ supplying robot dynamics and their analytic derivatives.
 
 import logging
 
+from .batch import PlanFailure, plan_many
 from .bounded import BoundedCertificate, StateBounds, certify_bounded, minimum_time_bounded
 from .certificate import Certificate, ControlCertificate, certify
 from .exceptions import (
+    ExecutorError,
     InvalidInputError,
     InvalidScheduleError,
     LagbangError,
@@ -38,6 +40,7 @@ __all__ = [
     "Certificate",
     "ControlAffineSystem",
     "ControlCertificate",
+    "ExecutorError",
     "InvalidInputError",
     "InvalidScheduleError",
     "LagbangError",
@@ -50,6 +53,7 @@ __all__ = [
     "OutOfTime",
     "OutputFileError",
     "Plan",
+    "PlanFailure",
     "PlanFileError",
     "Robot",
     "RobotModelError",
@@ -63,6 +67,7 @@ __all__ = [
     "minimum_time",
     "minimum_time_bounded",
     "plan",
+    "plan_many",
     "sample_states",
     "simulate",
     "solve_switching_times",

@@ -5,6 +5,8 @@
     lagbang plan ROBOT --start Q... --goal Q... [--start-velocity V...] [--goal-velocity V...]
                  [--gravity G] [--torque-limit L...] [--json F] [--csv F] [--dt DT]
                  [--html F] [--plot F.png] [--strict-limits]
+    lagbang batch ROBOT QUERIES.csv --out RESULTS.jsonl [--scheduler ADDRESS] [--workers N]
+                  [--gravity G] [--torque-limit L...] [--velocity-limit V...] [--max-time S]
     lagbang play PLAN.json [--speed S] [--once] [--unverified]
     lagbang examples [KEY...] [--no-seed]
 
@@ -21,6 +23,12 @@ Errors are one line on stderr, never a traceback.
 and sampling, plotting and writing the outputs (``play``: loading and
 re-checking the plan and sampling its frames). Outputs whose sample count would
 exceed :data:`lagbang.planning.MAX_SAMPLES` are refused before anything is written.
+
+``batch`` plans every row of a CSV file (format: :mod:`lagbang.batch.queries`)
+on local processes or a Dask cluster, appending each result to a JSON Lines
+file (:mod:`lagbang.batch.results`) as it arrives; run again, it resumes. Its
+``--max-time`` is the budget of each query. It exits 0 once every query has a
+result (failed ones included: the summary counts them).
 
 ``play`` re-checks the plan file on the robot it names (:meth:`lagbang.Plan.from_json`)
 and plays only a plan that checks out (status ``certified``, no limit
@@ -49,6 +57,7 @@ import pinocchio as pin
 
 from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._files import check_path
+from .batch.command import run_batch
 from .effort import EFFORTS
 from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelError
 from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
@@ -81,6 +90,7 @@ _CLI_OPTION_OF_NAME = {
     "goal": "--goal",
     "gravity": "--gravity",
     "dt": "--dt",
+    "workers": "--workers",
     "torque_limits lower": "--torque-limit",
     "torque_limits upper": "--torque-limit",
 }
@@ -143,6 +153,68 @@ def _protect_values(argv: Sequence[str]) -> list[str]:
     return [f" {arg}" if _NEGATIVE.match(arg) else arg for arg in argv]
 
 
+def _robot_options(parser: argparse.ArgumentParser) -> None:
+    """ROBOT and the options that change the robot or the motion, of ``plan`` and ``batch``."""
+    parser.add_argument(
+        "robot",
+        metavar="ROBOT",
+        help=f"URDF file, or an example-robot-data name: {', '.join(sorted(EXAMPLE_ROBOTS))}",
+    )
+    parser.add_argument(
+        "--gravity", type=float, metavar="G", help="gravity magnitude along -z [m/s²]"
+    )
+    parser.add_argument(
+        "--torque-limit",
+        nargs="+",
+        type=float,
+        metavar="L",
+        help="symmetric torque limits [N·m or N]: one for all actuated joints or one each "
+        "(default: the URDF effort limits)",
+    )
+    parser.add_argument(
+        "--velocity-limit",
+        nargs="+",
+        metavar="V",
+        help="joint speed limits the motion must hold [rad/s or m/s]: 'urdf' for the URDF's "
+        "<limit velocity>, or one number per joint ('inf': unbounded); default: torque "
+        "limits only, the URDF speed limits are only checked",
+    )
+
+
+def _batch_parser(commands: Any) -> None:
+    """The ``batch`` subcommand."""
+    batch = commands.add_parser(
+        "batch",
+        help="plan every motion of a CSV file, on local processes or a Dask cluster",
+        description="Plan every row of QUERIES.csv (columns start_<joint>, goal_<joint>, "
+        "optionally start_velocity_<joint>, goal_velocity_<joint> and max_time; see "
+        "docs/batch.md), appending each result to RESULTS.jsonl as it arrives. Run again, "
+        "it plans only the queries RESULTS.jsonl does not hold yet.",
+        allow_abbrev=False,
+    )
+    _robot_options(batch)
+    batch.add_argument("queries", metavar="QUERIES.csv", help="the queries, one per row")
+    batch.add_argument(
+        "--out", required=True, metavar="RESULTS.jsonl", help="results file (JSON Lines)"
+    )
+    batch.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help='a Dask scheduler (tcp://host:8786) to run on; needs pip install "lagbang[cluster]"',
+    )
+    batch.add_argument(
+        "--workers", type=int, metavar="N", help="local worker processes (default: every core)"
+    )
+    batch.add_argument(
+        "--max-time",
+        type=float,
+        default=DEFAULT_MAX_TIME,
+        metavar="S",
+        help=f"wall-time budget of each query [s] (default {DEFAULT_MAX_TIME:g}; a "
+        "max_time column overrides it per row)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of the ``lagbang`` command."""
     parser = _Parser(
@@ -159,36 +231,13 @@ def build_parser() -> argparse.ArgumentParser:
         "order, in rad or m, or in degrees with a deg suffix (-60deg).",
         allow_abbrev=False,
     )
-    planner.add_argument(
-        "robot",
-        metavar="ROBOT",
-        help=f"URDF file, or an example-robot-data name: {', '.join(sorted(EXAMPLE_ROBOTS))}",
-    )
+    _robot_options(planner)
     values: dict[str, Any] = {"nargs": "+", "type": joint_value, "metavar": "Q"}
     planner.add_argument("--start", required=True, help="start positions", **values)
     planner.add_argument("--goal", required=True, help="goal positions", **values)
     rates: dict[str, Any] = {"nargs": "+", "type": joint_value, "metavar": "V", "default": None}
     planner.add_argument("--start-velocity", help="start velocities [rad/s, m/s]", **rates)
     planner.add_argument("--goal-velocity", help="goal velocities [rad/s, m/s]", **rates)
-    planner.add_argument(
-        "--gravity", type=float, metavar="G", help="gravity magnitude along -z [m/s²]"
-    )
-    planner.add_argument(
-        "--torque-limit",
-        nargs="+",
-        type=float,
-        metavar="L",
-        help="symmetric torque limits [N·m or N]: one for all actuated joints or one each "
-        "(default: the URDF effort limits)",
-    )
-    planner.add_argument(
-        "--velocity-limit",
-        nargs="+",
-        metavar="V",
-        help="joint speed limits the motion must hold [rad/s or m/s]: 'urdf' for the URDF's "
-        "<limit velocity>, or one number per joint ('inf': unbounded); default: torque "
-        "limits only, the URDF speed limits are only checked",
-    )
     # outputs as typed (Path("") would be "."), checked by check_path before the solve
     planner.add_argument("--json", metavar="FILE", help="write the plan as JSON")
     planner.add_argument("--csv", metavar="FILE", help="write sampled t, q, v, tau")
@@ -219,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="fail, writing nothing, if a joint position or velocity limit is violated",
     )
+    _batch_parser(commands)
     player = commands.add_parser(
         "play",
         help="play a plan file in a live meshcat viewer",
@@ -468,6 +518,26 @@ def _run_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_batch(args: argparse.Namespace) -> int:
+    if args.scheduler is not None and args.workers is not None:
+        raise InvalidInputError(
+            "--workers", "sizes the local pool, and a --scheduler's cluster has its own: give one"
+        )
+    robot = load_robot(args.robot, args.gravity, args.torque_limit)
+    options = {"velocity_limits": _velocity_limits(args.velocity_limit), "max_time": args.max_time}
+    summary = run_batch(
+        robot,
+        args.queries,
+        args.out,
+        options,
+        scheduler=args.scheduler,
+        workers=args.workers,
+        stream=sys.stderr,
+    )
+    print(summary.describe(args.out))
+    return 0
+
+
 def _write_plot(plan: Plan, path: str) -> None:
     from .plots import plot_plan, save_figure
 
@@ -591,7 +661,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except SystemExit as exc:  # --help
         return int(exc.code or 0)
-    runner = {"plan": _run_plan, "play": _run_play, "examples": _run_examples}[args.command]
+    runner = {
+        "plan": _run_plan,
+        "batch": _run_batch,
+        "play": _run_play,
+        "examples": _run_examples,
+    }[args.command]
     main_thread = threading.current_thread() is threading.main_thread()
     previous = signal.signal(signal.SIGTERM, _terminate) if main_thread else None
     try:

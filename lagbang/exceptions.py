@@ -79,6 +79,11 @@ class InvalidScheduleError(InvalidInputError):
     """A switching schedule is not admissible (unordered, outside ``[0, t_f]``...)."""
 
 
+class ExecutorError(LagbangError):
+    """The executor running a batch of plans failed (a lost Dask scheduler, worker
+    processes that keep dying); the message says how many queries were not planned."""
+
+
 class RobotModelError(LagbangError):
     """A robot description cannot be loaded or is not supported."""
 
