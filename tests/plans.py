@@ -111,3 +111,21 @@ def use_engine_solver(monkeypatch: pytest.MonkeyPatch, default: Schedule | None 
     module = types.ModuleType("lagbang.minimum_time")
     module.minimum_time = minimum_time  # type: ignore[attr-defined]
     monkeypatch.setitem(sys.modules, "lagbang.minimum_time", module)
+
+
+def short_motions(count: int, seed: int = 0) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """``count`` seeded rest-to-rest double-pendulum motions of at most 0.3 rad per joint
+    from starts within 0.5 rad of zero [rad]: each plans in about 0.1 s."""
+    rng = np.random.default_rng(seed)
+    starts = [rng.uniform(-0.5, 0.5, 2) for _ in range(count)]
+    goals = [start + rng.uniform(-0.3, 0.3, 2) for start in starts]
+    return starts, goals
+
+
+#: Double-pendulum queries that cannot be planned: (start, goal) [rad], and a fragment of
+#: the message that says why.
+BAD_PENDULUM_QUERIES = [
+    ([0.0], [0.1, 0.1], "expected 2 values, got 1"),
+    ([0.0, 0.0], [float("nan"), 0.1], "NaN"),
+    ([0.0, 0.0], [4.0, 0.1], "above its URDF position limits"),
+]
