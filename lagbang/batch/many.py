@@ -61,12 +61,16 @@ def _process_pool(workers: int) -> cf.ProcessPoolExecutor:
 
 
 def _stop_pool(pool: cf.ProcessPoolExecutor) -> None:
-    """Shut ``pool`` down without waiting for the queries it is running."""
+    """Stop ``pool``'s processes, whatever they are running, and wait for the pool to close.
+
+    The processes are stopped before the pool is shut down, and its futures are not
+    cancelled: the pool marks them broken itself (Python 3.11 raises in the pool's
+    thread when a cancelled future's process dies).
+    """
     # No public way to stop a pool's processes before Python 3.14 (terminate_workers).
-    processes = list((getattr(pool, "_processes", None) or {}).values())
-    pool.shutdown(wait=False, cancel_futures=True)
-    for process in processes:
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
         process.terminate()
+    pool.shutdown(wait=True)
 
 
 def as_executor(executor: Any) -> cf.Executor:
@@ -129,7 +133,7 @@ def plans_as_completed(
             raise InvalidInputError(
                 "workers", "sizes the default process pool; give it or an executor, not both"
             )
-        yield from _run(robot, as_executor(executor), source, remaining, options)
+        yield from _run(robot, as_executor(executor), source, remaining, options, cancel=True)
         return
     size = default_workers() if workers is None else workers
     if not (isinstance(size, int) and size >= 1):
@@ -137,7 +141,7 @@ def plans_as_completed(
     for attempt in range(MAX_POOL_RESTARTS + 1):
         pool = _process_pool(min(size, max(len(remaining), 1)))
         try:
-            yield from _run(robot, pool, source, remaining, options)
+            yield from _run(robot, pool, source, remaining, options, cancel=False)
             return
         except BrokenProcessPool as error:
             logger.warning("a worker process died (%s); %d queries left", error, len(remaining))
@@ -157,8 +161,10 @@ def _run(
     source: RobotSource,
     remaining: dict[int, Query],
     options: Mapping[str, Any],
+    cancel: bool,
 ) -> Iterator[tuple[int, Result]]:
-    """Plan ``remaining`` on ``executor``, removing each query from it as it is yielded.
+    """Plan ``remaining`` on ``executor``, removing each query from it as it is yielded;
+    on the way out, ``cancel`` the queries not returned.
 
     Raises :class:`BrokenProcessPool` as it comes (the caller restarts its pool) and
     :class:`ExecutorError` for any other failure of the executor.
@@ -193,7 +199,7 @@ def _run(
                 ),
             )
     finally:
-        for future in futures:
+        for future in futures if cancel else ():
             future.cancel()
 
 
