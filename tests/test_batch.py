@@ -3,6 +3,7 @@ the same plans as planning one query after the other, whatever dies on the way."
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -14,6 +15,8 @@ import pytest
 
 import lagbang
 from lagbang.batch import FailureStatus, PlanFailure, Query, plan_many, plans_as_completed
+from lagbang.batch.worker import RobotSource
+from lagbang.fingerprint import robot_fingerprint
 from tests.plans import BAD_PENDULUM_QUERIES, DOUBLE_PENDULUM_URDF, short_motions
 from tests.test_cli import run
 
@@ -143,3 +146,17 @@ def test_a_worker_killed_mid_batch_loses_and_repeats_nothing(robot, sequential, 
     while victim in client.run(os.getpid).values() and time.monotonic() < deadline:
         time.sleep(0.2)
     assert victim not in client.run(os.getpid).values()  # it did die
+
+
+def test_a_worker_without_the_urdf_file_loads_it_from_its_text(robot):
+    source = dataclasses.replace(RobotSource.of(robot), urdf="/nowhere/double_pendulum.urdf")
+    loaded = source.load()
+    assert robot_fingerprint(loaded) == robot_fingerprint(robot) == source.fingerprint
+    assert loaded.joint_names == robot.joint_names
+    np.testing.assert_array_equal(loaded.upper, robot.upper)
+    with pytest.raises(lagbang.RobotModelError):
+        dataclasses.replace(source, urdf_text=None).load()
+    assert source.urdf_text is not None
+    heavier = source.urdf_text.replace('<mass value="50"/>', '<mass value="51"/>')
+    with pytest.raises(lagbang.RobotModelError, match="has other dynamics"):
+        dataclasses.replace(source, urdf_text=heavier).load()

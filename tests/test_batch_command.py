@@ -193,3 +193,4 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere():
     assert lines[0].startswith("lagbang batch: 1/4 done, 0 failed, ")
     assert lines[-1].startswith("lagbang batch: 4/4 done, 1 failed, ")
     assert "\r" not in log.getvalue()
+

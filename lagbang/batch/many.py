@@ -115,31 +115,66 @@ def plans_as_completed(
     """Plan every query, yielding ``(index, plan or failure)`` as each one finishes.
 
     Parameters are those of :func:`plan_many`, with the queries as
-    :class:`~lagbang.batch.worker.Query` records. Closing the iterator (or an
-    exception, Ctrl-C) cancels the queries not started; the default pool's
-    processes are stopped.
+    :class:`~lagbang.batch.worker.Query` records (distinct indices). Closing the
+    iterator (or an exception, Ctrl-C) cancels the queries not started; the default
+    pool's processes are stopped.
 
     Raises
     ------
+    InvalidInputError
+        At the call, as :func:`plan_many`; or if two queries have the same index.
     ExecutorError
-        If the executor fails (a Dask scheduler lost, a broken pool of the caller's,
-        the default pool's workers dying more than :data:`MAX_POOL_RESTARTS` times).
+        While iterating, if the executor fails (a Dask scheduler lost, a broken pool
+        of the caller's, the default pool's workers dying more than
+        :data:`MAX_POOL_RESTARTS` times).
     """
     source = RobotSource.of(robot)
     _check_picklable(options)
-    remaining = {query.index: query for query in queries}
-    if executor is not None:
-        if workers is not None:
-            raise InvalidInputError(
-                "workers", "sizes the default process pool; give it or an executor, not both"
-            )
-        yield from _run(robot, as_executor(executor), source, remaining, options, cancel=True)
-        return
-    size = default_workers() if workers is None else workers
-    if not (isinstance(size, int) and size >= 1):
-        raise InvalidInputError("workers", f"must be a number of processes >= 1, got {size!r}")
+    remaining: dict[int, Query] = {}
+    for query in queries:
+        if query.index in remaining:
+            raise InvalidInputError("queries", f"two queries have the index {query.index}")
+        remaining[query.index] = query
+    if executor is None:
+        size = default_workers() if workers is None else workers
+        if not (isinstance(size, int) and size >= 1):
+            raise InvalidInputError("workers", f"must be a number of processes >= 1, got {size!r}")
+        return _on_own_pool(robot, size, source, remaining, options)
+    if workers is not None:
+        raise InvalidInputError(
+            "workers", "sizes the default process pool; give it or an executor, not both"
+        )
+    return _on_executor(robot, as_executor(executor), source, remaining, options)
+
+
+def _on_executor(
+    robot: Robot,
+    executor: cf.Executor,
+    source: RobotSource,
+    remaining: dict[int, Query],
+    options: Mapping[str, Any],
+) -> Iterator[tuple[int, Result]]:
+    """:func:`_run` on the caller's executor, a broken pool being an :class:`ExecutorError`."""
+    try:
+        yield from _run(robot, executor, source, remaining, options, cancel=True)
+    except BrokenProcessPool as error:
+        raise ExecutorError(
+            f"the process pool broke ({error}); {len(remaining)} queries were not planned"
+        ) from error
+
+
+def _on_own_pool(
+    robot: Robot,
+    size: int,
+    source: RobotSource,
+    remaining: dict[int, Query],
+    options: Mapping[str, Any],
+) -> Iterator[tuple[int, Result]]:
+    """:func:`_run` on a pool of ``size`` processes, started again when a worker dies."""
     for attempt in range(MAX_POOL_RESTARTS + 1):
-        pool = _process_pool(min(size, max(len(remaining), 1)))
+        if not remaining:
+            return
+        pool = _process_pool(min(size, len(remaining)))
         try:
             yield from _run(robot, pool, source, remaining, options, cancel=False)
             return

@@ -1,10 +1,11 @@
 """What runs in a worker process: rebuild the robot once, plan one query, return picklables.
 
 A :class:`~lagbang.Robot` holds compiled arcs and a Pinocchio ``Data`` and cannot
-be pickled; it crosses as a :class:`RobotSource` (its URDF path or
+be pickled; it crosses as a :class:`RobotSource` (its URDF path and text, or
 example-robot-data name, gravity, actuated joints, torque limits and dynamics
 fingerprint), from which each worker thread rebuilds it once
-(:func:`robot_of`) and reuses it for every query after that.
+(:func:`robot_of`) and reuses it for every query after that. A worker on a
+machine without the URDF file loads it from the text.
 
 The result crosses back as the :class:`~lagbang.Plan`'s own fields without the
 robot (:func:`plan_fields`): numpy arrays, the schedule and the certificate as
@@ -20,9 +21,11 @@ from __future__ import annotations
 
 import dataclasses
 import enum
+import tempfile
 import threading
 import warnings
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -121,12 +124,14 @@ class RobotSource:
     """Where a worker loads a robot from; hashable, picklable, a few hundred bytes.
 
     Attributes are those of a plan file's ``robot`` object (:mod:`lagbang.export`),
-    as tuples.
+    as tuples, and ``urdf_text``, the URDF file's content (None for an
+    example-robot-data robot, which every worker has).
     """
 
     name: str
     source: str
     urdf: str | None
+    urdf_text: str | None
     gravity: tuple[float, ...]
     actuated: tuple[str, ...]
     torque_lower: tuple[float, ...]
@@ -153,10 +158,12 @@ class RobotSource:
                 f"robot {robot.name!r} has no URDF file, so workers cannot load it; build it "
                 "with Robot.from_urdf or Robot.from_example_robot_data",
             )
+        source = _robot_source(robot)
         return cls(
             name=robot.name,
-            source=_robot_source(robot),
+            source=source,
             urdf=str(robot.urdf_path),
+            urdf_text=None if source == "example-robot-data" else robot.urdf_path.read_text(),
             gravity=tuple(map(float, robot.model.gravity.linear)),
             actuated=tuple(robot.actuated_joint_names),
             torque_lower=tuple(map(float, robot.lower)),
@@ -165,7 +172,8 @@ class RobotSource:
         )
 
     def load(self) -> Robot:
-        """A new robot from this source.
+        """A new robot from this source: from its URDF file, or from its text where there
+        is no such file (then without meshes, which planning does not need).
 
         Raises
         ------
@@ -173,10 +181,18 @@ class RobotSource:
             If it cannot be loaded, or its dynamics differ from the robot described
             (the URDF changed since).
         """
+        if self.urdf is None or self.urdf_text is None or Path(self.urdf).is_file():
+            return self._load(self.urdf)
+        with tempfile.TemporaryDirectory(prefix="lagbang-urdf-") as folder:
+            copy = Path(folder) / Path(self.urdf).name
+            copy.write_text(self.urdf_text)
+            return self._load(str(copy))
+
+    def _load(self, urdf: str | None) -> Robot:
         record = RobotRecord(
             name=self.name,
             source=self.source,
-            urdf=self.urdf,
+            urdf=urdf,
             gravity=np.array(self.gravity),
             actuated=list(self.actuated),
             torque_lower=np.array(self.torque_lower),
@@ -186,7 +202,7 @@ class RobotSource:
         robot = _rebuild_robot(record)
         if robot_fingerprint(robot) != self.fingerprint:
             raise RobotModelError(
-                f"the robot loaded from {self.urdf} on this worker has other dynamics than "
+                f"the robot loaded from {urdf} on this worker has other dynamics than "
                 f"{self.name!r} in the caller (fingerprint {self.fingerprint}): give every "
                 "worker the same URDF file"
             )
