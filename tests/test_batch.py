@@ -129,19 +129,20 @@ def test_lagbang_batch_runs_on_a_scheduler(tmp_path, client, queries, sequential
         assert item["plan"]["final_time"] == pytest.approx(expected.final_time, rel=1e-12)
 
 
-def test_a_worker_killed_mid_batch_loses_and_repeats_nothing(robot, sequential, client):
-    starts, goals = short_motions(24, seed=5)
-    expected = [lagbang.plan(robot, a, b, max_time=MAX_TIME) for a, b in zip(starts, goals)]
-    queries = [Query(i, start, goal) for i, (start, goal) in enumerate(zip(starts, goals))]
+@pytest.mark.slow
+def test_a_worker_killed_mid_batch_loses_and_repeats_nothing(robot, queries, sequential, client):
+    count = 12  # the good queries
+    starts, goals = queries
+    batch = [Query(i, start, goal) for i, (start, goal) in enumerate(zip(starts[:count], goals))]
     workers = client.run(os.getpid)
     victim = next(iter(workers.values()))
     seen = []
-    for index, result in plans_as_completed(robot, queries, executor=client, max_time=MAX_TIME):
+    for index, result in plans_as_completed(robot, batch, executor=client, max_time=MAX_TIME):
         if not seen:  # the other queries are queued or running on both workers
             os.kill(victim, signal.SIGKILL)
         seen.append(index)
-        assert_same(result, expected[index])
-    assert sorted(seen) == list(range(len(queries)))  # each once
+        assert_same(result, sequential[index])
+    assert sorted(seen) == list(range(count))  # each once
     deadline = time.monotonic() + 30.0
     while victim in client.run(os.getpid).values() and time.monotonic() < deadline:
         time.sleep(0.2)

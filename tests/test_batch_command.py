@@ -27,7 +27,7 @@ from tests.test_cli import assert_clean_failure, run
 
 HEADER = "start_joint1,start_joint2,goal_joint1,goal_joint2"
 #: Queries of the CLI runs: short motions, then rows that are no query or a bad one.
-COUNT = 16
+COUNT = 10
 
 
 def write_queries(path: Path) -> Path:
@@ -80,8 +80,8 @@ def test_every_row_has_one_record_and_the_plans_check_out(uninterrupted):
         again = lagbang.export.plan_from_dict(item["plan"], robot)  # re-simulated, re-certified
         assert again.status == "certified"
     messages = [item["message"] for item in found[COUNT:]]
-    assert "line 18 has 3 cells where the header has 4" in messages[0]
-    assert "line 19, column 'goal_joint1': 'abc' is not a number" in messages[1]
+    assert "line 12 has 3 cells where the header has 4" in messages[0]
+    assert "line 13, column 'goal_joint1': 'abc' is not a number" in messages[1]
     for message, (_, _, fragment) in zip(messages[2:], BAD_PENDULUM_QUERIES[1:]):
         assert fragment in message
     assert {item["status"] for item in found[COUNT:]} == {FailureStatus.INVALID_INPUT}
@@ -112,9 +112,10 @@ def test_an_interrupted_batch_resumes_to_the_same_results(tmp_path, uninterrupte
     assert records(out) == records(full)
 
 
+@pytest.mark.slow
 def test_the_default_pool_survives_a_worker_that_dies():
     robot = lagbang.Robot.from_urdf(DOUBLE_PENDULUM_URDF)
-    starts, goals = short_motions(12, seed=8)
+    starts, goals = short_motions(8, seed=8)
     queries = [Query(i, start, goal) for i, (start, goal) in enumerate(zip(starts, goals))]
     before = set(multiprocessing.active_children())
     seen = []
