@@ -19,9 +19,11 @@ import pytest
 
 import lagbang
 from lagbang.batch import FailureStatus, Query, plans_as_completed
+from lagbang.batch.command import dask_client
 from lagbang.batch.progress import Progress
 from lagbang.batch.queries import read_queries
 from lagbang.batch.results import read_done
+from lagbang.cli import main
 from tests.plans import BAD_PENDULUM_QUERIES, DOUBLE_PENDULUM_URDF, short_motions
 from tests.test_cli import assert_clean_failure, run
 
@@ -195,3 +197,15 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere():
     assert lines[-1].startswith("lagbang batch: 4/4 done, 1 failed, ")
     assert "\r" not in log.getvalue()
 
+
+def test_without_dask_the_scheduler_option_says_how_to_install(monkeypatch, tmp_path, capsys):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
+    with pytest.raises(
+        lagbang.InvalidInputError, match=re.escape('pip install "lagbang[cluster]"')
+    ):
+        with dask_client("tcp://127.0.0.1:8786"):
+            pass
+    queries = write_queries(tmp_path / "queries.csv")
+    both = [str(queries), "--out", str(tmp_path / "r.jsonl"), "--scheduler", "tcp://x:1"]
+    assert main(["batch", str(DOUBLE_PENDULUM_URDF), *both, "--workers", "2"]) == 1
+    assert "--workers: sizes the local pool" in capsys.readouterr().err

@@ -17,6 +17,7 @@ tasks of a lost worker itself, and a query that kills every worker it runs on
 from __future__ import annotations
 
 import concurrent.futures as cf
+import dataclasses
 import logging
 import multiprocessing
 import os
@@ -139,103 +140,92 @@ def plans_as_completed(
         size = default_workers() if workers is None else workers
         if not (isinstance(size, int) and size >= 1):
             raise InvalidInputError("workers", f"must be a number of processes >= 1, got {size!r}")
-        return _on_own_pool(robot, size, source, remaining, options)
+        return _Batch(robot, source, remaining, options).on_own_pool(size)
     if workers is not None:
         raise InvalidInputError(
             "workers", "sizes the default process pool; give it or an executor, not both"
         )
-    return _on_executor(robot, as_executor(executor), source, remaining, options)
+    return _Batch(robot, source, remaining, options).on_executor(as_executor(executor))
 
 
-def _on_executor(
-    robot: Robot,
-    executor: cf.Executor,
-    source: RobotSource,
-    remaining: dict[int, Query],
-    options: Mapping[str, Any],
-) -> Iterator[tuple[int, Result]]:
-    """:func:`_run` on the caller's executor, a broken pool being an :class:`ExecutorError`."""
-    try:
-        yield from _run(robot, executor, source, remaining, options, cancel=True)
-    except BrokenProcessPool as error:
-        raise ExecutorError(
-            f"the process pool broke ({error}); {len(remaining)} queries were not planned"
-        ) from error
+@dataclasses.dataclass
+class _Batch:
+    """The queries of a batch not yet returned, and what every worker needs for them."""
 
+    robot: Robot
+    source: RobotSource
+    remaining: dict[int, Query]
+    options: Mapping[str, Any]
 
-def _on_own_pool(
-    robot: Robot,
-    size: int,
-    source: RobotSource,
-    remaining: dict[int, Query],
-    options: Mapping[str, Any],
-) -> Iterator[tuple[int, Result]]:
-    """:func:`_run` on a pool of ``size`` processes, started again when a worker dies."""
-    for attempt in range(MAX_POOL_RESTARTS + 1):
-        if not remaining:
-            return
-        pool = _process_pool(min(size, len(remaining)))
+    def on_executor(self, executor: cf.Executor) -> Iterator[tuple[int, Result]]:
+        """:meth:`run` on the caller's executor, a broken pool being an :class:`ExecutorError`."""
         try:
-            yield from _run(robot, pool, source, remaining, options, cancel=False)
-            return
+            yield from self.run(executor, cancel=True)
         except BrokenProcessPool as error:
-            logger.warning("a worker process died (%s); %d queries left", error, len(remaining))
-            if attempt == MAX_POOL_RESTARTS:
-                raise ExecutorError(
-                    f"worker processes died {attempt + 1} times ({error}); "
-                    f"{len(remaining)} queries were not planned: a query may crash the "
-                    "planner, or the machine ran out of memory (use fewer workers)"
-                ) from error
-        finally:
-            _stop_pool(pool)
+            raise ExecutorError(
+                f"the process pool broke ({error}); {len(self.remaining)} queries were not planned"
+            ) from error
 
-
-def _run(
-    robot: Robot,
-    executor: cf.Executor,
-    source: RobotSource,
-    remaining: dict[int, Query],
-    options: Mapping[str, Any],
-    cancel: bool,
-) -> Iterator[tuple[int, Result]]:
-    """Plan ``remaining`` on ``executor``, removing each query from it as it is yielded;
-    on the way out, ``cancel`` the queries not returned.
-
-    Raises :class:`BrokenProcessPool` as it comes (the caller restarts its pool) and
-    :class:`ExecutorError` for any other failure of the executor.
-    """
-    futures = {
-        executor.submit(plan_query, source, query, options): index
-        for index, query in remaining.items()
-    }
-    try:
-        for future in cf.as_completed(futures):
-            index = futures[future]
+    def on_own_pool(self, size: int) -> Iterator[tuple[int, Result]]:
+        """:meth:`run` on a pool of ``size`` processes, started again when a worker dies."""
+        for attempt in range(MAX_POOL_RESTARTS + 1):
+            if not self.remaining:
+                return
+            pool = _process_pool(min(size, len(self.remaining)))
             try:
-                outcome = future.result()
-            except BrokenProcessPool:
-                raise
-            except Exception as error:  # raised by the executor, never by plan_query
-                if type(error).__name__ != "KilledWorker":  # Dask: it killed every worker
+                yield from self.run(pool, cancel=False)
+                return
+            except BrokenProcessPool as error:
+                left = len(self.remaining)
+                logger.warning("a worker process died (%s); %d queries left", error, left)
+                if attempt == MAX_POOL_RESTARTS:
                     raise ExecutorError(
-                        f"the executor failed on query {index} ({type(error).__name__}: "
-                        f"{error}); the queries not yet returned were not planned"
+                        f"worker processes died {attempt + 1} times ({error}); {left} queries "
+                        "were not planned: a query may crash the planner, or the machine ran "
+                        "out of memory (use fewer workers)"
                     ) from error
-                outcome = PlanFailure(
-                    index, FailureStatus.WORKER_LOST, f"every worker that ran it died: {error}"
+            finally:
+                _stop_pool(pool)
+
+    def run(self, executor: cf.Executor, cancel: bool) -> Iterator[tuple[int, Result]]:
+        """Plan the remaining queries on ``executor``, removing each one as it is yielded;
+        on the way out, ``cancel`` the queries not returned.
+
+        Raises :class:`BrokenProcessPool` as it comes (the caller restarts its pool) and
+        :class:`ExecutorError` for any other failure of the executor.
+        """
+        futures = {
+            executor.submit(plan_query, self.source, query, self.options): index
+            for index, query in self.remaining.items()
+        }
+        try:
+            for future in cf.as_completed(futures):
+                index = futures[future]
+                try:
+                    outcome = future.result()
+                except BrokenProcessPool:
+                    raise
+                except Exception as error:  # raised by the executor, never by plan_query
+                    if type(error).__name__ != "KilledWorker":  # Dask: it killed every worker
+                        raise ExecutorError(
+                            f"the executor failed on query {index} ({type(error).__name__}: "
+                            f"{error}); the queries not yet returned were not planned"
+                        ) from error
+                    outcome = PlanFailure(
+                        index, FailureStatus.WORKER_LOST, f"every worker that ran it died: {error}"
+                    )
+                del self.remaining[index]
+                yield (
+                    index,
+                    (
+                        outcome
+                        if isinstance(outcome, PlanFailure)
+                        else plan_from_fields(self.robot, outcome)
+                    ),
                 )
-            del remaining[index]
-            yield (
-                index,
-                (
-                    outcome
-                    if isinstance(outcome, PlanFailure)
-                    else plan_from_fields(robot, outcome)
-                ),
-            )
-    finally:
-        for future in futures if cancel else ():
-            future.cancel()
+        finally:
+            for future in futures if cancel else ():
+                future.cancel()
 
 
 def plan_many(
