@@ -198,6 +198,18 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere():
     assert "\r" not in log.getvalue()
 
 
+def test_the_readmes_quote_the_committed_batch_json(monkeypatch):
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from bench_batch import BEGIN, END, READMES, RESULTS, readme_block
+
+    expected = readme_block(json.loads(RESULTS.read_text())).strip()
+    for readme in READMES:
+        block = readme.read_text().split(BEGIN, 1)[1].split(END, 1)[0]
+        assert block.strip() == expected, (
+            f"{readme} is stale: run `python benchmarks/bench_batch.py --report`"
+        )
+
+
 def test_without_dask_the_scheduler_option_says_how_to_install(monkeypatch, tmp_path, capsys):
     monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
     with pytest.raises(
