@@ -7,7 +7,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from lagbang import InvalidInputError, Robot, Schedule, simulate, solve_switching_times, thesis
+from lagbang import (
+    InvalidInputError,
+    LinearSystem,
+    Robot,
+    Schedule,
+    simulate,
+    solve_switching_times,
+    thesis,
+)
 from lagbang.certificate import Certificate, certify
 from tests.reference_oscillator import flow, optimal_schedule
 
@@ -211,3 +219,34 @@ def test_certify_refuses_bad_arguments(schedule, options, match):
     system = thesis.example("2.1b").system()
     with pytest.raises(InvalidInputError, match=match):
         certify(system, [1.0, 1.0], schedule, **options)
+
+
+# -- rejection paths on real cases (issue 22) ------------------------------------------
+def _unit_double_integrator() -> LinearSystem:
+    return LinearSystem([[0, 1], [0, 0]], [[0], [1]], lower=[-1], upper=[1])
+
+
+def test_a_schedule_that_misses_the_target_fails_only_the_target_check() -> None:
+    """x'' = u, |u| <= 1 from (1, 0): the optimum -+ (switch at 1 s, t_f = 2 s, the
+    analytic one) checked against the target (0.1, 0) is an extremal that misses it."""
+    schedule = Schedule([-1], [[1.0]], 2.0)
+    assert certify(_unit_double_integrator(), [1, 0], schedule, target=[0, 0]).ok
+    cert = certify(_unit_double_integrator(), [1, 0], schedule, target=[0.1, 0])
+    assert cert.failed_checks == ("target",)
+    assert "misses the target by 0.1" in cert.message
+
+
+def test_a_feasible_schedule_with_a_spare_switch_fails_the_extremal_checks() -> None:
+    """The same move as -+- (two switches solved to reach the target, t_f ~ 2.89 s
+    against the optimum's 2 s): no costate makes sigma vanish at both switches, H is
+    not zero, and sigma crosses zero inside an arc."""
+    system = _unit_double_integrator()
+    reached = solve_switching_times(system, [1, 0], [0, 0], Schedule([-1], [[0.8, 2.6]], 2.9))
+    assert reached.success and reached.schedule.final_time > 2.0 + 0.5
+    cert = certify(system, [1, 0], reached.schedule, target=[0, 0])
+    assert not cert.ok and cert.multiplier_rank == 2
+    assert {"multipliers", "switches", "missing_switches", "hamiltonian"} <= set(
+        cert.failed_checks
+    )
+    assert "target" not in cert.failed_checks
+    assert cert.hamiltonian_deviation > 1e-3
