@@ -57,7 +57,7 @@ from lagbang.batch import Query, plans_as_completed
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "batch.json"
 #: Files that quote :func:`readme_block` between :data:`BEGIN` and :data:`END`.
-READMES = (HERE / "README.md", HERE.parent / "README.md")
+READMES = (HERE / "README.md", HERE.parent / "docs" / "benchmarks.md")
 BEGIN = "<!-- batch.json: begin (python benchmarks/bench_batch.py --report) -->"
 END = "<!-- batch.json: end -->"
 PENDULUM_URDF = HERE.parent / "robots" / "double_pendulum.urdf"
