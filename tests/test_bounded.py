@@ -202,6 +202,27 @@ def _resimulate(
     return x, worst_v, worst_tau
 
 
+def _check_against_peers(
+    motion: str,
+    robot: lagbang.Robot,
+    vmax: np.ndarray,
+    x0: np.ndarray,
+    goal: np.ndarray,
+    schedule: lagbang.Schedule,
+) -> None:
+    """``schedule`` on the benchmark's ``motion`` (benchmarks/velocity_motions.py, its
+    committed run): no slower than TOPP-RA's straight path nor than the direct
+    transcription + 1e-4 s, and re-simulated independently to the goal inside every
+    torque and velocity limit."""
+    row = next(r for r in json.loads(PEERS.read_text())["motions"] if r["motion"] == motion)
+    assert row["velocity_limits"] == vmax.tolist()
+    assert schedule.final_time <= row["toppra"]["final_time"]
+    assert schedule.final_time <= row["direct_transcription"]["final_time"] + 1e-4
+    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, schedule)
+    np.testing.assert_allclose(x, goal, atol=1e-6)
+    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+
+
 @pytest.mark.slow
 def test_r_theta_with_a_binding_angular_speed_limit() -> None:
     """Ex. 5.2 through its URDF, theta' <= 1 rad/s (the torque-only optimum peaks at
@@ -233,14 +254,7 @@ def test_r_theta_pulls_its_radius_in_while_theta_accelerates() -> None:
     assert result.status == "certified", result.message
     np.testing.assert_array_equal(result.schedule.arc_kinds(0), [1, 2, -1])
     np.testing.assert_array_equal(result.schedule.arc_kinds(1), [-1, -2, 1, 2, -1])
-    rows = json.loads(PEERS.read_text())["motions"]
-    row = next(r for r in rows if r["motion"] == "r_theta-5.2")
-    assert row["velocity_limits"] == [1.0, 0.3]
-    assert result.final_time <= row["toppra"]["final_time"]
-    assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
-    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
-    np.testing.assert_allclose(x, goal, atol=1e-6)
-    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+    _check_against_peers("r_theta-5.2", robot, vmax, x0, goal, result.schedule)
 
 
 def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
@@ -255,14 +269,7 @@ def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
     np.testing.assert_array_equal(result.schedule.arc_kinds(1), [1, 2, 1, -1, 1])
     assert result.final_time > 0.4599741  # the torque-only optimum
     # the peers on the same motion (benchmarks/bench_velocity_limits.py, committed run)
-    rows = json.loads(PEERS.read_text())["motions"]
-    row = next(r for r in rows if r["motion"] == "pendulum-5.4-elbow")
-    assert row["velocity_limits"] == [4.0, 6.0]
-    assert result.final_time <= row["toppra"]["final_time"]
-    assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
-    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
-    np.testing.assert_allclose(x, goal, atol=1e-6)
-    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+    _check_against_peers("pendulum-5.4-elbow", robot, vmax, x0, goal, result.schedule)
 
 
 def test_a_bound_entered_as_another_joint_switches_is_certified() -> None:
@@ -282,13 +289,7 @@ def test_a_bound_entered_as_another_joint_switches_is_certified() -> None:
     assert result.status == "certified", result.message
     switches = result.schedule.switch_times
     assert switches[1][0] == switches[0][0]
-    rows = json.loads(PEERS.read_text())["motions"]
-    row = next(r for r in rows if r["motion"] == "pendulum-5.4")
-    assert row["velocity_limits"] == [2.5, 4.0]
-    assert result.final_time <= row["direct_transcription"]["final_time"] + 1e-4
-    x, worst_v, worst_tau = _resimulate(robot, vmax, x0, result.schedule)
-    np.testing.assert_allclose(x, goal, atol=1e-6)
-    assert worst_v <= 1 + 1e-6 and worst_tau <= 1 + 1e-6
+    _check_against_peers("pendulum-5.4", robot, vmax, x0, goal, result.schedule)
 
 
 def test_held_arcs_stop_at_a_spent_time_budget() -> None:
