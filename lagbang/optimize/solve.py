@@ -83,6 +83,7 @@ def solve_switching_times(
     x0: ArrayLike,
     target: ArrayLike,
     guess: Schedule,
+    *,
     method: str = "gauss-newton",
     tol: float = 1e-9,
     gtol: float = 1e-12,
