@@ -72,6 +72,7 @@ from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._threads import single_threaded_blas
 from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .certificate import Certificate, certify
+from .certificate.singular_arcs import describe_singular, singular_stretches
 from .effort import Extremal, add_extremal, effort_named
 from .exceptions import InvalidInputError, OutOfTime
 from .optimize import SwitchingTimeResult, solve_switching_times
@@ -80,7 +81,6 @@ from .optimize._kkt import solve_kkt
 from .optimize._problem import SwitchingTimeProblem
 from .schedule import Schedule
 from .simulate import check_schedule, check_system, simulate
-from .singular_arcs import describe_singular, singular_stretches
 from .status import Status
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 

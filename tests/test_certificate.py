@@ -95,7 +95,7 @@ def test_a_long_verdict_names_a_few_items_of_each_list_and_counts_the_rest() -> 
     switches where sigma keeps its sign. The message names the first MESSAGE_ITEMS of
     each list and counts the rest (a chattering Panda schedule's message ran to 5000
     characters); the control check still holds every one."""
-    from lagbang._certificate_message import MESSAGE_ITEMS
+    from lagbang.certificate._message import MESSAGE_ITEMS
 
     assert MESSAGE_ITEMS == 4
     schedule = Schedule([1], [list(np.linspace(0.3, 3.0, 10))], 3.4)

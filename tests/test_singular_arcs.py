@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 import lagbang
-from lagbang.singular_arcs import singular_stretches
+from lagbang.certificate.singular_arcs import singular_stretches
 
 
 def speed_loss() -> lagbang.ControlAffineSystem:

@@ -29,10 +29,10 @@ from typing import cast
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InvalidInputError, NumericalError
-from .schedule import Schedule
-from .simulate import Arcs, Simulation, integrate_arcs
-from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+from ..exceptions import InvalidInputError, NumericalError
+from ..schedule import Schedule
+from ..simulate import Arcs, Simulation, integrate_arcs
+from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]

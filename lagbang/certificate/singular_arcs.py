@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .certificate import Certificate
+from .verdict import Certificate
 
 #: :math:`|\sigma_j|` below this fraction of its scale counts as near zero.
 NEAR_ZERO = 0.05

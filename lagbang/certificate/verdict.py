@@ -60,16 +60,14 @@ from typing import cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._certificate_message import verdict
-from ._threads import single_threaded_blas
-from ._validation import as_vector, count, optional_duration, positive_number
+from .._threads import single_threaded_blas
+from .._validation import as_vector, count, optional_duration, positive_number
+from ..schedule import Schedule
+from ..simulate import check_schedule
+from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
+from ._message import verdict
 from .costate import sample_trajectory
-from .schedule import Schedule
-from .simulate import check_schedule
 from .switching_function import ControlCertificate, check_switching_function
-from .system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
-
-__all__ = ["Certificate", "ControlCertificate", "certify"]
 
 logger = logging.getLogger(__name__)
 

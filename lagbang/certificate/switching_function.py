@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
+from ..system import ControlAffineSystem
 from .costate import SampledTrajectory, switching_function_between
-from .system import ControlAffineSystem
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
