@@ -48,3 +48,22 @@ def test_a_stretch_whose_ends_cross_leaves_the_schedule_as_it_is() -> None:
     schedule = lagbang.Schedule([1], [[0.2, 0.6]], 1.0, kinds=[[1, 3, -1]])
     assert with_arc(schedule, 0, 0.62600145, 0.62600067, 1) is schedule
     assert with_arc(schedule, 0, 0.5, 0.5, 1) is schedule
+
+
+def test_a_coast_whose_switching_function_does_not_vanish_is_reshaped() -> None:
+    """A coast on [0.2, 0.8] s whose sigma is positive becomes - C + C - with bang arcs
+    of fraction * 0.6 s at its ends and twice that in its middle; a coast whose sigma
+    vanishes (to tol) is left alone."""
+    from lagbang.bounded.repairs import reshaped_coasts
+    from lagbang.schedule import COAST
+
+    schedule = lagbang.Schedule([1], [[0.2, 0.8]], 1.0, kinds=[[1, COAST, -1]])
+    times = np.linspace(0.0, 1.0, 101)
+    sigma = np.where((times > 0.2) & (times < 0.8), 0.5, -1.0)[:, None]
+    reshaped = reshaped_coasts(schedule, times, sigma, tol=1e-3, fraction=0.1)
+    assert reshaped is not None
+    # the last bang arc of the reshape merges with the - arc after the coast
+    np.testing.assert_array_equal(reshaped.arc_kinds(0), [1, -1, COAST, 1, COAST, -1])
+    np.testing.assert_allclose(reshaped.switch_times[0], [0.2, 0.26, 0.44, 0.56, 0.74])
+    flat = np.where((times > 0.2) & (times < 0.8), 1e-9, -1.0)[:, None]
+    assert reshaped_coasts(schedule, times, flat, tol=1e-3, fraction=0.1) is None
