@@ -275,9 +275,9 @@ def test_double_pendulum_rides_and_leaves_its_velocity_bound() -> None:
 def test_a_bound_entered_as_another_joint_switches_is_certified() -> None:
     """Ex. 5.4's arm with |v| <= (2.5, 4) rad/s (``pendulum-5.4``) from a guess near
     the direct transcription's structure: joint 2 enters +4 rad/s the instant joint 1
-    starts to coast (the solve leaves them nanoseconds apart, an arc on which holding
-    joint 2 while joint 1 is still at -350 N·m would take -139 N·m: they are made one
-    instant). Certified, below the transcription's t_f (N = 100)."""
+    leaves -350 N·m (an arc on which holding joint 2 while joint 1 is still at -350 N·m
+    would take -139 N·m: the solve leaves them nanoseconds apart, in that order, or
+    makes them one instant). Certified, below the transcription's t_f (N = 100)."""
     robot = lagbang.Robot.from_urdf("robots/double_pendulum.urdf")
     vmax = np.array([2.5, 4.0])
     x0, goal = np.zeros(4), np.array([-np.pi / 3, 2 * np.pi / 3, 0, 0])
@@ -288,7 +288,7 @@ def test_a_bound_entered_as_another_joint_switches_is_certified() -> None:
     result = minimum_time_bounded(robot, x0, goal, bounds, guess=guess)
     assert result.status == "certified", result.message
     switches = result.schedule.switch_times
-    assert switches[1][0] == switches[0][0]
+    assert 0.0 <= switches[1][0] - switches[0][0] < 1e-7
     _check_against_peers("pendulum-5.4", robot, vmax, x0, goal, result.schedule)
 
 

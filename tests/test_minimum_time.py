@@ -226,6 +226,9 @@ class _JitteryProblem:
     def __init__(self) -> None:
         self.evaluations = 0
 
+    def margins(self, T):
+        return None  # no path constraints, as SwitchingTimeProblem
+
     def residual_and_jacobian(self, T):
         self.evaluations += 1
         jitter = 1e-8 * np.sin(1e9 * T[0]) * np.cos(3e8 * T[1])

@@ -67,3 +67,40 @@ def test_a_coast_whose_switching_function_does_not_vanish_is_reshaped() -> None:
     np.testing.assert_allclose(reshaped.switch_times[0], [0.2, 0.26, 0.44, 0.56, 0.74])
     flat = np.where((times > 0.2) & (times < 0.8), 1e-9, -1.0)[:, None]
     assert reshaped_coasts(schedule, times, flat, tol=1e-3, fraction=0.1) is None
+
+
+def _oscillator_coast(
+    x1: float, coast_end: float
+) -> tuple[lagbang.Schedule, np.ndarray, np.ndarray, np.ndarray]:
+    """x1' = x2, x2' = -x1 + u, |u| <= 1, from (x1, 1): +1 for 0.1 s, then x2 coasts
+    (held by u = x1, which grows as x2 t) until ``coast_end``, then -1 until 2 s."""
+    system = lagbang.LinearSystem([[0, 1], [-1, 0]], [[0], [1]], lower=[-1], upper=[1])
+    bounds = StateBounds([1], [np.inf], [0])
+    schedule = lagbang.Schedule([1], [[0.1, coast_end]], 2.0, kinds=[[1, 3, -1]])
+    times = np.linspace(0.0, 2.0, 2001)
+    states, controls = sample_bounded(system, bounds, np.array([x1, 1.0]), schedule, times)
+    found = saturations(system, schedule, times, controls)
+    return schedule, np.array([[c.start, c.end, c.sign] for c in found]), states, times
+
+
+def test_a_coast_saturated_on_most_of_its_length_becomes_the_bang_arc_whole() -> None:
+    """u = x1 passes +1 a third into the coast: a repair over the saturated stretch only
+    would leave a coast sliver whose end still needs u > 1 (the solve regrows it, UR5-M1
+    went round twelve rounds); the stretch is widened to the coast's start."""
+    schedule, found, states, times = _oscillator_coast(0.4, 1.5)
+    np.testing.assert_array_equal(found, [[0.1, 1.5, 1]])
+    repaired = with_arc(schedule, 0, 0.1, 1.5, 1)
+    np.testing.assert_array_equal(repaired.arc_kinds(0), [1, -1])
+    np.testing.assert_array_equal(repaired.switch_times[0], [1.5])
+
+
+def test_a_coast_saturated_near_its_end_keeps_its_start() -> None:
+    """From x1 = -0.5, u = x1 reaches +1 late in the coast (0.1 to 1.9 s): the stretch
+    starts where u = 1 on the coast, x1(a) + x2(a) (t - a) = 1, and ends at the coast's end."""
+    schedule, found, states, times = _oscillator_coast(-0.5, 1.9)
+    a = int(np.searchsorted(times, 0.1 + 1e-12))
+    x1, x2 = states[a]
+    crossing = times[a] + (1.0 - x1) / x2
+    assert 0.1 + 0.5 < crossing < 1.9 - 0.1
+    assert found.shape == (1, 3) and found[0, 2] == 1
+    np.testing.assert_allclose(found[0, :2], [crossing, 1.9], atol=1e-9)

@@ -29,7 +29,7 @@ controls on both sides of an event evaluated at its state:
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -104,6 +104,16 @@ class ArcField:
         u[self.held] = -np.linalg.solve(F[np.ix_(self.rows, self.held)], f0[self.rows])
         return u
 
+    def control_and_jacobian(self, x: Vector) -> tuple[Vector, Matrix]:
+        r"""The arc's control at ``x`` (m,) and the gradient of its holding values
+        :math:`\partial u_J/\partial x = -F_{IJ}^{-1} A_{0,I}` (len(held), n)."""
+        if not self.held.size:
+            return self.base, np.empty((0, x.size))
+        F = self.system.input_matrix(x)
+        u = self.control(x, F)
+        A0 = self.system.dynamics_and_jacobian(x, u)[1]
+        return u, -np.linalg.solve(F[np.ix_(self.rows, self.held)], A0[self.rows])
+
     def velocity(self, x: Vector) -> Vector:
         r""":math:`f(x)`, shape (n,)."""
         return self.system.dynamics(x, self.control(x))
@@ -167,6 +177,10 @@ class BoundedSimulation:
     junction_jacobian : ndarray, shape (J, p), or None
         The gradient of each junction error with respect to T.
     transitions : ndarray, shape (K, n, n), or None
+    drives : ndarray, shape (S, n), or None
+        The jump of the velocity at every switch, :math:`F(x_k)(u_{k-1} - u_k)(x_k)`.
+    fields : list of ArcField
+        The field of every arc.
     """
 
     terminal_state: Vector
@@ -177,6 +191,8 @@ class BoundedSimulation:
     jacobian: Matrix | None
     junction_jacobian: Matrix | None
     transitions: NDArray[np.float64] | None
+    drives: Matrix | None
+    fields: list[ArcField]
 
 
 def junctions(arcs: Arcs, bounds: StateBounds) -> tuple[Junction, ...]:
@@ -252,57 +268,53 @@ def simulate_bounded(
     conditions = [junction_condition(bounds, e, nodes[e.node], fields[e.node]) for e in found]
     error = np.array([value for value, _ in conditions])
     if phis is None:
-        return BoundedSimulation(nodes[-1], nodes, arcs, found, error, None, None, None)
-    gradients = [gradient for _, gradient in conditions]
-    jac, jjac = _jacobians(system, arcs, fields, nodes, phis, found, gradients)
+        return BoundedSimulation(
+            nodes[-1], nodes, arcs, found, error, None, None, None, None, fields
+        )
+    drives = np.empty((arcs.switch_node.size, n))
+    for s, k in enumerate(arcs.switch_node):
+        F = system.input_matrix(nodes[k])
+        drives[s] = F @ (fields[k - 1].control(nodes[k], F) - fields[k].control(nodes[k], F))
+    sim = BoundedSimulation(nodes[-1], nodes, arcs, found, error, None, None, phis, drives, fields)
+    with np.errstate(over="ignore", invalid="ignore"):  # checked below
+        jac = state_rows(sim, K, np.eye(n))
+        rows = [
+            state_rows(sim, e.node, gradient[None, :])
+            for e, (_, gradient) in zip(found, conditions)
+        ]
+    jjac = np.vstack(rows) if rows else np.zeros((0, jac.shape[1]))
     if not (np.isfinite(jac).all() and np.isfinite(jjac).all()):
         raise FloatingPointError(
             "the terminal Jacobian overflows: the trajectory diverges so fast that its "
             "sensitivities leave floating point; shorten t_f or change the switches"
         )
-    return BoundedSimulation(nodes[-1], nodes, arcs, found, error, jac, jjac, phis)
+    return replace(sim, jacobian=jac, junction_jacobian=jjac)
 
 
-def _jacobians(
-    system: ControlAffineSystem,
-    arcs: Arcs,
-    fields: list[ArcField],
-    nodes: Matrix,
-    phis: NDArray[np.float64],
-    found: tuple[Junction, ...],
-    gradients: list[Vector],
-) -> tuple[Matrix, Matrix]:
-    """:math:`\\partial X(t_f)/\\partial T` (n, p) and the junction gradients (J, p):
-    a junction's gradient ``w`` in the state at its node ``e`` gives
-    :math:`w^T \\Phi(t_e, t_k)` times the jump at every earlier node and
-    :math:`w^T f_{e-1}(x_e)` for the node's own instant."""
-    K, n = phis.shape[0], nodes.shape[1]
-    S = arcs.switch_node.size
-    # the jump of the velocity at every switch node, F(x_k) (u_{k-1}(x_k) - u_k(x_k))
-    drives = np.empty((S, n))
+def state_rows(sim: BoundedSimulation, node: int, W: Matrix) -> Matrix:
+    r""":math:`W\,\partial x(t_e)/\partial T`, shape (r, p), for rows ``W`` (r, n) in the
+    state at node ``e`` of ``sim`` (simulated with sensitivities).
+
+    The jump at every earlier switch node ``k`` reaches it as
+    :math:`W \Phi(t_e, t_k)` times the jump; the event at node ``e`` itself moves
+    it by :math:`W f_{e-1}(x_e)`, and so does :math:`t_f` when ``e`` is the last node.
+    """
+    assert sim.transitions is not None and sim.drives is not None
+    phis, arcs = sim.transitions, sim.arcs
+    out = np.zeros((W.shape[0], arcs.switch_node.size + 1))
+    if node == 0:
+        return out
+    before = W @ sim.fields[node - 1].velocity(sim.node_states[node])
+    reached = {}
+    rows = W
+    for k in range(node - 1, 0, -1):  # W Phi(t_e, t_k)
+        rows = rows @ phis[k]
+        reached[k] = rows
     for s, k in enumerate(arcs.switch_node):
-        F = system.input_matrix(nodes[k])
-        drives[s] = F @ (fields[k - 1].control(nodes[k], F) - fields[k].control(nodes[k], F))
-    jac = np.empty((n, S + 1))
-    with np.errstate(over="ignore", invalid="ignore"):  # the caller checks for overflow
-        to_final = np.eye(n)
-        columns = {}
-        for k in range(K - 1, 0, -1):
-            to_final = to_final @ phis[k]
-            columns[k] = to_final
-        for s, k in enumerate(arcs.switch_node):
-            jac[:, s] = columns[k] @ drives[s] if k < K else drives[s]
-        jac[:, -1] = fields[-1].velocity(nodes[-1])
-        jjac = np.zeros((len(found), S + 1))
-        for r, (e, row) in enumerate(zip(found, gradients)):
-            rows = {}
-            before = row @ fields[e.node - 1].velocity(nodes[e.node])
-            for k in range(e.node - 1, 0, -1):  # w^T Phi(t_e, t_k)
-                row = row @ phis[k]
-                rows[k] = row
-            for s, k in enumerate(arcs.switch_node):
-                if k < e.node:
-                    jjac[r, s] = rows[k] @ drives[s]
-                elif k == e.node:
-                    jjac[r, s] = before
-    return jac, jjac
+        if k < node:
+            out[:, s] = reached[k] @ sim.drives[s]
+        elif k == node:
+            out[:, s] = before
+    if node == phis.shape[0]:
+        out[:, -1] = before
+    return out

@@ -4,7 +4,8 @@ Its residual stacks the terminal error and one junction condition
 :math:`x_i(t_e) - s c_i` per entry into a held arc; the unknowns (switch and
 junction instants, then :math:`t_f`) and their ordering constraints (eq. 3.3)
 are those of the bang-bang problem, so Gauss-Newton and SLSQP run on it
-unchanged.
+unchanged; :meth:`BoundedProblem.margins` adds the path constraints at the
+events as inequalities of the SLSQP stage.
 """
 
 from __future__ import annotations
@@ -17,7 +18,8 @@ from numpy.typing import NDArray
 from ..optimize._problem import STATE_ONLY_TIGHTENING, SwitchingTimeProblem
 from ..simulate import Arcs
 from .bounds import StateBounds
-from .flow import ArcField, arc_fields, simulate_bounded
+from .flow import ArcField, BoundedSimulation, arc_fields, simulate_bounded
+from .margins import event_margins
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -29,10 +31,14 @@ class BoundedProblem(SwitchingTimeProblem):
     ``(n + J, p)`` (``J`` junctions of the template's structure)."""
 
     bounds: StateBounds = field(default_factory=lambda: StateBounds([], [], []))
+    #: whether :meth:`margins` gives the SLSQP stage the event margins (else None)
+    with_margins: bool = False
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self._fields: dict[bytes, list[ArcField]] = {}
+        self._simulated: tuple[bytes, BoundedSimulation | None] = (b"", None)
+        self._margins: tuple[bytes, tuple[Vector, Matrix]] = (b"", (np.empty(0), np.empty(0)))
 
     def residual(self, T: Vector) -> Vector:
         """Terminal and junction errors, state only (see the base class)."""
@@ -66,8 +72,23 @@ class BoundedProblem(SwitchingTimeProblem):
         except np.linalg.LinAlgError as exc:
             raise FloatingPointError(f"a held arc cannot be held: {exc}") from exc
         assert sim.jacobian is not None and sim.junction_jacobian is not None
+        self._simulated = (T.tobytes(), sim)
         r = np.concatenate([sim.terminal_state - self.target, sim.junction_error])
         return self._record(T, r), np.vstack([sim.jacobian, sim.junction_jacobian])
+
+    def margins(self, T: Vector) -> tuple[Vector, Matrix] | None:
+        """The event margins g(T) >= 0 (r,) and their gradients (r, p)
+        (:func:`lagbang.bounded.margins.event_margins`), if :attr:`with_margins`."""
+        if not self.with_margins:
+            return None
+        key = T.tobytes()
+        if self._margins[0] != key:
+            if self._simulated[0] != key:
+                self.residual_and_jacobian(T)
+            sim = self._simulated[1]
+            assert sim is not None
+            self._margins = (key, event_margins(self.system, self.bounds, sim))
+        return self._margins[1]
 
     @property
     def n_junctions(self) -> int:

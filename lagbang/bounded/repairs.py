@@ -82,8 +82,25 @@ def saturations(
             _interpolate(times, g, first - 1, first) if first and held[first - 1] else times[first]
         )
         end = _interpolate(times, g, last - 1, last) if held[last] else times[last]
-        out.append(Crossing(j, float(start), float(end), sign))
+        out.append(_snapped(schedule, Crossing(j, float(start), float(end), sign)))
     return out
+
+
+def _snapped(schedule: Schedule, crossing: Crossing) -> Crossing:
+    """``crossing`` widened to the ends of the coast it lies in where the rest of the
+    coast there is shorter than the crossing: else the repair leaves a sliver of coast
+    whose holding value is out of bounds all along (the solve cannot shrink it away: the
+    value at its end does not depend on its length), and the next solve regrows it. A
+    held bound keeps its crossing: it ends where its holding value reaches the limit."""
+    ends = np.concatenate([[0.0], schedule.switch_times[crossing.control], [schedule.final_time]])
+    k = int(np.searchsorted(ends, crossing.start, side="right")) - 1
+    if schedule.arc_kinds(crossing.control)[min(k, ends.size - 2)] != COAST:
+        return crossing
+    a, b = float(ends[k]), float(ends[min(k + 1, ends.size - 1)])
+    length = crossing.end - crossing.start
+    start = a if crossing.start - a < length else crossing.start
+    end = b if b - crossing.end < length and crossing.end <= b else crossing.end
+    return Crossing(crossing.control, start, end, crossing.sign)
 
 
 def with_arc(schedule: Schedule, control: int, start: float, end: float, kind: int) -> Schedule:

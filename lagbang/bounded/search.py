@@ -47,6 +47,7 @@ from ..optimize._final_time import minimise_final_time
 from ..optimize._gauss_newton import solve_gauss_newton
 from ..robot import Robot
 from ..schedule import KIND_NAMES, Schedule
+from ..simulate import Arcs
 from ..status import Status
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from .bounds import StateBounds
@@ -75,6 +76,9 @@ MAX_RESHAPES = 4
 RESHAPE_TOL = 1e-3
 #: Length of the bang arcs a reshape puts at a coast's ends, relative to the coast.
 RESHAPE_FRACTION = 0.01
+#: A round whose solve moves no instant by more than this fraction of t_f, in the
+#: structure it had, made no progress (:func:`_undone`).
+NO_PROGRESS = 1e-3
 #: Above this ratio of the torque-only optimum's peak to a bound, the synchronised
 #: start (:mod:`lagbang.bounded.starts`, robots) is tried before the continuation.
 CONTINUATION_LIMIT = 2.0
@@ -92,9 +96,13 @@ class _Search:
     rtol: float
     atol: float
     iterations: int = 0
+    #: the latest schedule a solve returned (it reaches the target)
+    last: Schedule | None = None
     structures: list[tuple[tuple[int, ...], tuple[int, ...], float]] = field(default_factory=list)
 
-    def problem(self, schedule: Schedule, rtol: float, atol: float) -> BoundedProblem:
+    def problem(
+        self, schedule: Schedule, rtol: float, atol: float, margins: bool = False
+    ) -> BoundedProblem:
         return BoundedProblem(
             self.system,
             self.x0,
@@ -105,6 +113,7 @@ class _Search:
             atol=atol,
             deadline=self.deadline,
             bounds=self.bounds,
+            with_margins=margins,
         )
 
     def certify(self, schedule: Schedule) -> BoundedCertificate:
@@ -118,10 +127,12 @@ class _Search:
             atol=self.atol,
         )
 
-    def solve(self, schedule: Schedule) -> Schedule | None:
-        """Reach the target, minimise t_f and polish; None if the target is not reached."""
+    def solve(self, schedule: Schedule, margins: bool = False) -> Schedule | None:
+        """Reach the target, minimise t_f (keeping the event margins,
+        :mod:`lagbang.bounded.margins`, if ``margins``) and polish; None if the target is
+        not reached."""
         search_atol = self.atol * SEARCH_RTOL / self.rtol
-        problem = self.problem(schedule, SEARCH_RTOL, search_atol)
+        problem = self.problem(schedule, SEARCH_RTOL, search_atol, margins)
         T = schedule.to_vector()
         reach = solve_gauss_newton(problem, T, 1e-8, 1e-14, 60, step_memory=True)
         self.iterations += reach.iterations
@@ -135,7 +146,7 @@ class _Search:
         self.iterations += final.iterations
         if not np.isfinite(final.residual).all() or abs(final.residual).max() > 1e-8:
             return None
-        result = _coincident(tight.schedule(final.T).without_void_switches(1e-9)[0])
+        result = self.last = _coincident(tight.schedule(final.T).without_void_switches(1e-9)[0])
         self.structures.append(
             (tuple(int(s) for s in result.initial), result.switch_counts, result.final_time)
         )
@@ -253,6 +264,12 @@ def minimum_time_bounded(
         certificate = certify_bounded(
             system, bounds, x0, schedule, target=target, rtol=rtol, atol=atol
         )
+        if message.startswith("max_time") and search.last is not None:  # the latest solve
+            latest = certify_bounded(
+                system, bounds, x0, search.last, target=target, rtol=rtol, atol=atol
+            )
+            if _better(search.last, latest, message, schedule, certificate, message):
+                schedule, certificate = search.last, latest
         tried += 1
         if certificate.ok and not message:
             add_extremal(
@@ -381,10 +398,13 @@ def _rounds(
 
     A repair puts a held arc where a bang (or coasting) arc crosses a bound, and a
     bang arc of the exceeded bound where a holding control leaves its bounds.
-    ``solved``: whether ``schedule`` is already a solution of its structure.
+    ``solved``: whether ``schedule`` is already a solution of its structure. When a
+    solve undoes a repair (:func:`_undone`), the candidate is solved again keeping
+    the event margins (:mod:`lagbang.bounded.margins`).
     """
+    seen = {_structure(schedule)} if solved else set()
     for _ in range(max_rounds):
-        times = np.linspace(0.0, schedule.final_time, CROSSING_SAMPLES)
+        times = _round_times(schedule)
         states, controls = sample_bounded(
             search.system, search.bounds, search.x0, schedule, times, SEARCH_RTOL
         )
@@ -402,13 +422,46 @@ def _rounds(
         if not found and not saturated and (solved or not candidate.holds):
             return schedule, ""
         result = search.solve(candidate)
+        if result is not None and _undone(schedule, candidate, result, seen):
+            result = search.solve(candidate, margins=True)
         if result is None:
             return schedule, (
                 f"no schedule with held arcs of the structure {describe_kinds(candidate)} "
                 "reaches the target; give a guess"
             )
         schedule, solved = result, True
+        seen.add(_structure(result))
     return schedule, f"still crossing a bound after {max_rounds} rounds; raise max_rounds"
+
+
+def _undone(previous: Schedule, candidate: Schedule, result: Schedule, seen: set[Any]) -> bool:
+    """Whether the solve of ``candidate`` (``previous`` repaired) undid the repair: it
+    dropped the repaired arcs for a structure already seen, or returned ``previous``'s
+    structure with every instant within :data:`NO_PROGRESS` (relative to t_f) of it."""
+    if _structure(result) != _structure(candidate):
+        return _structure(result) in seen
+    if _structure(result) != _structure(previous):
+        return False
+    moved = np.abs(result.to_vector() - previous.to_vector()).max()
+    return bool(moved <= NO_PROGRESS * previous.final_time)
+
+
+def _structure(schedule: Schedule) -> tuple[tuple[int, ...], ...]:
+    """The kinds of every control's arcs."""
+    return tuple(tuple(int(k) for k in schedule.arc_kinds(j)) for j in range(schedule.n_controls))
+
+
+def _round_times(schedule: Schedule) -> Vector:
+    """:data:`CROSSING_SAMPLES` instants over ``[0, t_f]`` and three inside every arc, so
+    that an arc shorter than the grid's step is sampled too (a holding control can
+    leave its bounds between two switches microseconds apart), but not the arcs between
+    switches made one instant (:func:`_coincident`)."""
+    nodes = Arcs.of(schedule).nodes
+    lengths = np.diff(nodes)
+    kept = lengths > COINCIDENT * schedule.final_time  # not the instants made one
+    inner = nodes[:-1, None][kept] + lengths[kept, None] * np.array([0.25, 0.5, 0.75])
+    grid = np.linspace(0.0, schedule.final_time, CROSSING_SAMPLES)
+    return np.unique(np.concatenate([grid, inner.ravel()]))
 
 
 def _reshaped(

@@ -124,6 +124,8 @@ def minimise_final_time(
         # next iteration) before the callback; else simulated only when a stall test needs it
         known = settled or window or T.tobytes() in cache
         near = known and float(abs(evaluate(T)[0]).max()) <= STALL_ERROR
+        if near and bounded:  # the stall rules know only the ordering: margins kept first
+            near = float(margins(T)[0].min(initial=0.0)) >= -STALL_ERROR
         resolved[0], trials[0] = settled and near, 0
         if near and (window or exact_kkt_point(T, evaluate(T)[1], N, b)):
             stalled.append(True)
@@ -132,16 +134,31 @@ def minimise_final_time(
     gradient = np.zeros(T0.size)  # of the objective t_f min(1, OBJECTIVE_SCALE / t_f0)
     gradient[-1] = min(1.0, OBJECTIVE_SCALE / float(T0[-1]))
     N, b = problem.normals, problem.offsets
+    constraints = [
+        {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
+        {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
+    ]
+
+    def margins(T: Vector) -> tuple[Vector, NDArray[np.float64]]:
+        evaluate(T)  # one simulation per point for the equalities and the margins
+        found = problem.margins(T)
+        assert found is not None
+        return found
+
+    bounded = False
     try:
+        evaluate(T0)
+        if problem.margins(T0) is not None:
+            bounded = True
+            constraints.append(
+                {"type": "ineq", "fun": lambda T: margins(T)[0], "jac": lambda T: margins(T)[1]}
+            )
         solution = minimize(
             lambda T: gradient[-1] * T[-1],
             T0,
             jac=lambda T: gradient,
             method="SLSQP",
-            constraints=[
-                {"type": "eq", "fun": lambda T: evaluate(T)[0], "jac": lambda T: evaluate(T)[1]},
-                {"type": "ineq", "fun": lambda T: b - N @ T, "jac": lambda T: -N},
-            ],
+            constraints=constraints,
             callback=stop_early,
             options={"maxiter": maxiter, "ftol": 1e-12},
         )

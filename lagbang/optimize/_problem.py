@@ -116,6 +116,11 @@ class SwitchingTimeProblem:
         r = self._record(T, self._weigh(sim.terminal_state - self.target))
         return r, self.weights[:, None] * sim.jacobian if self._weighted else sim.jacobian
 
+    def margins(self, T: Vector) -> tuple[Vector, Matrix] | None:
+        """Inequalities g(T) >= 0 (r,) and their gradients (r, p) that the SLSQP stage
+        keeps besides the ordering, or None (the bang-bang problem has none)."""
+        return None
+
     def feasible(self, T: Vector) -> Vector:
         """``T`` clipped onto the admissible set when it is outside by round-off only.
 
