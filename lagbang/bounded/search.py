@@ -55,7 +55,7 @@ from .certificate import BoundedCertificate, certify_bounded
 from .problem import BoundedProblem
 from .repairs import crossings, reshaped_coasts, saturations, with_arc
 from .sampling import sample_bounded
-from .starts import synchronised_start
+from .starts import bang_bang_peak_ratio, synchronised_start
 
 Vector = NDArray[np.float64]
 
@@ -214,7 +214,21 @@ def minimum_time_bounded(
     deadline = math.inf if max_time is None else started + max_time
     search = _Search(system, bounds, x0, target, deadline, rtol, atol)
     starts: list[tuple[Schedule, bool, bool]] = []  # (schedule, by continuation, solved)
-    if guess is None:
+    synchronised = (
+        synchronised_start(system, bounds, x0, target)
+        if guess is None and isinstance(system, Robot)
+        else None
+    )
+    # far beyond its limits (a robot): the synchronised start first, the torque-only
+    # optimum only if it fails
+    deferred = (
+        synchronised is not None
+        and isinstance(system, Robot)
+        and bang_bang_peak_ratio(system, bounds, x0, target) > CONTINUATION_LIMIT
+    )
+    if deferred and synchronised is not None:
+        starts.append((synchronised, False, False))
+    elif guess is None:
         unbounded = minimum_time(system, x0, target, max_time=max_time, rtol=rtol, atol=atol)
         search.iterations += unbounded.iterations
         if unbounded.status == Status.AT_TARGET:  # no motion holds every bound x0 is within
@@ -226,9 +240,6 @@ def minimum_time_bounded(
         reached = bool(np.isfinite(unbounded.terminal_error).all())
         if reached:
             starts.append((unbounded.schedule, True, True))
-        synchronised = (
-            synchronised_start(system, bounds, x0, target) if isinstance(system, Robot) else None
-        )
         if synchronised is not None:
             far = (
                 reached
@@ -279,6 +290,15 @@ def minimum_time_bounded(
             best = (schedule, certificate, message)
         if (certificate.ok and not message) or message.startswith("max_time"):
             break
+        if deferred:  # the torque-only optimum, continued, after the synchronised start
+            deferred = False
+            left = _left(deadline)
+            if left is not None and left <= 0.0:
+                break
+            unbounded = minimum_time(system, x0, target, max_time=left, rtol=rtol, atol=atol)
+            search.iterations += unbounded.iterations
+            if np.isfinite(unbounded.terminal_error).all():
+                starts.append((unbounded.schedule, True, True))
     assert best is not None
     schedule, certificate, message = best
     error = certificate.terminal_error
@@ -398,7 +418,8 @@ def _rounds(
 
     A repair puts a held arc where a bang (or coasting) arc crosses a bound, and a
     bang arc of the exceeded bound where a holding control leaves its bounds.
-    ``solved``: whether ``schedule`` is already a solution of its structure. When a
+    ``solved``: whether ``schedule`` is already a solution of its structure (if not and
+    its repair cannot be solved, it is solved as it is, then repaired). When a
     solve undoes a repair (:func:`_undone`), the candidate is solved again keeping
     the event margins (:mod:`lagbang.bounded.margins`).
     """
@@ -424,6 +445,8 @@ def _rounds(
         result = search.solve(candidate)
         if result is not None and _undone(schedule, candidate, result, seen):
             result = search.solve(candidate, margins=True)
+        if result is None and not solved and candidate is not schedule:
+            result = search.solve(schedule)  # a start whose repair fails: solved as it is
         if result is None:
             return schedule, (
                 f"no schedule with held arcs of the structure {describe_kinds(candidate)} "

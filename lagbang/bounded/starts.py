@@ -24,11 +24,12 @@ from .bounds import StateBounds
 Vector = NDArray[np.float64]
 
 
-def synchronised_start(
+def _joints(
     robot: Robot, bounds: StateBounds, x0: Vector, target: Vector
-) -> Schedule | None:
-    """The start of the module docstring, or None (a move that does not end at rest, or
-    a bound that is not a joint velocity held by its own torque)."""
+) -> tuple[Vector, Vector, Vector] | None:
+    """Each joint's move [rad or m], acceleration and velocity limit of the module
+    docstring's model, or None (not rest to rest, or a bound that is not a joint
+    velocity held by its own torque)."""
     n = robot.n_joints
     if np.any(x0[n:] != 0.0) or np.any(target[n:] != 0.0) or robot.n_controls != n:
         return None
@@ -38,7 +39,30 @@ def synchronised_start(
     vmax[bounds.controls] = bounds.limits
     minv = np.abs(robot.input_matrix(x0)[n:, :])
     accel = np.diag(minv) * np.minimum(robot.upper, -robot.lower)
-    d = target[:n] - x0[:n]
+    return target[:n] - x0[:n], accel, vmax
+
+
+def bang_bang_peak_ratio(robot: Robot, bounds: StateBounds, x0: Vector, target: Vector) -> float:
+    r"""The largest ratio of a joint's peak speed rest to rest without its velocity
+    limit, :math:`\sqrt{d_j a_j}` in the module docstring's model, to that limit; NaN
+    where the model does not apply (:func:`synchronised_start` is None)."""
+    joints = _joints(robot, bounds, x0, target)
+    if joints is None:
+        return float("nan")
+    d, accel, vmax = joints
+    return float((np.sqrt(np.abs(d) * accel) / vmax).max(initial=0.0))
+
+
+def synchronised_start(
+    robot: Robot, bounds: StateBounds, x0: Vector, target: Vector
+) -> Schedule | None:
+    """The start of the module docstring, or None (a move that does not end at rest, or
+    a bound that is not a joint velocity held by its own torque)."""
+    joints = _joints(robot, bounds, x0, target)
+    if joints is None:
+        return None
+    d, accel, vmax = joints
+    n = robot.n_joints
     dist = np.abs(d)
     with np.errstate(divide="ignore", invalid="ignore"):
         cruise = dist >= vmax**2 / accel
