@@ -52,11 +52,11 @@ import numpy as np
 from ._files import atomic_write
 from ._plan_fields import FORMATS, RobotRecord, read_record
 from .exceptions import InvalidInputError, PlanFileError
-from .fingerprint import robot_fingerprint
 from .plan_check import DEFAULT_GOAL_TOL
 from .planning import Plan, joint_speed_limits, joint_units
 from .recheck import recheck_plan
 from .robot import EXAMPLE_ROBOTS, Robot
+from .robot.fingerprint import robot_fingerprint
 from .schedule import KIND_NAMES
 
 logger = logging.getLogger(__name__)

@@ -33,7 +33,8 @@ from .bounded.sampling import sample_bounded
 from .effort import Extremal
 from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
-from .robot import _PRISMATIC, Robot
+from .robot import Robot
+from .robot.joints import PRISMATIC
 from .schedule import KIND_NAMES, Schedule
 from .simulate import sample_states
 from .status import Status
@@ -56,7 +57,7 @@ LIMIT_KINDS = ("position_lower", "position_upper", "velocity", "torque")
 def joint_units(robot: Robot) -> list[str]:
     """Unit of each joint coordinate, in joint order: ``"m"`` (prismatic) or ``"rad"``."""
     kinds = [joint.shortname() for joint in robot.model.joints[1:]]
-    return ["m" if kind in _PRISMATIC else "rad" for kind in kinds]
+    return ["m" if kind in PRISMATIC else "rad" for kind in kinds]
 
 
 @dataclass(frozen=True)

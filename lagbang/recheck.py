@@ -27,7 +27,6 @@ from .bounded.flow import simulate_bounded
 from .bounded.sampling import sample_bounded
 from .certificate import Certificate, certify
 from .exceptions import InvalidInputError, OutOfTime
-from .fingerprint import robot_fingerprint
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .planning import (
     DEFAULT_LIMIT_SAMPLES,
@@ -39,6 +38,7 @@ from .planning import (
     velocity_limit_bounds,
 )
 from .robot import Robot
+from .robot.fingerprint import robot_fingerprint
 from .simulate import Arcs, sample_states, simulate
 from .system import DEFAULT_ATOL, DEFAULT_RTOL, Vector
 

@@ -16,7 +16,7 @@ import pytest
 import lagbang
 from lagbang.batch import FailureStatus, PlanFailure, Query, plan_many, plans_as_completed
 from lagbang.batch.worker import RobotSource
-from lagbang.fingerprint import robot_fingerprint
+from lagbang.robot.fingerprint import robot_fingerprint
 from tests.plans import BAD_PENDULUM_QUERIES, DOUBLE_PENDULUM_URDF, short_motions
 from tests.test_cli import run
 

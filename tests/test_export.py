@@ -13,8 +13,8 @@ from scipy.integrate import solve_ivp
 from lagbang import InvalidInputError, Robot
 from lagbang import export as export_module
 from lagbang.export import FORMAT, csv_header, plan_from_dict
-from lagbang.fingerprint import robot_fingerprint
 from lagbang.planning import Plan
+from lagbang.robot.fingerprint import robot_fingerprint
 from tests.plans import R_THETA_URDF, pendulum_robot, solved_plan
 
 

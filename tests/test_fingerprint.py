@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from lagbang import Robot
-from lagbang.fingerprint import robot_fingerprint
+from lagbang.robot.fingerprint import robot_fingerprint
 from tests.plans import DOUBLE_PENDULUM_URDF, R_THETA_URDF
 
 

@@ -1,4 +1,4 @@
-"""Tests of the compiled arc integrator (lagbang._flow via lagbang._arc_flow) against Python."""
+"""Tests of the compiled arc integrator (lagbang._flow, via robot._arc_flow) against Python."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pinocchio as pin
 import pytest
 
 from lagbang import Robot
-from lagbang._arc_flow import arc_flow
 from lagbang._flow import JOINT_KINDS
+from lagbang.robot._arc_flow import arc_flow
 from lagbang.system import ControlAffineSystem
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"

@@ -40,9 +40,9 @@ from ..exceptions import (
     RobotModelError,
 )
 from ..export import _rebuild_robot, _robot_source
-from ..fingerprint import robot_fingerprint
 from ..planning import Plan, plan
 from ..robot import Robot
+from ..robot.fingerprint import robot_fingerprint
 
 
 class FailureStatus(enum.StrEnum):

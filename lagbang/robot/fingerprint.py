@@ -22,7 +22,7 @@ from collections.abc import Iterable
 import numpy as np
 import pinocchio as pin
 
-from .robot import Robot
+from .model import Robot
 
 #: Significant digits of each value hashed by :func:`robot_fingerprint`.
 SIGNIFICANT_DIGITS = 12

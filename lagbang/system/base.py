@@ -10,61 +10,22 @@ uses four methods of a system: :meth:`ControlAffineSystem.dynamics`,
 
 from __future__ import annotations
 
-import math
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import ode, solve_ivp
 
-from ._budget import checked, expired, out_of_time, remaining
-from ._validation import as_vector, check_bounds, count
-from .exceptions import InvalidInputError, PerformanceWarning
+from .._validation import as_vector, check_bounds, count
+from ..exceptions import InvalidInputError, PerformanceWarning
+from ._callables import central_differences, returned
+from .integration import DEFAULT_ATOL, DEFAULT_RTOL, ArcIntegration, Matrix, Vector
 
-Vector = NDArray[np.float64]
-Matrix = NDArray[np.float64]
-
-#: Default relative tolerance of the ODE integrator (DOP853).
-DEFAULT_RTOL = 1e-10
-#: Default absolute tolerance of the ODE integrator (DOP853).
-DEFAULT_ATOL = 1e-12
+__all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ControlAffineSystem", "Matrix", "Vector"]
 
 
-#: Relative step of :func:`central_differences`: the cube root of machine epsilon
-#: balances the stencil's truncation error (~h²) against round-off (~eps/h).
-DIFFERENCE_STEP = float(np.finfo(float).eps ** (1.0 / 3.0))
-
-
-def central_differences(
-    func: Callable[[Vector], Any], x: Vector, step: float = DIFFERENCE_STEP
-) -> NDArray[np.float64]:
-    """Jacobian of ``func`` at ``x`` by central differences on a fixed stencil: 2n calls.
-
-    Coordinate ``k`` moves by ``h_k = step * max(1, |x_k|)`` either way (the step
-    actually represented in floating point is the one divided by). The error is
-    about ``step**2`` relative (1e-10 for smooth, well-scaled functions); the cost
-    is bounded, unlike an adaptive scheme's.
-
-    Returns
-    -------
-    ndarray, shape (*out_shape, n)
-        ``J[..., k] = d func / d x_k``.
-    """
-    x = np.asarray(x, dtype=float)
-    steps = step * np.maximum(1.0, np.abs(x))
-    ahead, behind = x + np.diag(steps), x - np.diag(steps)  # row k: x_k moved
-    widths = np.diagonal(ahead) - np.diagonal(behind)
-    columns = [
-        (np.asarray(func(ahead[k]), dtype=float) - np.asarray(func(behind[k]), dtype=float))
-        / widths[k]
-        for k in range(x.size)
-    ]
-    return np.stack(columns, axis=-1)
-
-
-class ControlAffineSystem:
+class ControlAffineSystem(ArcIntegration):
     r"""A system :math:`\dot X = G(X) + F(X) U`, :math:`lower \le U \le upper` (eq. 1.1).
 
     Parameters
@@ -175,7 +136,7 @@ class ControlAffineSystem:
         (``parameters``, ``state_names``, ``control_names``, ``backend``);
         ``docs/symbolic.md`` shows how to write a system.
         """
-        from .symbolic import from_sympy
+        from ..symbolic import from_sympy
 
         return from_sympy(states, controls, rates, lower, upper, **options)
 
@@ -190,7 +151,7 @@ class ControlAffineSystem:
     ) -> ControlAffineSystem:
         """The system of a :class:`sympy.physics.mechanics.LagrangesMethod` with torques on the
         ``actuated`` coordinates (Ch. IV): :func:`lagbang.symbolic.from_lagrange`."""
-        from .symbolic import from_lagrange
+        from ..symbolic import from_lagrange
 
         return from_lagrange(method, actuated, lower, upper, **options)
 
@@ -208,11 +169,11 @@ class ControlAffineSystem:
     # -- model functions ---------------------------------------------------
     def drift(self, x: Vector) -> Vector:
         """:math:`G(x)`, shape ``(n,)``."""
-        return _returned(self._drift(x), (self.n_states,), "drift")
+        return returned(self._drift(x), (self.n_states,), "drift")
 
     def input_matrix(self, x: Vector) -> Matrix:
         """:math:`F(x)`, shape ``(n, m)``."""
-        return _returned(self._input_matrix(x), (self.n_states, self.n_controls), "input_matrix")
+        return returned(self._input_matrix(x), (self.n_states, self.n_controls), "input_matrix")
 
     def input_matrices(self, states: Matrix) -> NDArray[np.float64]:
         """:math:`F(x_k)` of many states: ``states`` (K, n) -> shape ``(K, n, m)``.
@@ -280,14 +241,14 @@ class ControlAffineSystem:
         r""":math:`\partial G/\partial x`, shape ``(n, n)``."""
         if self._drift_jacobian is None:
             return central_differences(self.drift, x)
-        return _returned(self._drift_jacobian(x), (self.n_states, self.n_states), "drift_jacobian")
+        return returned(self._drift_jacobian(x), (self.n_states, self.n_states), "drift_jacobian")
 
     def input_jacobian(self, x: Vector) -> NDArray[np.float64]:
         r""":math:`\partial F/\partial x`, shape ``(n, m, n)``."""
         if self._input_jacobian is None:
             return central_differences(self.input_matrix, x)
         shape = (self.n_states, self.n_controls, self.n_states)
-        return _returned(self._input_jacobian(x), shape, "input_jacobian")
+        return returned(self._input_jacobian(x), shape, "input_jacobian")
 
     def dynamics(self, x: Vector, u: Vector) -> Vector:
         r""":math:`\dot x = G(x) + F(x) u`, shape ``(n,)``."""
@@ -343,210 +304,3 @@ class ControlAffineSystem:
         ndarray, shape (m,)
         """
         return np.where(np.asarray(signs) > 0, self.upper, self.lower)
-
-    # -- integration -------------------------------------------------------
-    def propagate(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix | None]:
-        r"""Integrate :math:`\dot x = G(x) + F(x) u` for ``duration`` [s] with ``u`` constant.
-
-        Uses SciPy's DOP853 (explicit Runge-Kutta of order 8 with adaptive
-        steps). With ``transition=True`` it also integrates the variational
-        equation :math:`\dot\Phi = (\partial \dot x/\partial x)\,\Phi`,
-        :math:`\Phi(0) = I`, whose value is the state-transition matrix of the
-        interval (the transition-matrix form of eq. 2.15).
-
-        Within a :func:`lagbang._budget.time_budget` the deadline is checked
-        after every step; past it this raises
-        :class:`~lagbang.exceptions.OutOfTime` (so do the other integrating methods).
-
-        Returns
-        -------
-        x_end : ndarray, shape (n,)
-        Phi : ndarray, shape (n, n), or None when ``transition`` is False
-        """
-        n = self.n_states
-        if duration <= 0.0:
-            return x.copy(), (np.eye(n) if transition else None)
-        y0 = np.concatenate([x, np.eye(n).ravel()]) if transition else np.asarray(x, dtype=float)
-        y = self._integrate(self._flow_rhs(u, transition), y0, duration, rtol, atol)
-        if transition:
-            return y[:n], y[n:].reshape(n, n)
-        return y, None
-
-    def propagate_arcs(
-        self,
-        x: Vector,
-        controls: Matrix,
-        durations: Vector,
-        transition: bool = False,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Matrix, NDArray[np.float64] | None]:
-        """Consecutive constant-control arcs from ``x``, each by :meth:`propagate`.
-
-        Compiled systems (:class:`lagbang.Robot`, the thesis's equations)
-        override this with one call that also starts each arc with the step the
-        previous arc would have taken next.
-
-        Parameters
-        ----------
-        x : ndarray, shape (n,)
-            State at the first arc's start.
-        controls : ndarray, shape (K, m)
-            Control of each arc.
-        durations : ndarray, shape (K,)
-            Arc lengths [s], >= 0 (a zero-length arc leaves the state unchanged).
-
-        Returns
-        -------
-        node_states : ndarray, shape (K + 1, n)
-            ``x`` and the state at the end of every arc.
-        transitions : ndarray, shape (K, n, n), or None when ``transition`` is False
-        """
-        node_states = np.empty((len(durations) + 1, self.n_states))
-        node_states[0] = x
-        phis = []
-        for k, (u, duration) in enumerate(zip(controls, durations)):
-            node_states[k + 1], phi = self.propagate(
-                node_states[k], u, duration, transition, rtol, atol
-            )
-            phis.append(phi)
-        return node_states, (
-            np.array(phis).reshape(-1, self.n_states, self.n_states) if transition else None
-        )
-
-    def sample_arc(
-        self,
-        x: Vector,
-        u: Vector,
-        duration: float,
-        samples: int,
-        rtol: float = DEFAULT_RTOL,
-        atol: float = DEFAULT_ATOL,
-    ) -> tuple[Vector, Matrix, NDArray[np.float64]]:
-        r"""States and transition matrices along one constant-control arc, in one pass.
-
-        The samples are the ends of ``samples`` equal sub-intervals, read off
-        DOP853's 7th-order dense output between its steps
-        (:func:`scipy.integrate.solve_ivp`), as compiled systems read them
-        off the same method's; the arc's end is a step's end.
-
-        Parameters
-        ----------
-        x : ndarray, shape (n,)
-            State at the arc's start.
-        u : ndarray, shape (m,)
-            The arc's control.
-        duration
-            Arc length [s], > 0.
-        samples
-            Number of sub-intervals, >= 1.
-
-        Returns
-        -------
-        times : ndarray, shape (samples + 1,)
-            From 0 to ``duration`` [s] (relative to the arc's start), equally spaced.
-        states : ndarray, shape (samples + 1, n)
-        transitions : ndarray, shape (samples + 1, n, n)
-            :math:`\Phi(t_k, 0)`, the identity first.
-        """
-        if not (duration > 0.0) or samples < 1:
-            raise ValueError("sample_arc needs duration > 0 and samples >= 1")
-        n = self.n_states
-        times = np.linspace(0.0, duration, int(samples) + 1)
-        y0 = np.concatenate([x, np.eye(n).ravel()])
-        if not np.all(np.isfinite(y0)):  # solve_ivp would raise its own ValueError
-            raise _integration_failed(duration, x)
-        with np.errstate(over="ignore", invalid="ignore"):  # divergence is raised below
-            solution = solve_ivp(
-                checked(self._flow_rhs(u, True)),
-                (0.0, duration),
-                y0,
-                "DOP853",
-                times,
-                rtol=rtol,
-                atol=atol,
-            )
-        if solution.status != 0 or not np.all(np.isfinite(solution.y)):
-            raise _integration_failed(duration, x)
-        y = solution.y.T
-        return times, y[:, :n], y[:, n:].reshape(-1, n, n)
-
-    def _flow_rhs(self, u: Vector, transition: bool) -> Callable[[float, Vector], Vector]:
-        r"""Right-hand side ``f(t, y)`` of the state, or of state and :math:`\Phi` stacked."""
-        n = self.n_states
-        if not transition:
-            return lambda _t, y: self.dynamics(y, u)
-
-        def rhs(_t: float, y: Vector) -> Vector:
-            xdot, jac = self.dynamics_and_jacobian(y[:n], u)
-            out = np.empty_like(y)
-            out[:n] = xdot
-            out[n:] = (jac @ y[n:].reshape(n, n)).ravel()
-            return out
-
-        return rhs
-
-    def _integrate(
-        self,
-        rhs: Callable[[float, Vector], Vector],
-        y0: Vector,
-        duration: float,
-        rtol: float,
-        atol: float,
-    ) -> Vector:
-        """DOP853 (Hairer's, :class:`scipy.integrate.ode`) from 0 to ``duration``, stopped
-        after the first step past the budget's deadline (by a ``solout`` that
-        interrupts it: an exception raised inside the Fortran call would crash it)."""
-        solver = ode(rhs).set_integrator("dop853", rtol=rtol, atol=atol, nsteps=10**6)
-        budget, interrupted = remaining(), [False]
-
-        def stop_when_expired(_t: float, _y: Vector) -> int:
-            interrupted[0] = expired()
-            return -1 if interrupted[0] else 0
-
-        if budget < np.inf:
-            solver.set_solout(stop_when_expired)
-        solver.set_initial_value(y0, 0.0)
-        with warnings.catch_warnings():  # failure is raised below, with the state
-            warnings.simplefilter("ignore", UserWarning)
-            y = solver.integrate(duration)
-        if interrupted[0]:  # return code 2, or -3 when stopped at the initial point
-            raise out_of_time(budget)
-        if not solver.successful() or not np.all(np.isfinite(y)):
-            raise _integration_failed(duration, y0[: self.n_states])
-        return y
-
-
-def _returned(value: Any, shape: tuple[int, ...], name: str) -> NDArray[np.float64]:
-    """What the user's callable ``name`` returned, as a float array of ``shape``.
-
-    Raises
-    ------
-    InvalidInputError
-        If it is not made of real numbers or has another number of entries.
-    """
-    try:
-        array = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, f"must return real numbers, returned {value!r}") from exc
-    if array.size != math.prod(shape):
-        raise InvalidInputError(
-            name, f"must return an array of shape {shape}, returned shape {array.shape}"
-        )
-    return array.reshape(shape)
-
-
-def _integration_failed(duration: float, x: Vector) -> FloatingPointError:
-    """The error of an arc of ``duration`` [s] from ``x`` whose integration failed."""
-    return FloatingPointError(
-        f"integration failed over an interval of {duration:.6g} s from x={x}: "
-        "the dynamics diverge or are singular on this arc"
-    )

@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
-from ._flow import JOINT_KINDS, ArcFlow
+from .._flow import JOINT_KINDS, ArcFlow
 
 #: Joint models whose axis the C++ side needs; the others are fixed by their name.
 _UNALIGNED = {kind for kind, (_, needs_axis) in JOINT_KINDS.items() if needs_axis}

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .exceptions import RobotModelError
+from ..exceptions import RobotModelError
 
 #: URDF joint types with one degree of freedom (``fixed`` joints move nothing).
 MOVABLE = ("revolute", "continuous", "prismatic")

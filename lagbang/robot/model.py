@@ -25,211 +25,28 @@ angle :math:`\theta` relative to :func:`pinocchio.neutral`.
 
 from __future__ import annotations
 
-import importlib.metadata
-import logging
 import os
-import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
+from .._compiled import CompiledArcs
+from .._validation import as_vector
+from ..exceptions import InvalidInputError, RobotModelError
+from ..system import ControlAffineSystem, Matrix, Vector
 from ._arc_flow import arc_flow
-from ._compiled import CompiledArcs
-from ._flow import JOINT_KINDS
-from ._urdf_checks import check_urdf_elements
-from ._validation import as_array, as_vector, check_bounds
-from .exceptions import InvalidInputError, RobotModelError
-from .system import ControlAffineSystem, Matrix, Vector
-
-logger = logging.getLogger(__name__)
-
-#: Pinocchio joint models with one degree of freedom that :class:`Robot` accepts, by family:
-#: those the compiled arcs build (``src/flow.cpp``'s table).
-_REVOLUTE, _PRISMATIC, _CONTINUOUS = (
-    {kind for kind, (family, _) in JOINT_KINDS.items() if family == name}
-    for name in ("revolute", "prismatic", "continuous")
+from .files import EXAMPLE_ROBOTS, example_robot_data_share, load_urdf
+from .joints import (
+    actuated_indices,
+    check_inertias,
+    check_joints,
+    gravity_vector,
+    joint_limits,
+    torque_bounds,
 )
-_UNSUPPORTED_KINDS = {
-    "JointModelFreeFlyer": "a floating base (free-flyer)",
-    "JointModelSpherical": "a spherical",
-    "JointModelSphericalZYX": "a spherical",
-    "JointModelPlanar": "a planar",
-    "JointModelTranslation": "a translation",
-}
-
-
-@dataclass(frozen=True)
-class _ExampleRobot:
-    """Where an example-robot-data robot lives and how it is prepared."""
-
-    urdf: str  # relative to share/example-robot-data/robots
-    locked_joints: tuple[str, ...] = ()  # locked at pinocchio.neutral
-
-
-#: Fixed-base robots of example-robot-data 6 that :meth:`Robot.from_example_robot_data`
-#: loads. Panda's two finger joints are locked closed (0 m) with
-#: :func:`pinocchio.buildReducedModel`: they are a gripper, not part of the arm
-#: motion, and left free they would need torques of their own; locked, their mass
-#: rides on the hand. The double pendulums ship ``effort="0"``: pass ``torque_limits``.
-EXAMPLE_ROBOTS: dict[str, _ExampleRobot] = {
-    "double_pendulum": _ExampleRobot("double_pendulum_description/urdf/double_pendulum.urdf"),
-    "double_pendulum_continuous": _ExampleRobot(
-        "double_pendulum_description/urdf/double_pendulum_continuous.urdf"
-    ),
-    "double_pendulum_simple": _ExampleRobot(
-        "double_pendulum_description/urdf/double_pendulum_simple.urdf"
-    ),
-    "panda": _ExampleRobot(
-        "panda_description/urdf/panda.urdf",
-        locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
-    ),
-    "ur3": _ExampleRobot("ur_description/urdf/ur3_robot.urdf"),
-    "ur5": _ExampleRobot("ur_description/urdf/ur5_robot.urdf"),
-    "ur10": _ExampleRobot("ur_description/urdf/ur10_robot.urdf"),
-}
-
-
-def example_robot_data_share() -> Path:
-    """The ``share`` folder of the installed example-robot-data (holds ``example-robot-data/``).
-
-    Raises
-    ------
-    RobotModelError
-        If example-robot-data is not installed or has no robots folder.
-    """
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError as exc:
-        raise RobotModelError(
-            "example-robot-data is not installed: install it by `pip install example-robot-data`"
-        ) from exc
-    share = Path(str(dist.locate_file("cmeel.prefix/share")))
-    if not (share / "example-robot-data" / "robots").is_dir():
-        raise RobotModelError(
-            f"example-robot-data has no robots folder under {share}; reinstall it by "
-            "`pip install --force-reinstall example-robot-data`"
-        )
-    return share
-
-
-def _check_urdf_file(path: Path, locked_joints: Sequence[str] = ()) -> None:
-    """Fail with a clear message before Pinocchio sees a missing or malformed file, or
-    one that describes no physical robot (``locked_joints`` may mimic others)."""
-    if not path.is_file():
-        raise RobotModelError(f"URDF file {path} does not exist; pass the path of a .urdf file")
-    try:
-        root = ET.parse(path).getroot()
-    except ET.ParseError as exc:
-        raise RobotModelError(
-            f"URDF file {path} is not well-formed XML ({exc}); fix the XML syntax"
-        ) from exc
-    if root.tag != "robot":
-        raise RobotModelError(
-            f"URDF file {path} has root element <{root.tag}>; a URDF's root must be <robot>"
-        )
-    check_urdf_elements(root, path, locked_joints)
-
-
-def _load_urdf(
-    path: Path, package_dirs: Sequence[str | Path], locked_joints: Sequence[str] = ()
-) -> tuple[pin.Model, pin.GeometryModel | None]:
-    """Build the kinematic model and, if its meshes resolve, the visual geometry."""
-    _check_urdf_file(path, locked_joints)
-    try:
-        model = pin.buildModelFromUrdf(str(path))
-    except (ValueError, RuntimeError) as exc:
-        raise RobotModelError(f"Pinocchio cannot read {path}: {exc}; fix the URDF") from exc
-    dirs = [str(d) for d in package_dirs]
-    try:
-        visual = pin.buildGeomFromUrdf(
-            model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs
-        )
-    except (ValueError, RuntimeError) as exc:
-        logger.warning("no visual model for %s (%s); pass package_dirs to find meshes", path, exc)
-        visual = None
-    if locked_joints:
-        ids = [model.getJointId(name) for name in locked_joints]
-        q0 = pin.neutral(model)
-        if visual is None:
-            model = pin.buildReducedModel(model, ids, q0)
-        else:
-            model, (visual,) = pin.buildReducedModel(model, [visual], ids, q0)
-    return model, visual
-
-
-def _gravity_vector(gravity: float | ArrayLike | None, default: Vector) -> Vector:
-    """Gravity [m/s²], shape (3,): None keeps ``default``, a number g gives (0, 0, -g)."""
-    if gravity is None:
-        return default
-    values = as_array(gravity, "gravity")
-    if values.ndim == 0:
-        g = float(values)
-        if not np.isfinite(g) or g < 0.0:
-            raise InvalidInputError(
-                "gravity",
-                f"a number sets the magnitude along -z and must be >= 0, got {g}; "
-                "pass a 3-vector such as (0, 0, 9.81) for other directions",
-            )
-        return np.array([0.0, 0.0, -g])
-    return as_vector(values, "gravity", 3)
-
-
-def _torque_bounds(
-    torque_limits: float | ArrayLike | None, effort: Vector, names: Sequence[str]
-) -> tuple[Vector, Vector]:
-    """Lower and upper torque bounds [N·m or N] of the actuated joints, shape (m,) each."""
-    m = len(names)
-    if torque_limits is None:
-        unusable = [i for i in range(m) if not (np.isfinite(effort[i]) and effort[i] > 0.0)]
-        if unusable:
-            listing = ", ".join(f"{names[i]!r} (effort={effort[i]})" for i in unusable)
-            raise RobotModelError(
-                f"joint(s) {listing} have no usable effort limit in the URDF; give a "
-                "positive <limit effort=...> or pass torque_limits= (a number, one per "
-                "actuated joint, or a (lower, upper) pair)"
-            )
-        return -effort.copy(), effort.copy()
-    if np.ndim(torque_limits) == 2:
-        pair = np.asarray(torque_limits, dtype=float)
-        if pair.shape[0] != 2:
-            raise InvalidInputError(
-                "torque_limits",
-                f"a (lower, upper) pair must have shape (2, {m}), got {pair.shape}",
-            )
-        lower = as_vector(pair[0], "torque_limits lower", m)
-        upper = as_vector(pair[1], "torque_limits upper", m)
-        check_bounds(lower, upper, "torque_limits")
-        return lower, upper
-    limit = as_vector(torque_limits, "torque_limits", m)
-    bad = np.flatnonzero(limit <= 0.0)
-    if bad.size:
-        i = int(bad[0])
-        raise InvalidInputError(
-            "torque_limits",
-            f"joint {names[i]!r} has limit {limit[i]}; symmetric limits must be > 0 "
-            "(give a (lower, upper) pair for asymmetric bounds)",
-        )
-    return -limit, limit
-
-
-def _actuated_indices(actuated: Sequence[str] | str | None, names: list[str]) -> list[int]:
-    """Velocity indices of the actuated joints, in the order given."""
-    if actuated is None:
-        return list(range(len(names)))
-    if not isinstance(actuated, str | Sequence):
-        raise InvalidInputError("actuated", f"expected joint names from {names}, got {actuated!r}")
-    chosen = [actuated] if isinstance(actuated, str) else list(actuated)
-    unknown = [name for name in chosen if name not in names]
-    if unknown or not chosen or len(set(chosen)) != len(chosen):
-        raise InvalidInputError(
-            "actuated",
-            f"expected distinct joint names from {names}, got {chosen}",
-        )
-    return [names.index(name) for name in chosen]
 
 
 class Robot(CompiledArcs, ControlAffineSystem):
@@ -293,27 +110,27 @@ class Robot(CompiledArcs, ControlAffineSystem):
                 "Robot.from_urdf",
             )
         self._model = model.copy()
-        self._model.gravity.linear = _gravity_vector(gravity, np.array(model.gravity.linear))
+        self._model.gravity.linear = gravity_vector(gravity, np.array(model.gravity.linear))
         self._data = self._model.createData()
         self.visual_model = visual_model
         self.name = model.name if name is None else name
         self.urdf_path = None if urdf_path is None else Path(urdf_path)
-        self.joint_names = self._check_joints()
-        self._check_inertias()
+        self.joint_names = check_joints(self._model, self.name)
+        check_inertias(self._model)
         self._flow = arc_flow(self._model)  # the compiled arcs (CompiledArcs)
         n = self._nv = self._model.nv
         self._neutral = pin.neutral(self._model)
         self._continuous = self._model.nq != n
-        act = _actuated_indices(actuated, self.joint_names)
+        act = actuated_indices(actuated, self.joint_names)
         self.actuated_joint_names = [self.joint_names[i] for i in act]
         self._actuated = np.array(act, dtype=int)
         self._fully_actuated = act == list(range(n))
         self._jacobian_template = np.zeros((2 * n, 2 * n))
         self._jacobian_template[:n, n:] = np.eye(n)
-        lower, upper = _torque_bounds(
+        lower, upper = torque_bounds(
             torque_limits, np.array(self._model.effortLimit)[act], self.actuated_joint_names
         )
-        self._set_joint_limits()
+        self.position_lower, self.position_upper, self.velocity_limit = joint_limits(self._model)
         super().__init__(
             drift=self.drift,
             input_matrix=self.input_matrix,
@@ -368,7 +185,7 @@ class Robot(CompiledArcs, ControlAffineSystem):
             raise InvalidInputError(
                 "package_dirs", f"must be a sequence of folders, got {package_dirs!r}"
             )
-        model, visual = _load_urdf(path, package_dirs)
+        model, visual = load_urdf(path, package_dirs)
         return cls(
             model,
             visual,
@@ -400,7 +217,7 @@ class Robot(CompiledArcs, ControlAffineSystem):
         entry = EXAMPLE_ROBOTS[name]
         share = example_robot_data_share()
         path = share / "example-robot-data" / "robots" / entry.urdf
-        model, visual = _load_urdf(path, [share], entry.locked_joints)
+        model, visual = load_urdf(path, [share], entry.locked_joints)
         return cls(
             model,
             visual,
@@ -410,78 +227,6 @@ class Robot(CompiledArcs, ControlAffineSystem):
             name=name,
             urdf_path=path,
         )
-
-    def _check_joints(self) -> list[str]:
-        """Names of the movable joints; raise on joints with other than one DoF."""
-        model = self._model
-        if model.nv == 0:
-            raise RobotModelError(f"robot {self.name!r} has no movable joints")
-        for joint, name in zip(model.joints[1:], model.names[1:], strict=True):
-            kind = joint.shortname()
-            if kind not in _REVOLUTE | _PRISMATIC | _CONTINUOUS:
-                what = _UNSUPPORTED_KINDS.get(kind, f"an unsupported ({kind})")
-                raise RobotModelError(
-                    f"joint {name!r} is {what} joint; lagbang.Robot handles fixed-base "
-                    "chains of revolute, continuous and prismatic joints only: attach the "
-                    "base to the world with a fixed joint or replace the joint"
-                )
-        return [str(name) for name in model.names[1:]]
-
-    def _check_inertias(self) -> None:
-        """Raise on a body (the links a joint moves) with an impossible inertia, and on a
-        joint that moves no mass or inertia (a singular mass matrix everywhere)."""
-        model = self._model
-        for name, inertia in zip(model.names[1:], model.inertias[1:]):
-            mass, rotational = float(inertia.mass), np.array(inertia.inertia, dtype=float)
-            finite = np.isfinite(mass) and np.all(np.isfinite(rotational))
-            if (
-                not finite
-                or mass < 0.0
-                or np.linalg.eigvalsh(rotational)[0]
-                < -1e-9 * max(float(np.abs(rotational).max()), 1e-300)
-            ):
-                raise RobotModelError(
-                    f"the body moved by joint {name!r} has mass {mass!r} kg and rotational "
-                    f"inertia {rotational.tolist()} kg·m²; a mass must be finite and >= 0 and "
-                    "an inertia symmetric positive semi-definite: fix the link's <inertial>"
-                )
-        moved = np.zeros(model.nv)
-        data = model.createData()
-        for q in self._probe_configurations():
-            moved = np.maximum(moved, np.nan_to_num(np.diag(pin.crba(model, data, q))))
-        for name, value in zip(model.names[1:], moved):
-            if not value > 0.0:
-                raise RobotModelError(
-                    f"joint {name!r} moves no mass or inertia at any configuration tried: "
-                    "its acceleration is undefined; give the links it moves a positive mass "
-                    "and inertia"
-                )
-
-    def _probe_configurations(self, count: int = 4) -> list[Vector]:
-        """Pinocchio configurations: neutral, then ``count - 1`` drawn (seeded) within the
-        position limits (within ±pi rad or ±1 m where a joint has none)."""
-        model = self._model
-        lower = np.maximum(model.lowerPositionLimit, -np.pi)
-        upper = np.minimum(model.upperPositionLimit, np.pi)
-        lower, upper = np.where(lower < upper, lower, -1.0), np.where(lower < upper, upper, 1.0)
-        generator = np.random.default_rng(0)
-        drawn = [generator.uniform(lower, upper) for _ in range(count - 1)]
-        if model.nq != model.nv:  # continuous joints: normalise (cos, sin) pairs
-            drawn = [pin.normalize(model, q) for q in drawn]
-        return [pin.neutral(model), *drawn]
-
-    def _set_joint_limits(self) -> None:
-        model = self._model
-        n = self._nv
-        self.position_lower = np.full(n, -np.inf)
-        self.position_upper = np.full(n, np.inf)
-        for i, joint in enumerate(model.joints[1:]):
-            lo = model.lowerPositionLimit[joint.idx_q]
-            hi = model.upperPositionLimit[joint.idx_q]
-            if joint.shortname() not in _CONTINUOUS and lo < hi:
-                self.position_lower[i], self.position_upper[i] = lo, hi
-        speed = np.array(model.velocityLimit, dtype=float)
-        self.velocity_limit = np.where(np.isfinite(speed) & (speed > 0.0), speed, np.inf)
 
     # -- coordinates -------------------------------------------------------
     @property
