@@ -458,8 +458,8 @@ def time_budget(robot: Robot, x0: np.ndarray, target: np.ndarray) -> dict[str, A
 
         return wrapper
 
-    # The module, not lagbang.minimum_time (the package exports the function by that name).
-    minimum_time_module: Any = sys.modules["lagbang.minimum_time"]
+    # The module whose rounds certify (lagbang.search.rounds).
+    minimum_time_module: Any = sys.modules["lagbang.search.rounds"]
     certify_original = minimum_time_module.certify
     for kind, method in originals.items():
         setattr(SwitchingTimeProblem, kind, counted(kind, method))

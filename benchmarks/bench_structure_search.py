@@ -3,7 +3,7 @@ against the absolute ones.
 
 ``minimum_time`` with no guess sweeps generated horizons. A :class:`lagbang.Robot` scales
 them by its ``time_scale`` (a per-joint double-integrator estimate); a system without one
-uses the absolute :data:`lagbang.minimum_time.HORIZONS` (0.25-32 s). Each motion of
+uses the absolute :data:`lagbang.search.starts.HORIZONS` (0.25-32 s). Each motion of
 :data:`MOTIONS` runs both ways (the absolute one by a ``time_scale`` that returns None),
 rest to rest, with a :data:`BUDGET` second budget: status, t_f and wall time.
 Results go to ``benchmarks/results/structure_search.json``.

@@ -24,11 +24,11 @@ from .exceptions import (
     RobotModelError,
 )
 from .linear import LinearSystem
-from .minimum_time import MinimumTimeResult, minimum_time
 from .optimize import SwitchingTimeResult, solve_switching_times
 from .planning import LimitViolation, Plan, plan
 from .robot import Robot
 from .schedule import Schedule
+from .search import MinimumTimeResult, minimum_time
 from .simulate import Simulation, sample_states, simulate
 from .status import Status
 from .system import ControlAffineSystem

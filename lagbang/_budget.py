@@ -89,3 +89,8 @@ def checked(rhs: _Rhs) -> _Rhs:
         return rhs(*args)
 
     return within  # type: ignore[return-value]
+
+
+def seconds_left(deadline: float) -> float | None:
+    """Seconds to ``deadline`` (a :func:`time.perf_counter` value), ``None`` for no deadline."""
+    return None if deadline == math.inf else max(deadline - time.perf_counter(), 0.0)

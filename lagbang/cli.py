@@ -58,11 +58,11 @@ import pinocchio as pin
 from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._files import check_path
 from .batch.command import run_batch
-from .effort import EFFORTS
 from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelError
 from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
 from .planning import plan as make_plan
 from .robot import EXAMPLE_ROBOTS, Robot
+from .search.effort import EFFORTS
 from .status import Status
 
 #: A joint value: a number, optionally with a ``deg`` or ``rad`` suffix.

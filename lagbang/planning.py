@@ -30,12 +30,12 @@ from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._validation import as_vector, check_keywords, count, optional_duration, positive_number
 from .bounded.bounds import StateBounds, velocity_bounds
 from .bounded.sampling import sample_bounded
-from .effort import Extremal
 from .exceptions import InvalidInputError, LimitViolationError, OutOfTime
 from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
 from .robot import Robot
 from .robot.joints import PRISMATIC
 from .schedule import KIND_NAMES, Schedule
+from .search.effort import Extremal
 from .simulate import sample_states
 from .status import Status
 
@@ -229,7 +229,7 @@ class Plan:
         the goal): then ``limit_violations`` is empty and proves nothing.
     extremals : list of Extremal
         The optimality report: every distinct certified extremal the search found,
-        fastest first (:class:`lagbang.effort.Extremal`; empty for a plan read from
+        fastest first (:class:`lagbang.search.effort.Extremal`; empty for a plan read from
         a file); ``schedule`` is the first of them when the search was thorough.
     starts : int
         Starts the search took through its rounds (0 for a plan read from a file).
@@ -677,7 +677,7 @@ def plan(
     x0 = _joint_state(robot, start, start_velocity, "start")
     target = _joint_state(robot, goal, goal_velocity, "goal")
     bounds = velocity_limit_bounds(robot, velocity_limits)
-    from .minimum_time import minimum_time  # imports the optimiser only when planning
+    from .search.minimum_time import minimum_time  # imports the optimiser only when planning
 
     result: Any
     max_time = optional_duration(solver_options.get("max_time", DEFAULT_MAX_TIME), "max_time")

@@ -8,8 +8,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .minimum_time import MinimumTimeResult, describe_structure, minimum_time
 from .optimize import SwitchingTimeResult, solve_switching_times
+from .search import MinimumTimeResult, describe_structure, minimum_time
 from .thesis import EXAMPLES, URDF_EXAMPLES, ThesisExample
 
 

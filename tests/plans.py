@@ -36,8 +36,8 @@ R_THETA_GUESS = Schedule([1, 1], [[0.0, 0.5, 1.0], [0.0, 0.5, 1.0]], 1.0)
 
 #: Skip marker for tests that need the minimum-time search.
 needs_minimum_time = pytest.mark.skipif(
-    importlib.util.find_spec("lagbang.minimum_time") is None,
-    reason="lagbang.minimum_time (the minimum-time search) is not written yet",
+    importlib.util.find_spec("lagbang.search.minimum_time") is None,
+    reason="lagbang.search.minimum_time (the minimum-time search) is not written yet",
 )
 
 
@@ -108,9 +108,9 @@ def use_engine_solver(monkeypatch: pytest.MonkeyPatch, default: Schedule | None 
     def minimum_time(system, x0, target, guess=None, **options):  # noqa: ANN001, ANN202
         return solve(system, x0, target, guess if default is None else default)
 
-    module = types.ModuleType("lagbang.minimum_time")
+    module = types.ModuleType("lagbang.search.minimum_time")
     module.minimum_time = minimum_time  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "lagbang.minimum_time", module)
+    monkeypatch.setitem(sys.modules, "lagbang.search.minimum_time", module)
 
 
 def short_motions(count: int, seed: int = 0) -> tuple[list[np.ndarray], list[np.ndarray]]:

@@ -1,4 +1,4 @@
-"""Search effort and the optimality report (lagbang/effort.py, issue 19)."""
+"""Search effort and the optimality report (lagbang/search/effort.py, issue 19)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 import lagbang
-from lagbang.effort import EFFORTS, Extremal, add_extremal, effort_named
 from lagbang.exceptions import InvalidInputError
+from lagbang.search.effort import EFFORTS, Extremal, add_extremal, effort_named
 from tests.plans import pendulum_robot
 from tests.resimulate import resimulate
 

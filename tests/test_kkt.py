@@ -8,10 +8,13 @@ import pytest
 from lagbang import certify, minimum_time, solve_switching_times, thesis
 from lagbang.optimize._kkt import solve_kkt
 from lagbang.optimize._problem import SwitchingTimeProblem
+from lagbang.search.problem import Search
 from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
 
-minimum_time_module = importlib.import_module("lagbang.minimum_time")
+repairs_module = importlib.import_module("lagbang.search.repairs")
+rounds_module = importlib.import_module("lagbang.search.rounds")
+shortest_module = importlib.import_module("lagbang.search.shortest")
 
 X0_B = np.array([4.0, 4.0])  # Ex. 5.1b: three switches, a 2-dimensional zero-error set
 ORIGIN = np.zeros(2)
@@ -129,10 +132,11 @@ def test_a_slightly_failing_certificate_is_refined_and_certified() -> None:
     schedule = optimal_schedule(X0_B).with_vector(T)
     failed = certify(system, X0_B, schedule, target=ORIGIN)
     assert not failed.ok and "switches" in failed.failed_checks
-    assert minimum_time_module._near_extremal(failed)
-    refined = minimum_time_module._refine(
-        system, X0_B, ORIGIN, failed.schedule, {"tol": 1e-9, "rtol": 1e-10, "atol": 1e-12}
+    assert repairs_module.near_extremal(failed)
+    search = Search(
+        system, X0_B, ORIGIN, final_options={"tol": 1e-9, "rtol": 1e-10, "atol": 1e-12}
     )
+    refined = repairs_module.refine(search, failed.schedule)
     assert refined is not None
     checked = certify(system, X0_B, refined, target=ORIGIN)
     assert checked.ok, checked.message
@@ -147,15 +151,15 @@ def test_minimum_time_refines_where_slsqp_stops_short(monkeypatch) -> None:
     def stopped(problem, T0, maxiter, evaluated=None):
         return T0, 0, True, None
 
-    refine = minimum_time_module._refine
+    refine = rounds_module.refine
     refined = []
 
     def spy(*args):
         refined.append(refine(*args))
         return refined[-1]
 
-    monkeypatch.setattr(minimum_time_module, "minimise_final_time", stopped)
-    monkeypatch.setattr(minimum_time_module, "_refine", spy)
+    monkeypatch.setattr(shortest_module, "minimise_final_time", stopped)
+    monkeypatch.setattr(rounds_module, "refine", spy)
     system, T = _off_optimum(1e-4)
     guess = optimal_schedule(X0_B).with_vector(T)
     result = minimum_time(system, X0_B, ORIGIN, guess)

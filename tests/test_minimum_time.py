@@ -17,15 +17,20 @@ from lagbang import (
     solve_switching_times,
     thesis,
 )
-from lagbang.minimum_time import _generated_guesses, _miss, describe_structure, minimum_time
+from lagbang.search import describe_structure, minimum_time
+from lagbang.search.problem import Search
+from lagbang.search.starts import generated_guesses, miss
 from lagbang.simulate import simulate
 from tests.counting import count_jacobians
 from tests.reference_oscillator import optimal_schedule
 from tests.resimulate import resimulate
 
 TF_21 = 1 + 2 * np.sqrt(1.5)
-# the module (lagbang.minimum_time is also the name of the function it exports)
-mt = importlib.import_module("lagbang.minimum_time")
+# the modules (lagbang.search.minimum_time is also the name of the function it exports)
+mt = importlib.import_module("lagbang.search.minimum_time")
+starts_module = importlib.import_module("lagbang.search.starts")
+shortest_module = importlib.import_module("lagbang.search.shortest")
+rounds_module = importlib.import_module("lagbang.search.rounds")
 final_time_stage = importlib.import_module("lagbang.optimize._final_time")
 
 
@@ -322,7 +327,7 @@ def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
     """The Gauss-Newton solve that reaches the target leaves its last residual and
     Jacobian; SLSQP takes them (the same numbers a new simulation gives) and never
     simulates its start again."""
-    slsqp = mt.minimise_final_time
+    slsqp = shortest_module.minimise_final_time
     starts: list[bool] = []
 
     def watched(problem, T0, maxiter, evaluated=None):
@@ -339,7 +344,7 @@ def test_slsqp_starts_from_the_simulation_that_reached_its_start(monkeypatch):
         problem.residual_and_jacobian = counted
         return slsqp(problem, T0, maxiter, evaluated)
 
-    monkeypatch.setattr(mt, "minimise_final_time", watched)
+    monkeypatch.setattr(shortest_module, "minimise_final_time", watched)
     ex = thesis.example("5.1a-1")
     result = minimum_time(ex.system(), ex.x0, ex.target, guess=ex.guess)
     assert result.success
@@ -353,14 +358,14 @@ def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_sl
     schedule without it (initial sign flipped) is the same KKT point, so it is polished
     and certified without another SLSQP run, at the optimum t_f."""
     runs = []
-    slsqp = mt.minimise_final_time
+    slsqp = shortest_module.minimise_final_time
 
     def counted(problem, T0, maxiter, evaluated=None):
         out = slsqp(problem, T0, maxiter, evaluated)
         runs.append((problem.template.switch_counts, out[2]))
         return out
 
-    monkeypatch.setattr(mt, "minimise_final_time", counted)
+    monkeypatch.setattr(shortest_module, "minimise_final_time", counted)
     ex = thesis.example("5.1a-2")
     result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
     assert runs == [((3,), True)]
@@ -388,7 +393,7 @@ def test_void_switches_keep_the_other_columns_of_the_terminal_jacobian(switches)
     reduced, removed = full.without_void_switches(1e-6)
     assert removed
     expected = simulate(system, ex.x0, reduced, sensitivities=True, rtol=1e-11).jacobian
-    carried = mt._without_void_columns(
+    carried = shortest_module.without_void_columns(
         system, (sim.terminal_state - target, sim.jacobian), target, full, reduced, 1e-6
     )
     np.testing.assert_allclose(carried, expected, rtol=1e-7, atol=1e-9)
@@ -399,12 +404,12 @@ def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
     the terminal error they reach, so the one most likely to converge is tried first."""
     ex = thesis.example("5.4a-1-urdf")
     system = ex.system()
-    starts = _generated_guesses(system, ex.x0, ex.target, 8)
+    starts = generated_guesses(system, ex.x0, ex.target, 8)
     first = [next(starts) for _ in range(system.n_controls + 1)]
     assert {c.final_time for c in first} == {first[0].final_time}
     signs = {tuple(c.initial) for c in first}
     assert len(signs) == system.n_controls + 1  # the favoured signs and one flip per control
-    misses = [_miss(system, ex.x0, ex.target, c) for c in first]
+    misses = [miss(system, ex.x0, ex.target, c) for c in first]
     assert misses == sorted(misses) and misses[0] < misses[-1]
     direct = np.linalg.norm(simulate(system, ex.x0, first[0]).terminal_state - ex.target)
     assert misses[0] == pytest.approx(direct, rel=1e-5)
@@ -415,9 +420,9 @@ def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeyp
     back to the target, the schedule keeps its switches and is polished as it is."""
     ex = thesis.example("3.1-1")  # 4 switches: SLSQP merges a pair
     system = ex.system()
-    start = mt.solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-9)
+    start = solve_switching_times(system, ex.x0, ex.target, ex.guess, tol=1e-9)
     assert start.success
-    real = mt.solve_switching_times
+    real = shortest_module.solve_switching_times
     refused = []
 
     def refuse_smaller(system, x0, target, guess, **options):
@@ -427,11 +432,10 @@ def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeyp
             return dataclasses.replace(result, success=False, status="stalled")
         return real(system, x0, target, guess, **options)
 
-    monkeypatch.setattr(mt, "solve_switching_times", refuse_smaller)
+    monkeypatch.setattr(shortest_module, "solve_switching_times", refuse_smaller)
     options = {"tol": 1e-9, "rtol": 1e-10, "atol": 1e-12}
-    schedule, _ = mt._shortest(
-        system, ex.x0, ex.target, start.schedule, 200, 1e-6, (options, options)
-    )
+    search = Search(system, ex.x0, ex.target, search_options=options, final_options=options)
+    schedule, _ = shortest_module.shortest(search, start.schedule)
     assert refused, "SLSQP should have produced void switches on this chattering guess"
     assert schedule.switch_counts == ex.guess.switch_counts
     np.testing.assert_allclose(resimulate(system, ex.x0, schedule), ex.target, atol=1e-7)
@@ -440,9 +444,9 @@ def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeyp
 def test_generated_starts_add_at_most_extra_switches_and_respect_the_limit():
     system = thesis.double_integrator()  # n = 2, m = 1: one switch first
     x0, target = np.array([1.0, 1.0]), np.zeros(2)
-    counts = {c.switch_counts[0] for c in _generated_guesses(system, x0, target, 8)}
-    assert counts == set(range(1, 2 + mt.EXTRA_SWITCHES))
-    assert {c.switch_counts[0] for c in _generated_guesses(system, x0, target, 2)} == {1, 2}
+    counts = {c.switch_counts[0] for c in generated_guesses(system, x0, target, 8)}
+    assert counts == set(range(1, 2 + starts_module.EXTRA_SWITCHES))
+    assert {c.switch_counts[0] for c in generated_guesses(system, x0, target, 2)} == {1, 2}
 
 
 def test_a_generated_start_whose_simulation_diverges_ranks_last():
@@ -452,9 +456,9 @@ def test_a_generated_start_whose_simulation_diverges_ranks_last():
         lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0], state_dimension=1
     )
     blows_up = Schedule([1], [[]], 2.0)
-    assert _miss(system, np.ones(1), np.zeros(1), blows_up) == np.inf
+    assert miss(system, np.ones(1), np.zeros(1), blows_up) == np.inf
     short = Schedule([-1], [[]], 0.1)
-    assert np.isfinite(_miss(system, np.ones(1), np.zeros(1), short))
+    assert np.isfinite(miss(system, np.ones(1), np.zeros(1), short))
 
 
 @pytest.mark.parametrize("budget", [0.0, -1.0, np.nan, np.inf])
@@ -487,7 +491,7 @@ def test_time_budget_is_kept_inside_a_stage(monkeypatch):
         return wrapper
 
     monkeypatch.setattr(time, "perf_counter", tick)
-    monkeypatch.setattr(mt, "simulate", timed(mt.simulate))
+    monkeypatch.setattr(starts_module, "simulate", timed(starts_module.simulate))
     monkeypatch.setattr(problem_module, "simulate_arcs", timed(problem_module.simulate_arcs))
     result = minimum_time(system, [0.0, 0.0], [0.5, 1.0], max_time=5.0)
     monkeypatch.undo()
@@ -516,12 +520,14 @@ def test_generated_horizons_follow_the_time_scale():
     robot = ex.system()
     x0, target = np.asarray(ex.x0, float), np.asarray(ex.target, float)
     scale = robot.time_scale(x0, target)
-    horizons = {c.final_time for c in _generated_guesses(robot, x0, target, 8)}
-    np.testing.assert_allclose(sorted(horizons), [scale * f for f in mt.HORIZON_FACTORS])
+    horizons = {c.final_time for c in generated_guesses(robot, x0, target, 8)}
+    np.testing.assert_allclose(
+        sorted(horizons), [scale * f for f in starts_module.HORIZON_FACTORS]
+    )
     equations = thesis.example("5.4a-1").system()
     assert equations.time_scale(x0, target) is None
-    horizons = {c.final_time for c in _generated_guesses(equations, x0, target, 8)}
-    np.testing.assert_allclose(sorted(horizons), mt.HORIZONS)
+    horizons = {c.final_time for c in generated_guesses(equations, x0, target, 8)}
+    np.testing.assert_allclose(sorted(horizons), starts_module.HORIZONS)
 
 
 def test_a_budget_spent_before_any_simulation_says_so(monkeypatch):
@@ -615,14 +621,18 @@ def test_rounds_that_add_switches_for_a_negligible_gain_chatter():
     controls that gained switches; never on the UR5 rounds that end certified, the
     wrist motion's slow but real progress included."""
     panda = _history(PANDA_ROUNDS)
-    fired = [k for k in range(1, len(panda) + 1) if mt._chattering(panda[:k]) is not None]
+    fired = [
+        k for k in range(1, len(panda) + 1) if rounds_module.chattering(panda[:k]) is not None
+    ]
     assert fired == [7]
-    why = mt._chattering(panda)
+    why = rounds_module.chattering(panda)
     assert "u1 8 -> 14" in why and "u3 6 -> 10" in why and "u4" not in why
     assert "-2.8e-06 s" in why
     for rounds in (UR5_ROUNDS, WRIST_ROUNDS):
         history = _history(rounds)
-        assert all(mt._chattering(history[:k]) is None for k in range(1, len(history) + 1))
+        assert all(
+            rounds_module.chattering(history[:k]) is None for k in range(1, len(history) + 1)
+        )
 
 
 @pytest.mark.parametrize(
@@ -635,31 +645,31 @@ def test_rounds_that_still_gain_or_add_no_switches_do_not_chatter(case):
     counts = [(2 + 2 * k,) for k in range(5)] if case == "gain" else [(4,)] * 5
     gain = 1e-3 if case == "gain" else 1e-9
     history = [((1,), c, 5.0 * (1 - gain) ** k) for k, c in enumerate(counts)]
-    assert mt._chattering(history) is None
+    assert rounds_module.chattering(history) is None
 
 
 def test_chattering_rounds_end_the_start_with_the_reason(monkeypatch):
     """minimum_time: a start whose rounds chatter stops after CHATTER_ROUNDS + 1 rounds
     (not max_rounds), says so in the progress and in the result's message, and the
-    result is not certified. (_shortest is replaced by one that returns a schedule
+    result is not certified. (shortest is replaced by one that returns a schedule
     with two more switches and a 1e-8 s shorter t_f each round.)"""
     ex = thesis.example("5.1a-1")
     calls = []
 
-    def piling_up(system, x0, target, schedule, *args, **kwargs):
+    def piling_up(search, schedule, *args, **kwargs):
         k = len(calls)
         calls.append(k)
         tf = 5.0 - 1e-8 * k
         times = np.linspace(0.0, tf, 4 + 2 * k)[1:-1]
         return Schedule([-1], [times], tf), 1
 
-    monkeypatch.setattr(mt, "_shortest", piling_up)
+    monkeypatch.setattr(rounds_module, "shortest", piling_up)
     lines = []
     result = minimum_time(
         ex.system(), ex.x0, ex.target, ex.guess, max_starts=1, progress=lines.append
     )
     assert result.status == "not_certified" and not result.success
-    assert len(calls) == result.rounds == mt.CHATTER_ROUNDS + 1 < 12
+    assert len(calls) == result.rounds == rounds_module.CHATTER_ROUNDS + 1 < 12
     assert lines[-1].startswith("stopped: it chatters")
     assert "the rounds of a start were stopped because it chatters" in result.message
 
@@ -697,7 +707,7 @@ def test_a_budget_ends_the_start_generator_inside_a_simulation():
 
     started = time.perf_counter()
     with pytest.raises(OutOfTime), time_budget(0.5):
-        list(_generated_guesses(_escaping_system(), np.array([4.0]), np.array([1.0]), 2))
+        list(generated_guesses(_escaping_system(), np.array([4.0]), np.array([1.0]), 2))
     assert time.perf_counter() - started < 0.5 + 3.0
 
 

@@ -306,9 +306,9 @@ def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
         extremals=[],
         starts=1,
     )
-    module = types.ModuleType("lagbang.minimum_time")
+    module = types.ModuleType("lagbang.search.minimum_time")
     module.minimum_time = lambda *args, **options: result  # type: ignore[attr-defined]
-    monkeypatch.setitem(sys.modules, "lagbang.minimum_time", module)
+    monkeypatch.setitem(sys.modules, "lagbang.search.minimum_time", module)
     started = time.perf_counter()
     made = plan(pendulum_robot(), PENDULUM_START, [0.1, 0.1], max_time=0.5)
     assert time.perf_counter() - started < 0.5 + 1.0

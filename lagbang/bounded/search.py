@@ -39,14 +39,15 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._budget import DEFAULT_MAX_TIME, time_budget
+from .._budget import seconds_left as _left
 from .._validation import as_vector, optional_duration
-from ..effort import Extremal, add_extremal
 from ..exceptions import InvalidInputError, OutOfTime
-from ..minimum_time import MinimumTimeResult, _left, minimum_time
 from ..optimize._final_time import minimise_final_time
 from ..optimize._gauss_newton import solve_gauss_newton
 from ..robot import Robot
 from ..schedule import KIND_NAMES, Schedule
+from ..search import MinimumTimeResult, minimum_time
+from ..search.effort import Extremal, add_extremal
 from ..simulate import Arcs
 from ..status import Status
 from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem

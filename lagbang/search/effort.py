@@ -6,8 +6,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
-from .exceptions import InvalidInputError
-from .schedule import Schedule
+from ..exceptions import InvalidInputError
+from ..schedule import Schedule
 
 
 @dataclass(frozen=True)
