@@ -25,7 +25,7 @@ from .exceptions import (
 )
 from .linear import LinearSystem
 from .optimize import SwitchingTimeResult, solve_switching_times
-from .planning import LimitViolation, Plan, plan
+from .plans import LimitViolation, Plan, plan
 from .robot import Robot
 from .schedule import Schedule
 from .search import MinimumTimeResult, minimum_time

@@ -22,7 +22,7 @@ Errors are one line on stderr, never a traceback.
 ``--max-time`` is the budget of the whole command: the solve, the limit check,
 and sampling, plotting and writing the outputs (``play``: loading and
 re-checking the plan and sampling its frames). Outputs whose sample count would
-exceed :data:`lagbang.planning.MAX_SAMPLES` are refused before anything is written.
+exceed :data:`lagbang.plans.sampling.MAX_SAMPLES` are refused before anything is written.
 
 ``batch`` plans every row of a CSV file (format: :mod:`lagbang.batch.queries`)
 on local processes or a Dask cluster, appending each result to a JSON Lines
@@ -59,8 +59,11 @@ from ._budget import DEFAULT_MAX_TIME, time_budget
 from ._files import check_path
 from .batch.command import run_batch
 from .exceptions import InvalidInputError, LagbangError, OutOfTime, RobotModelError
-from .planning import MAX_SAMPLES, Plan, joint_units, limit_message, sample_count
-from .planning import plan as make_plan
+from .plans import Plan
+from .plans import plan as make_plan
+from .plans.limits import joint_units
+from .plans.motion import limit_message
+from .plans.sampling import MAX_SAMPLES, sample_count
 from .robot import EXAMPLE_ROBOTS, Robot
 from .search.effort import EFFORTS
 from .status import Status
@@ -539,7 +542,7 @@ def _run_batch(args: argparse.Namespace) -> int:
 
 
 def _write_plot(plan: Plan, path: str) -> None:
-    from .plots import plot_plan, save_figure
+    from .plans.plots import plot_plan, save_figure
 
     save_figure(plot_plan(plan), path)
 

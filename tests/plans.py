@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 from lagbang import Robot, Schedule, solve_switching_times
-from lagbang.planning import Plan, check_limits
+from lagbang.plans import Plan
+from lagbang.plans.limits import check_limits
 from lagbang.simulate import sample_states
 
 ROBOTS_DIR = Path(__file__).resolve().parents[1] / "robots"

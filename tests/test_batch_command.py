@@ -24,6 +24,7 @@ from lagbang.batch.progress import Progress
 from lagbang.batch.queries import read_queries
 from lagbang.batch.results import read_done
 from lagbang.cli import main
+from lagbang.plans.motion import plan_from_dict
 from tests.plans import BAD_PENDULUM_QUERIES, DOUBLE_PENDULUM_URDF, short_motions
 from tests.test_cli import assert_clean_failure, run
 
@@ -79,7 +80,7 @@ def test_every_row_has_one_record_and_the_plans_check_out(uninterrupted):
         alone = lagbang.plan(robot, start, goal, max_time=60.0)
         assert item["status"] == alone.status == "certified" and item["success"]
         assert item["plan"]["final_time"] == alone.final_time
-        again = lagbang.export.plan_from_dict(item["plan"], robot)  # re-simulated, re-certified
+        again = plan_from_dict(item["plan"], robot)  # re-simulated, re-certified
         assert again.status == "certified"
     messages = [item["message"] for item in found[COUNT:]]
     assert "line 12 has 3 cells where the header has 4" in messages[0]

@@ -640,7 +640,7 @@ def test_output_paths_that_name_no_file_are_refused_before_the_solve(
 #: a CSV written one row per 10 ms, so that a signal arrives while the file is written.
 SLOW_CSV = (
     "import sys, time, types\n"
-    "import lagbang.export as export\n"
+    "import lagbang.plans.files as export\n"
     "from tests.plans import PENDULUM_GUESS, solve\n"
     "module = types.ModuleType('lagbang.search.minimum_time')\n"
     "module.minimum_time = lambda system, x0, target, guess=None, **options: solve(\n"

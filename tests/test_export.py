@@ -11,9 +11,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from lagbang import InvalidInputError, Robot
-from lagbang import export as export_module
-from lagbang.export import FORMAT, csv_header, plan_from_dict
-from lagbang.planning import Plan
+from lagbang.plans import Plan
+from lagbang.plans import files as export_module
+from lagbang.plans.files import FORMAT, csv_header
+from lagbang.plans.motion import plan_from_dict
 from lagbang.robot.fingerprint import robot_fingerprint
 from tests.plans import R_THETA_URDF, pendulum_robot, solved_plan
 

@@ -38,7 +38,7 @@ from hypothesis import strategies as st
 
 from lagbang import LagbangError
 from lagbang.cli import main
-from lagbang.planning import Plan
+from lagbang.plans import Plan
 from lagbang.simulate import simulate
 from tests.plans import DOUBLE_PENDULUM_URDF
 

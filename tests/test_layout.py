@@ -26,7 +26,6 @@ MAX_LINES = 400
 LONG_MODULES: dict[str, str] = {
     name: "to be split (issue 22)"
     for name in (
-        "lagbang.planning",
         "lagbang.cli",
         "lagbang.schedule",
         "lagbang.thesis",
@@ -40,7 +39,6 @@ CYCLE_EXEMPTIONS = {
         "base class of the systems that lagbang.symbolic builds (function-level imports); "
         "without them symbolic/ depends on system/ alone"
     ),
-    ("lagbang.planning", "lagbang.export"): "to be removed (issue 22)",
 }
 
 

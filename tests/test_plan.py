@@ -8,14 +8,9 @@ import numpy as np
 import pytest
 
 from lagbang import InvalidInputError, LimitViolationError, Robot
-from lagbang.planning import (
-    MAX_SAMPLES,
-    LimitViolation,
-    check_limits,
-    plan,
-    sample_count,
-    sample_times,
-)
+from lagbang.plans import LimitViolation, plan
+from lagbang.plans.limits import check_limits
+from lagbang.plans.sampling import MAX_SAMPLES, sample_count, sample_times
 from tests.plans import (
     PENDULUM_GOAL,
     PENDULUM_GUESS,

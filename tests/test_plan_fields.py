@@ -1,6 +1,6 @@
 """Malformed plan files: every field of the format, wrong in every way, is a PlanFileError.
 
-For each field of ``lagbang.plan/3`` (see :mod:`lagbang.export`): missing, of
+For each field of ``lagbang.plan/3`` (see :mod:`lagbang.plans.files`): missing, of
 the wrong type, NaN or infinite where it must be finite, of the wrong length,
 and outside its set of values. Each case must raise
 :class:`~lagbang.exceptions.PlanFileError` (an ``InvalidInputError``) naming the
@@ -19,8 +19,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from lagbang import InvalidInputError, LagbangError, Plan, PlanFileError
-from lagbang import export as export_module
-from lagbang.export import plan_from_dict, plan_to_dict
+from lagbang.plans import files as export_module
+from lagbang.plans.files import plan_to_dict
+from lagbang.plans.motion import plan_from_dict
 from tests.plans import solved_plan
 
 #: A claimed limit violation, added to the file so that its fields can be broken.

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from lagbang import InvalidInputError, Schedule, sample_states, solve_switching_times, thesis
-from lagbang.plots import (
+from lagbang.plans.plots import (
     plot_plan,
     plot_switching_functions,
     plot_switching_history,
@@ -32,7 +32,7 @@ def r_theta_run():
 
 
 def test_importing_lagbang_does_not_import_matplotlib():
-    code = "import sys, lagbang, lagbang.plots; print('matplotlib' in sys.modules)"
+    code = "import sys, lagbang, lagbang.plans.plots; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 

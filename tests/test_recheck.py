@@ -16,8 +16,8 @@ import pytest
 
 import lagbang
 from lagbang import Plan, PlanFileError, Robot
-from lagbang import recheck as recheck_module
-from lagbang.plan_check import CheckStatus
+from lagbang.plans import recheck as recheck_module
+from lagbang.plans.check import CheckStatus
 from tests.plans import (
     DOUBLE_PENDULUM_URDF,
     PENDULUM_GOAL,

@@ -31,7 +31,7 @@ from typing import Any
 from numpy.typing import ArrayLike
 
 from ..exceptions import ExecutorError, InvalidInputError
-from ..planning import Plan
+from ..plans import Plan
 from ..robot import Robot
 from .worker import FailureStatus, PlanFailure, Query, RobotSource, plan_from_fields, plan_query
 

@@ -10,8 +10,8 @@ Each line is one JSON object, in the order the queries finished::
              (:class:`~lagbang.batch.worker.FailureStatus`)
     message  what the plan or failure says
     error    the exception's type name for a failure, else null
-    plan     the plan in the plan file form (:func:`lagbang.export.plan_to_dict`,
-             which :func:`lagbang.export.plan_from_dict` reads and re-checks), or null
+    plan     the plan in the plan file form (:func:`lagbang.plans.files.plan_to_dict`,
+             which :func:`lagbang.plans.motion.plan_from_dict` reads and re-checks), or null
 
 A record is written with one ``write`` of the whole line, then flushed to disk
 (``fsync``), so a crash leaves at most a partial last line; :func:`read_done`
@@ -25,8 +25,8 @@ import os
 from typing import Any
 
 from ..exceptions import InvalidInputError, OutputFileError
-from ..export import plan_to_dict
-from ..planning import Plan
+from ..plans import Plan
+from ..plans.files import plan_to_dict
 from .worker import PlanFailure
 
 

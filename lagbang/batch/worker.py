@@ -10,10 +10,10 @@ machine without the URDF file loads it from the text.
 The result crosses back as the :class:`~lagbang.Plan`'s own fields without the
 robot (:func:`plan_fields`): numpy arrays, the schedule and the certificate as
 the solver made them, rebuilt around the parent's robot by :func:`plan_from_fields`.
-That is the cheapest faithful route: the plan file form (:mod:`lagbang.export`)
+That is the cheapest faithful route: the plan file form (:mod:`lagbang.plans.files`)
 keeps only a summary of the certificate, so rebuilding a :class:`~lagbang.Plan`
 from it means re-simulating and re-certifying the schedule in the parent
-(:mod:`lagbang.recheck`; about as long again as the double pendulum's solve),
+(:mod:`lagbang.plans.recheck`; about as long again as the double pendulum's solve),
 one query after the other.
 """
 
@@ -31,7 +31,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .._plan_fields import RobotRecord
 from ..exceptions import (
     InvalidInputError,
     LagbangError,
@@ -39,8 +38,10 @@ from ..exceptions import (
     OutOfTime,
     RobotModelError,
 )
-from ..export import _rebuild_robot, _robot_source
-from ..planning import Plan, plan
+from ..plans import Plan, plan
+from ..plans.fields import RobotRecord
+from ..plans.files import rebuild_robot as _rebuild_robot
+from ..plans.files import robot_source as _robot_source
 from ..robot import Robot
 from ..robot.fingerprint import robot_fingerprint
 
@@ -123,7 +124,7 @@ class PlanFailure:
 class RobotSource:
     """Where a worker loads a robot from; hashable, picklable, a few hundred bytes.
 
-    Attributes are those of a plan file's ``robot`` object (:mod:`lagbang.export`),
+    Attributes are those of a plan file's ``robot`` object (:mod:`lagbang.plans.files`),
     as tuples, and ``urdf_text``, the URDF file's content (None for an
     example-robot-data robot, which every worker has).
     """

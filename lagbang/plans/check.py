@@ -1,4 +1,4 @@
-"""What re-checking a plan read from a file found (:func:`lagbang.recheck.recheck_plan`).
+"""What re-checking a plan read from a file found (:func:`lagbang.plans.recheck.recheck_plan`).
 
 A plan file is evidence, not a verdict: its schedule, start, goal, gravity and
 torque limits are re-simulated on the robot it names, and the terminal error,

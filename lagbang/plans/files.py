@@ -31,7 +31,7 @@ A file is evidence, not a verdict: reading one checks every field's type,
 finiteness and length (:class:`~lagbang.exceptions.PlanFileError` names the
 first bad one), re-simulates the schedule on the robot the file names and
 recomputes ``terminal_error``, ``certificate``, ``limit_violations`` and the
-verdict (:mod:`lagbang.recheck`); the file's own values of those are not kept.
+verdict (:mod:`lagbang.plans.recheck`); the file's own values of those are not kept.
 
 Every file is written atomically: into a temporary file beside the
 destination, then renamed over it, so a failure never leaves a partial file.
@@ -45,19 +45,20 @@ import logging
 import os
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ._files import atomic_write
-from ._plan_fields import FORMATS, RobotRecord, read_record
-from .exceptions import InvalidInputError, PlanFileError
-from .plan_check import DEFAULT_GOAL_TOL
-from .planning import Plan, joint_speed_limits, joint_units
-from .recheck import recheck_plan
-from .robot import EXAMPLE_ROBOTS, Robot
-from .robot.fingerprint import robot_fingerprint
-from .schedule import KIND_NAMES
+from .._files import atomic_write
+from ..exceptions import InvalidInputError, PlanFileError
+from ..robot import EXAMPLE_ROBOTS, Robot
+from ..robot.fingerprint import robot_fingerprint
+from ..schedule import KIND_NAMES
+from .fields import FORMATS, RobotRecord
+from .limits import joint_speed_limits, joint_units
+
+if TYPE_CHECKING:
+    from .motion import Plan
 
 logger = logging.getLogger(__name__)
 
@@ -75,7 +76,7 @@ def _floats(values: Any) -> list[float]:
     return [float(v) for v in np.asarray(values, dtype=float)]
 
 
-def _robot_source(robot: Robot) -> str:
+def robot_source(robot: Robot) -> str:
     entry = EXAMPLE_ROBOTS.get(robot.name)
     path = robot.urdf_path
     if entry is not None and path is not None and path.as_posix().endswith(entry.urdf):
@@ -93,7 +94,7 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
         "format": FORMAT,
         "robot": {
             "name": robot.name,
-            "source": _robot_source(robot),
+            "source": robot_source(robot),
             "urdf": None if robot.urdf_path is None else str(robot.urdf_path),
             "gravity": _floats(robot.model.gravity.linear),
             "actuated": list(robot.actuated_joint_names),
@@ -150,7 +151,7 @@ def plan_to_dict(plan: Plan) -> dict[str, Any]:
     }
 
 
-def _rebuild_robot(record: RobotRecord) -> Robot:
+def rebuild_robot(record: RobotRecord) -> Robot:
     options: dict[str, Any] = {
         "gravity": record.gravity,
         "actuated": record.actuated,
@@ -165,61 +166,6 @@ def _rebuild_robot(record: RobotRecord) -> Robot:
     return Robot.from_urdf(record.urdf, **options)
 
 
-def plan_from_dict(
-    data: Any,
-    robot: Robot | None = None,
-    *,
-    goal_tol: float = DEFAULT_GOAL_TOL,
-    max_time: float | None = None,
-) -> Plan:
-    """Inverse of :func:`plan_to_dict`, with the plan re-checked (:func:`recheck_plan`).
-
-    Parameters
-    ----------
-    data
-        A dict of one of the formats :data:`FORMATS` (parsed JSON).
-    robot
-        Use this robot instead of rebuilding it from ``data["robot"]``; its joint
-        names must match the file's.
-    goal_tol
-        Largest ``max |X(t_f) - X_d|`` (state units) of a schedule that reaches the goal.
-    max_time
-        Wall-time budget [s] of the re-check; spent, the verdict is ``"time_limit"``.
-        Default: no budget.
-
-    Returns
-    -------
-    Plan
-        Its verdict (:attr:`Plan.status`, :attr:`Plan.check`) is the re-check's.
-
-    Raises
-    ------
-    PlanFileError
-        Unknown format, or a missing, mistyped, non-finite or wrong-length field
-        (named in the message); an :class:`InvalidInputError`.
-    InvalidInputError
-        A robot whose joints differ from the file's.
-    RobotModelError
-        If the robot cannot be rebuilt (e.g. the URDF has moved: pass ``robot=``).
-    """
-    if robot is not None and not isinstance(robot, Robot):
-        raise InvalidInputError(
-            "robot", f"must be a lagbang.Robot or None, got {type(robot).__name__}"
-        )
-    record = read_record(data)
-    if robot is None:
-        robot = _rebuild_robot(record.robot)
-    names = [joint.name for joint in record.joints]
-    if names != robot.joint_names or record.robot.actuated != robot.actuated_joint_names:
-        raise InvalidInputError(
-            "robot",
-            f"the plan is for joints {names} (actuated {record.robot.actuated}), "
-            f"the robot has {robot.joint_names} (actuated {robot.actuated_joint_names}); "
-            "pass the robot the plan was made for",
-        )
-    return recheck_plan(robot, record, goal_tol=goal_tol, max_time=max_time)
-
-
 def write_json(plan: Plan, path: str | os.PathLike[str]) -> None:
     """Write ``plan`` to ``path`` as JSON of format :data:`FORMAT`, atomically."""
     data = plan_to_dict(plan)
@@ -229,23 +175,15 @@ def write_json(plan: Plan, path: str | os.PathLike[str]) -> None:
     logger.info("wrote plan %s", path)
 
 
-def read_json(
-    path: str | os.PathLike[str],
-    robot: Robot | None = None,
-    *,
-    goal_tol: float = DEFAULT_GOAL_TOL,
-    max_time: float | None = None,
-) -> Plan:
-    """Read and re-check a plan written by :func:`write_json` (the options are
-    :func:`plan_from_dict`'s).
+def read_plan_data(path: str | os.PathLike[str]) -> Any:
+    """The parsed JSON of a plan file (read and re-checked by :meth:`Plan.from_json`).
 
     Raises
     ------
     PlanFileError
-        If the file is larger than :data:`MAX_FILE_BYTES`, not UTF-8 JSON or not a
-        well-formed plan file.
+        If the file is larger than :data:`MAX_FILE_BYTES` or not UTF-8 JSON.
     InvalidInputError
-        If ``path`` is not a path (or as :func:`plan_from_dict`).
+        If ``path`` is not a path.
     OSError
         If the file cannot be read.
     """
@@ -267,7 +205,7 @@ def read_json(
         data = json.loads(text)
     except (ValueError, RecursionError) as exc:  # JSONDecodeError, integers over 4300 digits
         raise PlanFileError("", f"{path} is not valid JSON ({exc})") from exc
-    return plan_from_dict(data, robot, goal_tol=goal_tol, max_time=max_time)
+    return data
 
 
 # -- samples ------------------------------------------------------------------

@@ -24,14 +24,16 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .exceptions import InvalidInputError
-from .schedule import Schedule
+from .._files import atomic_write
+from ..exceptions import InvalidInputError
+from ..schedule import Schedule
+from .limits import joint_units
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .planning import Plan
+    from .motion import Plan
 
 
 def _figure(rows: int, width: float = 7.0, height: float = 2.4) -> tuple[Figure, list[Axes]]:
@@ -237,8 +239,6 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
     -------
     matplotlib.figure.Figure
     """
-    from .planning import joint_units
-
     robot = plan.robot
     schedule = plan.schedule
     times = np.union1d(
@@ -284,8 +284,6 @@ def plot_plan(plan: Plan, samples: int = 400) -> Figure:
 
 def save_figure(figure: Figure, path: str | os.PathLike[str], dpi: int = 120) -> None:
     """Write ``figure`` to ``path`` (format from the suffix, e.g. ``.png``), atomically."""
-    from ._files import atomic_write
-
     suffix = os.fspath(path).rsplit(".", 1)[-1].lower() if "." in os.fspath(path) else ""
     if not suffix:
         raise InvalidInputError(

@@ -18,9 +18,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .exceptions import InvalidScheduleError, PlanFileError
-from .planning import LIMIT_KINDS
-from .schedule import KIND_NAMES, Schedule
+from ..exceptions import InvalidScheduleError, PlanFileError
+from ..schedule import KIND_NAMES, Schedule
+from .limits import LIMIT_KINDS
 
 Vector = NDArray[np.float64]
 
@@ -157,7 +157,7 @@ class Fields:
 
 @dataclass(frozen=True)
 class RobotRecord:
-    """The ``robot`` object of a plan file (see :mod:`lagbang.export`)."""
+    """The ``robot`` object of a plan file (see :mod:`lagbang.plans.files`)."""
 
     name: str
     source: str

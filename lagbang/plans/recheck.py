@@ -2,13 +2,13 @@
 
 The schedule is re-simulated from the stored start on the robot (with the
 stored gravity and torque limits); the terminal error, the joint-limit checks
-(:func:`lagbang.planning.check_limits` on :data:`~lagbang.planning.DEFAULT_LIMIT_SAMPLES`
+(:func:`lagbang.plans.limits.check_limits` on :data:`~lagbang.plans.limits.DEFAULT_LIMIT_SAMPLES`
 samples plus every switch) and, if the goal is reached, the Pontryagin
 certificate (:func:`lagbang.certify`, or :func:`lagbang.certify_bounded` for a plan
 that holds speed limits, with default tolerances) are
 recomputed, and the robot is compared with the one the plan was made for
 (:func:`robot_differences`).
-The plan's verdict is the :class:`~lagbang.plan_check.PlanCheck` this yields;
+The plan's verdict is the :class:`~lagbang.plans.check.PlanCheck` this yields;
 the file's own verdict is kept only to be quoted.
 """
 
@@ -16,33 +16,45 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
-from ._budget import time_budget
-from ._plan_fields import PlanRecord
-from .bounded.bounds import StateBounds
-from .bounded.certificate import BoundedCertificate, certify_bounded
-from .bounded.flow import simulate_bounded
-from .bounded.sampling import sample_bounded
-from .certificate import Certificate, certify
-from .exceptions import InvalidInputError, OutOfTime
-from .plan_check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
-from .planning import (
+from .._budget import time_budget
+from ..bounded.bounds import StateBounds
+from ..bounded.certificate import BoundedCertificate, certify_bounded
+from ..bounded.flow import simulate_bounded
+from ..bounded.sampling import sample_bounded
+from ..certificate import Certificate, certify
+from ..exceptions import InvalidInputError, OutOfTime
+from ..robot import Robot
+from ..robot.fingerprint import robot_fingerprint
+from ..simulate import Arcs, sample_states, simulate
+from ..system import DEFAULT_ATOL, DEFAULT_RTOL, Vector
+from .check import DEFAULT_GOAL_TOL, CheckStatus, PlanCheck
+from .fields import PlanRecord
+from .limits import (
     DEFAULT_LIMIT_SAMPLES,
     LimitViolation,
-    Plan,
     check_limits,
     joint_speed_limits,
     joint_units,
     velocity_limit_bounds,
 )
-from .robot import Robot
-from .robot.fingerprint import robot_fingerprint
-from .simulate import Arcs, sample_states, simulate
-from .system import DEFAULT_ATOL, DEFAULT_RTOL, Vector
 
 logger = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class Recheck:
+    """What re-checking a plan file recomputed: the fields of the loaded :class:`~lagbang.Plan`
+    that the file may only claim."""
+
+    certificate: Certificate | BoundedCertificate | None
+    terminal_error: Vector
+    limit_violations: list[LimitViolation]
+    velocity_bounds: StateBounds | None
+    check: PlanCheck
 
 
 def robot_differences(record: PlanRecord, robot: Robot) -> list[str]:
@@ -82,8 +94,8 @@ def recheck_plan(
     *,
     goal_tol: float = DEFAULT_GOAL_TOL,
     max_time: float | None = None,
-) -> Plan:
-    """The plan of ``record`` on ``robot``, with everything it claims recomputed.
+) -> Recheck:
+    """What the plan of ``record`` claims, recomputed on ``robot``.
 
     Parameters
     ----------
@@ -100,9 +112,9 @@ def recheck_plan(
 
     Returns
     -------
-    Plan
-        Its ``certificate``, ``terminal_error`` and ``limit_violations`` are the
-        recomputed ones and :attr:`Plan.check` holds the verdict.
+    Recheck
+        The recomputed ``certificate``, ``terminal_error`` and ``limit_violations``,
+        and the verdict, ``check``.
 
     Raises
     ------
@@ -142,22 +154,7 @@ def recheck_plan(
         fingerprint_checked=record.robot.fingerprint is not None,
     )
     logger.info("re-checked plan for %s: %s (goal error %.3g)", robot.name, status, goal_error)
-    return Plan(
-        robot=robot,
-        start=record.start,
-        goal=record.goal,
-        schedule=record.schedule,
-        certificate=certificate,
-        terminal_error=error,
-        solver_status=record.solver_status,
-        solver_message=record.solver_message,
-        solver_success=record.solver_success,
-        iterations=record.iterations,
-        wall_time=record.wall_time,
-        limit_violations=violations,
-        velocity_bounds=bounds,
-        check=check,
-    )
+    return Recheck(certificate, error, violations, bounds, check)
 
 
 def _resimulate(
