@@ -12,7 +12,8 @@ import time
 import numpy as np
 import pytest
 
-from lagbang.cli import _protect_values, build_parser, joint_value, main
+from lagbang.cli import main
+from lagbang.cli.parser import _protect_values, build_parser, joint_value
 from tests.plans import (
     DOUBLE_PENDULUM_URDF,
     PENDULUM_GUESS,
@@ -362,7 +363,7 @@ class _Terminal:
 
 @pytest.mark.parametrize("tty", [True, False])
 def test_progress_is_shown_only_on_a_terminal(tty):
-    from lagbang.cli import _progress
+    from lagbang.cli.progress import progress as _progress
 
     stream = _Terminal(tty)
     with _progress("solving", stream):
@@ -405,7 +406,7 @@ def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
     import time as time_module
 
     from lagbang import Robot, plan
-    from lagbang.cli import summary
+    from lagbang.cli.plan import summary
 
     robot = Robot.from_urdf(DOUBLE_PENDULUM_URDF)
     clock = {"now": 0.0}
@@ -760,7 +761,7 @@ def test_a_mimic_joint_is_one_line_naming_it(tmp_path):
 
 
 def test_an_internal_error_is_one_line_without_a_traceback(monkeypatch, capsys):
-    import lagbang.cli as cli
+    import lagbang.cli.plan as cli
 
     def broken(*_args):  # noqa: ANN002, ANN202
         raise ZeroDivisionError("a bug\nover two lines")

@@ -26,7 +26,6 @@ MAX_LINES = 400
 LONG_MODULES: dict[str, str] = {
     name: "to be split (issue 22)"
     for name in (
-        "lagbang.cli",
         "lagbang.schedule",
         "lagbang.thesis",
         "lagbang.bounded.search",
