@@ -24,14 +24,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import _schedule_values as checked
+from ._schedule_values import COAST, HOLD_LOWER, HOLD_UPPER, KIND_NAMES, LOWER, UPPER
 from .exceptions import InvalidScheduleError
 
-Vector = NDArray[np.float64]
+__all__ = ["COAST", "HOLD_LOWER", "HOLD_UPPER", "KIND_NAMES", "LOWER", "UPPER", "Schedule"]
 
-#: Arc kinds: the control at its upper or lower bound, or holding the upper or lower
-#: bound of its state component (:class:`lagbang.StateBounds`).
-UPPER, LOWER, HOLD_UPPER, HOLD_LOWER, COAST = 1, -1, 2, -2, 3
-KIND_NAMES = {UPPER: "+", LOWER: "-", HOLD_UPPER: "V+", HOLD_LOWER: "V-", COAST: "C"}
+Vector = NDArray[np.float64]
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,7 +115,7 @@ class Schedule:
         object.__setattr__(self, "initial", signs)
         object.__setattr__(self, "switch_times", tuple(times))
         object.__setattr__(self, "final_time", tf)
-        object.__setattr__(self, "kinds", _checked_kinds(kinds, signs, times))
+        object.__setattr__(self, "kinds", checked.kinds(kinds, signs, times))
 
     # -- sizes -------------------------------------------------------------
     @property
@@ -139,7 +137,7 @@ class Schedule:
         """The kind of each of control ``j``'s ``ns_j + 1`` arcs, shape (ns_j + 1,)."""
         if self.kinds is not None:
             return self.kinds[j]
-        return _alternating(int(self.initial[j]), self.switch_times[j].size)
+        return checked.alternating(int(self.initial[j]), self.switch_times[j].size)
 
     # -- thesis vectors (eq. 3.1) -----------------------------------------
     def to_vector(self) -> Vector:
@@ -372,43 +370,6 @@ class Schedule:
             f"Schedule(initial={self.initial.tolist()}, switch_times=[{times}], "
             f"final_time={self.final_time:.9g}{kinds})"
         )
-
-
-def _alternating(initial: int, switches: int) -> NDArray[np.int64]:
-    """Bang-bang kinds: ``initial`` flipped at each of ``switches`` switches."""
-    return initial * (1 - 2 * (np.arange(switches + 1, dtype=np.int64) & 1))
-
-
-def _checked_kinds(
-    kinds: Sequence[ArrayLike] | None, initial: NDArray[np.int64], times: list[Vector]
-) -> tuple[NDArray[np.int64], ...] | None:
-    """The validated, read-only kinds of a schedule; None when they are bang-bang."""
-    if kinds is None:
-        return None
-    if len(kinds) != initial.size:
-        raise InvalidScheduleError(
-            "kinds", f"expected one sequence of arc kinds per control ({initial.size})"
-        )
-    out, bang_bang = [], True
-    for j, (values, switches) in enumerate(zip(kinds, times)):
-        k = np.asarray(values).reshape(-1)
-        if k.size != switches.size + 1 or not np.isin(k, list(KIND_NAMES)).all():
-            raise InvalidScheduleError(
-                "kinds",
-                f"control {j}: expected {switches.size + 1} arc kinds from "
-                f"{sorted(KIND_NAMES)} (one per arc), got {values!r}",
-            )
-        k = k.astype(np.int64)
-        if (k[1:] == k[:-1]).any() or np.sign(k[0]) != initial[j]:
-            raise InvalidScheduleError(
-                "kinds",
-                f"control {j}: consecutive arcs must differ in kind and the first must have "
-                f"the sign of initial ({int(initial[j])}), got {k.tolist()}",
-            )
-        k.setflags(write=False)
-        out.append(k)
-        bang_bang &= bool(np.array_equal(k, _alternating(int(initial[j]), switches.size)))
-    return None if bang_bang else tuple(out)
 
 
 @functools.cache

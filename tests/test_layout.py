@@ -22,14 +22,10 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGE = ROOT / "lagbang"
 #: Most lines a module may have (STYLE.md: files under ~400 lines).
 MAX_LINES = 400
-#: Modules allowed more than MAX_LINES, with the reason (none).
-LONG_MODULES: dict[str, str] = {
-    name: "to be split (issue 22)"
-    for name in (
-        "lagbang.schedule",
-        "lagbang.thesis",
-        "lagbang.bounded.search",
-    )
+#: Modules allowed more than MAX_LINES, with the reason: each is being changed elsewhere.
+LONG_MODULES = {
+    "lagbang.thesis": "the thesis's examples, being moved out of the package (issue 22)",
+    "lagbang.bounded.search": "the velocity-limit search, being reworked (issue 18)",
 }
 #: Edges allowed to close a cycle, with the reason.
 CYCLE_EXEMPTIONS = {
@@ -170,6 +166,10 @@ def test_no_module_is_long() -> None:
         if (n := len(path.read_text().splitlines())) > MAX_LINES and name not in LONG_MODULES
     }
     assert not long, f"modules over {MAX_LINES} lines: {long}"
+    short = [
+        name for name in LONG_MODULES if len(MODULES[name].read_text().splitlines()) <= MAX_LINES
+    ]
+    assert not short, f"exempted but no longer long (drop them from LONG_MODULES): {short}"
 
 
 #: Third-party modules loaded once before the forks (they are not what is tested).
