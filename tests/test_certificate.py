@@ -250,3 +250,24 @@ def test_a_feasible_schedule_with_a_spare_switch_fails_the_extremal_checks() -> 
     )
     assert "target" not in cert.failed_checks
     assert cert.hamiltonian_deviation > 1e-3
+
+
+def test_a_rank_deficient_jacobian_makes_a_failed_sign_check_inconclusive() -> None:
+    """x'' = u, |u| <= 1 from (0, 3) to (2.5, 2): the speed must fall by 1 m/s, which takes
+    1 s at u = -1, and u = -1 for 1 s ends at x = 3 - 1/2 = 2.5, so the one-arc schedule
+    is the optimum. Its terminal Jacobian is the single column x'(t_f) = (2, -1): rank
+    1 < n = 2. The minimum-norm costate nu = (-0.4, 0.2) gives sigma(t) = 0.4 t - 0.2,
+    negative on [0, 0.5) s (the wrong sign for u = -1) and zero at 0.5 s, so the sign and
+    missing-switch checks fail; nu = (0, 1) also solves J^T nu = -1 and gives sigma = 1 > 0
+    throughout, so the verdict must say it is inconclusive."""
+    system = _unit_double_integrator()
+    cert = certify(system, [0.0, 3.0], Schedule([-1], [[]], 1.0), target=[2.5, 2.0])
+    assert not cert.ok and cert.multiplier_rank == 1
+    assert cert.failed_checks == ("sign", "missing_switches")  # not multipliers, not target
+    assert cert.multiplier_residual < 1e-12
+    np.testing.assert_allclose(cert.control_checks[0].zero_crossings, [0.5], atol=1e-6)
+    assert "the terminal costate is not unique (rank 1 < n = 2)" in cert.message
+    assert "inconclusive" in cert.message
+    jacobian = np.array([[2.0], [-1.0]])  # x'(t_f) = (v(t_f), u)
+    other = np.array([0.0, 1.0])
+    np.testing.assert_allclose(jacobian.T @ other, [-1.0])  # another valid multiplier
