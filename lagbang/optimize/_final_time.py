@@ -17,32 +17,13 @@ Vector = NDArray[np.float64]
 Evaluation = tuple[Vector, NDArray[np.float64]]
 
 #: SLSQP has stalled when t_f changed by less than STALL_TF (relative) in
-#: STALL_ITERATIONS iterations at an iterate within STALL_ERROR [state units,
-#: max norm] of the target (see :func:`minimise_final_time`). At the search's rtol (1e-6) t_f
-#: jitters by ~1e-9 relative at the optimum (UR5: 34 more evaluations there).
+#: STALL_ITERATIONS iterations within STALL_ERROR [state units, max norm] of the
+#: target (see :func:`minimise_final_time`; docs/tuning.md).
 STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
-#: SLSQP also stops at an iterate within STALL_ERROR of the target that is a KKT
-#: point to round-off (:func:`exact_kkt_point`): the terminal conditions and the active
-#: constraints (slack <= KKT_TOL t_f) span the gradient of t_f to KKT_TOL, with the
-#: active constraints' multipliers >= -KKT_TOL. Measured on the 31 thesis runs of
-#: ``minimum_time`` (every guess, and no guess once a problem): 1107 search
-#: simulations against 1158 without the rule (Ex. 5.2 from its guess 18 -> 13,
-#: 5.2-urdf 15 -> 13, 5.4a-1 23 -> 19), t_f unchanged to 1e-10 s but on Ex. 5.3
-#: (5e-9 s lower). A loose tolerance is wrong, not just slower: at 3e-6 it stops
-#: Ex. 5.1a and 5.1b early at points the certificate rejects (1723 simulations).
+#: SLSQP also stops within STALL_ERROR of the target at a KKT point to KKT_TOL
+#: (:func:`exact_kkt_point`; docs/tuning.md).
 KKT_TOL = 1e-9
-#: SLSQP minimises t_f min(1, OBJECTIVE_SCALE / t_f0) (t_f0 [s]: its start's, the
-#: scale in seconds). Its quasi-Newton Hessian starts at the identity, so the
-#: objective's scale sets the length of its first steps. With t_f itself they
-#: overshoot on Ex. 5.1 (t_f ~ 5-9 s), whose zero-error set is a manifold: on 5.1a-2
-#: SLSQP zig-zagged for 18 iterations. Measured (search simulations, 29 thesis runs
-#: of minimum_time): 1149 with t_f, 1145 with this (5.1a-2 29 -> 20, 5.1b-1 18 -> 15;
-#: 5.3a 12 -> 16, 5.3b 21 -> 23); the robot motions (t_f0 < 3 s) keep t_f. Scaling
-#: short horizons up too (3 t_f / t_f0 throughout) helped the UR5 every-joint motion
-#: (296 -> 286) but took a Panda motion of benchmarks/bench_minimum_time.py from 20 s
-#: to 147 s (SLSQP at its iteration limit far from the target); scales 1 and 2 gave
-#: 5.1a-2 18 and 19 but 5.3a 19 and 17. A weight below 1 on short horizons
-#: (0.25-0.5) stalled the UR5 every-joint motion (6300 simulations).
+#: SLSQP minimises t_f min(1, OBJECTIVE_SCALE / t_f0), t_f0 [s] its start's (docs/tuning.md).
 OBJECTIVE_SCALE = 3.0
 
 

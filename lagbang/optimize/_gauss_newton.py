@@ -56,11 +56,7 @@ MAX_STEP = 1.0
 #: Step halvings tried before the damping is raised.
 HALVINGS = 12
 #: A step whose predicted decrease is below this fraction of the cost means a
-#: stationary point (e.g. Ex. 2.1's degenerate T -> 0, approached geometrically).
-#: Above the integration noise of the cost: at the search tolerances of
-#: minimum_time a state-only and a sensitivity simulation of the same point differ
-#: by 1.5e-8 of the cost (measured on Ex. 5.4b's guess, stationary at 6.3e-9
-#: predicted, where 1e-9 let 60 halvings chase the noise).
+#: stationary point (above the cost's integration noise; docs/tuning.md).
 NEGLIGIBLE_DECREASE = 1e-7
 #: Stop when the cost has not fallen below CREEP_FACTOR times its value
 #: CREEP_ITERATIONS iterations ago (Gauss-Newton near a solution is much faster).

@@ -36,8 +36,7 @@ def shortest(
     other switch times (a switch at 0 or :math:`t_f`, or a coincident pair,
     sits on an active constraint of its own), so the point is a KKT point of
     the smaller structure too, where a new SLSQP would stop at its first
-    iterate (measured on Ex. 5.1a: one iteration, after a repair that also did
-    nothing).
+    iterate.
 
     A structure with no more unknowns (switch times and t_f) than states is not
     minimised: where it reaches the target with a full-rank terminal Jacobian

@@ -67,8 +67,7 @@ def generated_guesses(
     levels = range(first, max(first, min(limit, first + EXTRA_SWITCHES)) + 1)
     # Diagonal order: (switches, horizon) pairs by the sum of their indices, fewer
     # switches first, so more switches at a short horizon come before a long horizon
-    # (on a UR5 a 4-32 s horizon spins the wrists at thousands of rad/s: each such
-    # start cost seconds, and a motion whose short starts fail swept them for 3 min).
+    # (a long horizon spins a robot's joints fast: each such start costs seconds).
     pairs = sorted(
         itertools.product(range(len(levels)), range(len(horizons))),
         key=lambda pair: (pair[0] + pair[1], pair[0]),
@@ -105,9 +104,7 @@ def miss(
     or without simulating past ``deadline``).
 
     Ranking a horizon's generated starts by it is cheap (state only) next to
-    Gauss-Newton from a start that fails: measured on the UR5 shoulder motion,
-    the one start of its first horizon that reaches the target is also the
-    nearest (|r| 130 against 136-171), and each failing start cost 0.15-0.23 s.
+    Gauss-Newton from a start that fails.
     """
     if time.perf_counter() > deadline:
         return math.inf
