@@ -404,12 +404,12 @@ def test_generated_starts_of_a_horizon_come_nearest_the_target_first():
     the terminal error they reach, so the one most likely to converge is tried first."""
     ex = thesis.example("5.4a-1-urdf")
     system = ex.system()
-    starts = generated_guesses(system, ex.x0, ex.target, 8)
+    starts = generated_guesses(Search(system, ex.x0, ex.target, limit=8))
     first = [next(starts) for _ in range(system.n_controls + 1)]
     assert {c.final_time for c in first} == {first[0].final_time}
     signs = {tuple(c.initial) for c in first}
     assert len(signs) == system.n_controls + 1  # the favoured signs and one flip per control
-    misses = [miss(system, ex.x0, ex.target, c) for c in first]
+    misses = [miss(Search(system, ex.x0, ex.target), c) for c in first]
     assert misses == sorted(misses) and misses[0] < misses[-1]
     direct = np.linalg.norm(simulate(system, ex.x0, first[0]).terminal_state - ex.target)
     assert misses[0] == pytest.approx(direct, rel=1e-5)
@@ -444,9 +444,10 @@ def test_a_smaller_structure_that_misses_the_target_keeps_the_larger_one(monkeyp
 def test_generated_starts_add_at_most_extra_switches_and_respect_the_limit():
     system = thesis.double_integrator()  # n = 2, m = 1: one switch first
     x0, target = np.array([1.0, 1.0]), np.zeros(2)
-    counts = {c.switch_counts[0] for c in generated_guesses(system, x0, target, 8)}
+    counts = {c.switch_counts[0] for c in generated_guesses(Search(system, x0, target, limit=8))}
     assert counts == set(range(1, 2 + starts_module.EXTRA_SWITCHES))
-    assert {c.switch_counts[0] for c in generated_guesses(system, x0, target, 2)} == {1, 2}
+    capped = generated_guesses(Search(system, x0, target, limit=2))
+    assert {c.switch_counts[0] for c in capped} == {1, 2}
 
 
 def test_a_generated_start_whose_simulation_diverges_ranks_last():
@@ -456,9 +457,9 @@ def test_a_generated_start_whose_simulation_diverges_ranks_last():
         lambda x: x**2, lambda x: np.ones((1, 1)), [-1.0], [1.0], state_dimension=1
     )
     blows_up = Schedule([1], [[]], 2.0)
-    assert miss(system, np.ones(1), np.zeros(1), blows_up) == np.inf
+    assert miss(Search(system, np.ones(1), np.zeros(1)), blows_up) == np.inf
     short = Schedule([-1], [[]], 0.1)
-    assert np.isfinite(miss(system, np.ones(1), np.zeros(1), short))
+    assert np.isfinite(miss(Search(system, np.ones(1), np.zeros(1)), short))
 
 
 @pytest.mark.parametrize("budget", [0.0, -1.0, np.nan, np.inf])
@@ -520,13 +521,13 @@ def test_generated_horizons_follow_the_time_scale():
     robot = ex.system()
     x0, target = np.asarray(ex.x0, float), np.asarray(ex.target, float)
     scale = robot.time_scale(x0, target)
-    horizons = {c.final_time for c in generated_guesses(robot, x0, target, 8)}
+    horizons = {c.final_time for c in generated_guesses(Search(robot, x0, target, limit=8))}
     np.testing.assert_allclose(
         sorted(horizons), [scale * f for f in starts_module.HORIZON_FACTORS]
     )
     equations = thesis.example("5.4a-1").system()
     assert equations.time_scale(x0, target) is None
-    horizons = {c.final_time for c in generated_guesses(equations, x0, target, 8)}
+    horizons = {c.final_time for c in generated_guesses(Search(equations, x0, target, limit=8))}
     np.testing.assert_allclose(sorted(horizons), starts_module.HORIZONS)
 
 
@@ -707,7 +708,11 @@ def test_a_budget_ends_the_start_generator_inside_a_simulation():
 
     started = time.perf_counter()
     with pytest.raises(OutOfTime), time_budget(0.5):
-        list(generated_guesses(_escaping_system(), np.array([4.0]), np.array([1.0]), 2))
+        list(
+            generated_guesses(
+                Search(_escaping_system(), np.array([4.0]), np.array([1.0]), limit=2)
+            )
+        )
     assert time.perf_counter() - started < 0.5 + 3.0
 
 

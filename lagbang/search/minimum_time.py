@@ -213,24 +213,34 @@ def minimum_time(
             f"x0 is the target (|x0 - target| = {np.linalg.norm(offset):.3g} <= tol = {tol:g}): "
             "the minimum time is 0 s, no motion"
         )
-        return make_result(start, system, stay, None, Status.AT_TARGET, message, 0, [], offset)
+        return make_result(
+            start,
+            system,
+            schedule=stay,
+            certificate=None,
+            status=Status.AT_TARGET,
+            message=message,
+            iterations=0,
+            structures=[],
+            error=offset,
+        )
 
     deadline = math.inf if max_time is None else start + float(max_time)
     search = Search(
         system,
         x0v,
         target_v,
-        limit,
-        maxiter,
-        merge_tol,
-        max_rounds,
-        search_options,
-        solve_options,
-        options,
-        progress or (lambda _line: None),
-        deadline,
+        limit=limit,
+        maxiter=maxiter,
+        merge_tol=merge_tol,
+        max_rounds=max_rounds,
+        search_options=search_options,
+        final_options=solve_options,
+        certificate_options=options,
+        notify=progress or (lambda _line: None),
+        deadline=deadline,
     )
-    generated = generated_guesses(system, x0v, target_v, limit, deadline)
+    generated = generated_guesses(search)
     starts = itertools.chain([guess] if guess is not None else [], generated)
     iterations, feasible_starts = 0, 0
     extremals: list[Extremal] = []
@@ -284,14 +294,14 @@ def minimum_time(
         return make_result(
             start,
             system,
-            None if nearest is None else nearest.schedule,
-            None,
-            Status.UNREACHABLE,
-            "no switching structure tried reaches the target: check that the target is "
+            schedule=None if nearest is None else nearest.schedule,
+            certificate=None,
+            status=Status.UNREACHABLE,
+            message="no switching structure tried reaches the target: check that the target is "
             "reachable with these control bounds, or pass a guess with more switches" + budget,
-            iterations,
-            [],
-            None if nearest is None else nearest.terminal_error,
+            iterations=iterations,
+            structures=[],
+            error=None if nearest is None else nearest.terminal_error,
             starts=feasible_starts,
         )
     schedule, certificate = best.schedule, best.certificate
@@ -306,12 +316,12 @@ def minimum_time(
     return make_result(
         start,
         system,
-        schedule,
-        certificate,
-        Status.CERTIFIED if certificate.ok else Status.NOT_CERTIFIED,
-        stopped + certificate.message + budget,
-        iterations,
-        best.structures,
+        schedule=schedule,
+        certificate=certificate,
+        status=Status.CERTIFIED if certificate.ok else Status.NOT_CERTIFIED,
+        message=stopped + certificate.message + budget,
+        iterations=iterations,
+        structures=best.structures,
         extremals=extremals,
         starts=feasible_starts,
     )

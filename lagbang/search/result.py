@@ -110,6 +110,7 @@ def better(a: Schedule, cert_a: Certificate, b: Schedule, cert_b: Certificate) -
 def make_result(
     start: float,
     system: ControlAffineSystem,
+    *,
     schedule: Schedule | None,
     certificate: Certificate | None,
     status: str,

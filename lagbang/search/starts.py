@@ -15,8 +15,7 @@ from numpy.typing import NDArray
 from ..exceptions import InvalidInputError
 from ..schedule import Schedule
 from ..simulate import simulate
-from ..system import ControlAffineSystem
-from .problem import SEARCH_ATOL, SEARCH_RTOL
+from .problem import SEARCH_ATOL, SEARCH_RTOL, Search
 
 Vector = NDArray[np.float64]
 
@@ -29,18 +28,12 @@ HORIZON_FACTORS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0)
 EXTRA_SWITCHES = 2
 
 
-def generated_guesses(
-    system: ControlAffineSystem,
-    x0: Vector,
-    target: Vector,
-    limit: int,
-    deadline: float = math.inf,
-) -> Iterator[Schedule]:
+def generated_guesses(search: Search) -> Iterator[Schedule]:
     """Schedules to start from (step 1): ceil((n-1)/m) to ceil((n-1)/m) +
-    :data:`EXTRA_SWITCHES` switches per control (at most ``limit``), over every
+    :data:`EXTRA_SWITCHES` switches per control (at most ``search.limit``), over every
     horizon (:data:`HORIZON_FACTORS` times the system's time scale, or
-    :data:`HORIZONS`), the pairs in diagonal order (below); none after
-    ``deadline``."""
+    :data:`HORIZONS`), the pairs in diagonal order (below); none after the deadline."""
+    system, x0, target, limit = search.system, search.x0, search.target, search.limit
     first = min(max(1, math.ceil((system.n_states - 1) / system.n_controls)), limit)
     middle = 0.5 * (system.lower + system.upper)
     scale = system.time_scale(x0, target)
@@ -73,7 +66,7 @@ def generated_guesses(
         key=lambda pair: (pair[0] + pair[1], pair[0]),
     )
     for level, index in pairs:
-        if time.perf_counter() > deadline:
+        if time.perf_counter() > search.deadline:
             return
         per_control, horizon = levels[level], horizons[index]
         sensitivity = pulse(horizon)
@@ -90,26 +83,22 @@ def generated_guesses(
             if flip >= 0:
                 signs[flip] = -signs[flip]
             candidates.append(Schedule(signs, [times] * system.n_controls, horizon))
-        yield from sorted(candidates, key=lambda c: miss(system, x0, target, c, deadline))
+        yield from sorted(candidates, key=lambda c: miss(search, c))
 
 
-def miss(
-    system: ControlAffineSystem,
-    x0: Vector,
-    target: Vector,
-    schedule: Schedule,
-    deadline: float = math.inf,
-) -> float:
+def miss(search: Search, schedule: Schedule) -> float:
     """Terminal-error norm of ``schedule`` at the search tolerances (inf if it diverges,
-    or without simulating past ``deadline``).
+    or without simulating past the deadline).
 
     Ranking a horizon's generated starts by it is cheap (state only) next to
     Gauss-Newton from a start that fails.
     """
-    if time.perf_counter() > deadline:
+    if time.perf_counter() > search.deadline:
         return math.inf
     try:
-        x_end = simulate(system, x0, schedule, rtol=SEARCH_RTOL, atol=SEARCH_ATOL).terminal_state
+        x_end = simulate(
+            search.system, search.x0, schedule, rtol=SEARCH_RTOL, atol=SEARCH_ATOL
+        ).terminal_state
     except FloatingPointError:
         return math.inf
-    return float(np.linalg.norm(x_end - target))
+    return float(np.linalg.norm(x_end - search.target))
