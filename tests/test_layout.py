@@ -25,7 +25,6 @@ MAX_LINES = 400
 #: Modules allowed more than MAX_LINES, with the reason: each is being changed elsewhere.
 LONG_MODULES = {
     "lagbang.thesis": "the thesis's examples, being moved out of the package (issue 22)",
-    "lagbang.bounded.search": "the velocity-limit search, being reworked (issue 18)",
 }
 #: Edges allowed to close a cycle, with the reason.
 CYCLE_EXEMPTIONS = {

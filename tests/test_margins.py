@@ -105,7 +105,7 @@ def test_holding_control_gradient_equals_central_differences() -> None:
 def test_a_solve_that_undoes_its_repair_is_recognised() -> None:
     """search._undone: the solve of a repaired candidate returned the previous structure at
     the previous instants (to 1e-3 t_f), or dropped the repair for a structure seen."""
-    from lagbang.bounded.search import _structure, _undone
+    from lagbang.bounded.rounds import _structure, _undone
 
     previous = lagbang.Schedule([1], [[0.2, 0.6]], 1.0, kinds=[[1, COAST, -1]])
     candidate = lagbang.Schedule([1], [[0.2, 0.3, 0.6]], 1.0, kinds=[[1, COAST, 1, -1]])
