@@ -4,6 +4,8 @@ tolerance can resolve no more."""
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize
@@ -25,6 +27,24 @@ STALL_ITERATIONS, STALL_TF, STALL_ERROR = 3, 1e-8, 1e-6
 KKT_TOL = 1e-9
 #: SLSQP minimises t_f min(1, OBJECTIVE_SCALE / t_f0), t_f0 [s] its start's (docs/tuning.md).
 OBJECTIVE_SCALE = 3.0
+
+
+@dataclass
+class _Progress:
+    """What :func:`minimise_final_time`'s callbacks know of the run so far."""
+
+    #: the latest iterate, kept if a trial point diverges
+    last: Vector
+    #: t_f of every iterate [s]
+    final_times: list[float] = field(default_factory=list)
+    #: the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF
+    resolved: bool = False
+    #: evaluations of the line search from the latest iterate
+    trials: int = 0
+    #: a stall rule ended the run
+    stalled: bool = False
+    #: the problem has event margins (inequalities besides the ordering)
+    bounded: bool = False
 
 
 class _BelowResolution(Exception):
@@ -75,28 +95,23 @@ def minimise_final_time(
         The residual and Jacobian at ``T`` when SLSQP simulated it there.
     """
     cache: dict[bytes, Evaluation] = {} if evaluated is None else {T0.tobytes(): evaluated}
-    # whether the latest iterate is within STALL_ERROR and moved t_f by at most STALL_TF,
-    # and the evaluations of the line search from it
-    resolved, trials = [False], [0]
+    progress = _Progress(T0)
 
     def evaluate(T: Vector) -> tuple[Vector, NDArray[np.float64]]:
         key = T.tobytes()
         if key not in cache:
             cache.clear()
             cache[key] = problem.residual_and_jacobian(T)
-            trials[0] += 1
-            if resolved[0] and trials[0] >= STALL_ITERATIONS:
+            progress.trials += 1
+            if progress.resolved and progress.trials >= STALL_ITERATIONS:
                 raise _BelowResolution
         return cache[key]
 
-    final_times: list[float] = []
-    last = [T0]  # the latest iterate, kept if a trial point diverges
-    stalled: list[bool] = []
-
     def stop_early(T: Vector) -> None:
         final_time = float(T[-1])
-        settled = abs(final_time - float(last[0][-1])) <= STALL_TF * final_time
-        last[0] = np.array(T)
+        settled = abs(final_time - float(progress.last[-1])) <= STALL_TF * final_time
+        progress.last = np.array(T)
+        final_times = progress.final_times
         final_times.append(final_time)
         window = len(final_times) > STALL_ITERATIONS and (
             abs(final_time - final_times[-1 - STALL_ITERATIONS]) <= STALL_TF * final_time
@@ -105,11 +120,11 @@ def minimise_final_time(
         # next iteration) before the callback; else simulated only when a stall test needs it
         known = settled or window or T.tobytes() in cache
         near = known and float(abs(evaluate(T)[0]).max()) <= STALL_ERROR
-        if near and bounded:  # the stall rules know only the ordering: margins kept first
+        if near and progress.bounded:  # the stall rules know only the ordering: margins kept first
             near = float(margins(T)[0].min(initial=0.0)) >= -STALL_ERROR
-        resolved[0], trials[0] = settled and near, 0
+        progress.resolved, progress.trials = settled and near, 0
         if near and (window or exact_kkt_point(T, evaluate(T)[1], N, b)):
-            stalled.append(True)
+            progress.stalled = True
             raise StopIteration  # SciPy ends SLSQP at this iterate
 
     gradient = np.zeros(T0.size)  # of the objective t_f min(1, OBJECTIVE_SCALE / t_f0)
@@ -126,11 +141,10 @@ def minimise_final_time(
         assert found is not None
         return found
 
-    bounded = False
     try:
         evaluate(T0)
         if problem.margins(T0) is not None:
-            bounded = True
+            progress.bounded = True
             constraints.append(
                 {"type": "ineq", "fun": lambda T: margins(T)[0], "jac": lambda T: margins(T)[1]}
             )
@@ -144,11 +158,14 @@ def minimise_final_time(
             options={"maxiter": maxiter, "ftol": 1e-12},
         )
     except (FloatingPointError, OutOfTime):  # diverged, or out of time: the last iterate
-        return last[0], len(final_times), False, cache.get(last[0].tobytes())
+        last = progress.last
+        return last, len(progress.final_times), False, cache.get(last.tobytes())
     except _BelowResolution:
-        return last[0], len(final_times), True, cache.get(last[0].tobytes())
+        last = progress.last
+        return last, len(progress.final_times), True, cache.get(last.tobytes())
     T = solution.x
-    return T, int(solution.nit), bool(solution.success or stalled), cache.get(T.tobytes())
+    converged = bool(solution.success or progress.stalled)
+    return T, int(solution.nit), converged, cache.get(T.tobytes())
 
 
 def exact_kkt_point(T: Vector, J: NDArray[np.float64], N: NDArray[np.float64], b: Vector) -> bool:
