@@ -119,3 +119,23 @@ def test_a_solve_that_undoes_its_repair_is_recognised() -> None:
     assert not _undone(previous, candidate, kept, seen)  # the repair kept
     same = lagbang.Schedule([1], [[0.2, 0.3, 0.6]], 1.0, kinds=[[1, COAST, 1, -1]])
     assert _undone(candidate, same, same, set()) and not _undone(candidate, same, kept, set())
+
+
+def test_a_holding_torque_beyond_its_limit_is_no_feasible_plan() -> None:
+    """rounds.better ranks certified, then within the bounds *and* the holding controls'
+    limits, then the shorter t_f: on UR5-M5 a schedule 1e-3 s shorter whose wrist
+    coast needed 3.9 times its torque limit was kept over one within every limit."""
+    from types import SimpleNamespace
+
+    from lagbang.bounded.rounds import better
+
+    def cert(*failed: str) -> SimpleNamespace:
+        return SimpleNamespace(ok=not failed, failed_checks=failed, terminal_error=np.zeros(4))
+
+    short = lagbang.Schedule([1], [[0.1]], 0.18593)
+    long = lagbang.Schedule([1], [[0.1]], 0.18703)
+    inside, holding = cert("sign", "coast"), cert("sign", "holding_control")
+    assert better(long, inside, "", short, holding, "")  # type: ignore[arg-type]
+    assert not better(short, holding, "", long, inside, "")  # type: ignore[arg-type]
+    assert better(short, inside, "", long, inside, "")  # type: ignore[arg-type]
+    assert better(long, cert(), "", short, inside, "")  # type: ignore[arg-type]

@@ -273,12 +273,12 @@ def better(
     message_b: str,
 ) -> bool:
     """Whether ``a`` beats ``b``: certified first, then reaching the target within the
-    bounds, then the shorter :math:`t_f`."""
+    bounds and the holding controls within theirs, then the shorter :math:`t_f`."""
 
     def rank(schedule: Schedule, cert: BoundedCertificate, message: str) -> tuple[int, float]:
         error = cert.terminal_error
         reached = error is not None and float(abs(error).max()) <= 1e-6
-        feasible = reached and "state_bound" not in cert.failed_checks
+        feasible = reached and not {"state_bound", "holding_control"} & set(cert.failed_checks)
         level = 0 if cert.ok and not message else (1 if feasible else 2)
         return level, schedule.final_time
 
