@@ -292,6 +292,19 @@ def test_a_bound_entered_as_another_joint_switches_is_certified() -> None:
     _check_against_peers("pendulum-5.4", robot, vmax, x0, goal, result.schedule)
 
 
+def test_a_bound_entered_as_another_joint_switches_is_found_from_no_guess() -> None:
+    """``pendulum-5.4`` from no guess: the synchronised start goes first (joint 2's
+    bang-bang peak in its model, sqrt(d a), is 2.43 times its limit, joint 1's 2.15),
+    and is repaired to a certified extremal below the transcription's t_f."""
+    robot = lagbang.Robot.from_urdf("robots/double_pendulum.urdf")
+    vmax = np.array([2.5, 4.0])
+    x0, goal = np.zeros(4), np.array([-np.pi / 3, 2 * np.pi / 3, 0, 0])
+    result = minimum_time_bounded(robot, x0, goal, velocity_bounds(2, [0, 1], vmax))
+    assert result.status == "certified", result.message
+    np.testing.assert_array_equal(result.schedule.arc_kinds(1), [1, 2, -1])
+    _check_against_peers("pendulum-5.4", robot, vmax, x0, goal, result.schedule)
+
+
 def test_held_arcs_stop_at_a_spent_time_budget() -> None:
     """The closed-loop arcs are integrated by solve_ivp in Python: under a spent budget
     the sampling and the certificate raise OutOfTime instead of running (issue 23)."""
