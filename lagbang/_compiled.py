@@ -1,6 +1,6 @@
 """Arcs of a system whose right-hand side is compiled, each integration one C++ call.
 
-:class:`lagbang.Robot` (``lagbang._flow``) and the thesis's equations
+:class:`lagbang.Robot` (``lagbang._flow``) and systems given by compiled equations
 (``lagbang._equations``) hold a compiled flow object built on
 ``src/arc_integrator.hpp``: SciPy's DOP853 (:func:`scipy.integrate.solve_ivp`)
 ported step for step -- tableau, error norm over the state and :math:`\\Phi`,
@@ -146,10 +146,11 @@ class CompiledArcs:
 class CompiledEquations(CompiledArcs, ControlAffineSystem):
     r"""A system whose equations are compiled: a flow object of :mod:`lagbang._equations`.
 
-    The thesis's systems hold one whose right-hand side, state Jacobian,
-    :math:`F` and :math:`\partial F/\partial x` are written by hand in
-    ``src/equations.cpp``; :mod:`lagbang.symbolic` holds a ``GeneratedFlow``
-    whose functions are generated C. An arc (with its transition matrix) is one
+    It holds a ``GeneratedFlow``, whose right-hand side, state Jacobian,
+    :math:`F` and :math:`\partial F/\partial x` are C functions generated from
+    SymPy: compiled at run time for :mod:`lagbang.symbolic`, committed in
+    ``src/thesis/`` and compiled into the wheel for :mod:`lagbang.thesis`
+    (``lagbang._thesis``). An arc (with its transition matrix) is one
     call to the compiled integrator that :class:`lagbang.Robot` uses
     (``src/arc_integrator.hpp``), so no Python runs inside an integration.
     :math:`G` and :math:`\partial G/\partial x` are the dynamics at :math:`u = 0`.

@@ -14,28 +14,26 @@
 // proposed. Boost.Odeint has no DOP853 and no 8th-order method with dense output.
 // Every call takes a wall-time budget `max_time` [s], checked before every attempted step;
 // failures are the C++ exceptions of src/integration_errors.hpp (IntegrationFailed,
-// OutOfTime), which the bindings translate (src/bindings.hpp).
+// OutOfTime) and std::invalid_argument for arguments of the wrong size. Plain C++ (Eigen and
+// the standard library): the bindings (src/bindings.hpp) turn the results into NumPy arrays
+// and translate the exceptions.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
 #include <vector>
 
 #include <Eigen/Core>
-#include <pybind11/eigen.h>
-#include <pybind11/numpy.h>
-#include <pybind11/pybind11.h>
 
 #include "dop853_coefficients.hpp"
 #include "integration_errors.hpp"
 
 namespace lagbang {
-
-namespace py = pybind11;
 
 using Vector = Eigen::VectorXd;
 using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
@@ -47,8 +45,52 @@ inline bool all_finite(const State &y) {
   return true;
 }
 
-using Transitions = py::array_t<double, py::array::c_style | py::array::forcecast>;
-using Indices = py::array_t<long long, py::array::c_style | py::array::forcecast>;
+/// `count` row-major matrices of `rows` x `cols`, one after the other: shape (count, rows, cols).
+struct MatrixStack {
+  long count = 0, rows = 0, cols = 0;
+  std::vector<double> values;  // zero-filled
+
+  MatrixStack(long count, long rows, long cols)
+      : count(count), rows(rows), cols(cols),
+        values(static_cast<std::size_t>(count * rows * cols), 0.0) {}
+
+  double *matrix(long k) { return values.data() + k * rows * cols; }
+};
+
+/// A read-only (count, rows, cols) row-major array owned elsewhere; count < 0 for an array
+/// of another number of dimensions.
+struct StackView {
+  const double *data = nullptr;
+  long count = -1, rows = -1, cols = -1;
+
+  const double *matrix(long k) const { return data + k * rows * cols; }
+};
+
+/// A read-only array of `size` indices owned elsewhere.
+struct IndexView {
+  const long long *data = nullptr;
+  long size = 0;
+};
+
+/// x (n,) at an arc's end and, when asked for, its transition matrix Phi (n, n).
+struct ArcEnd {
+  Vector x;
+  std::optional<RowMatrix> phi;
+};
+
+/// The states at the nodes of consecutive arcs (K + 1, n) and, when asked for, each arc's
+/// transition matrix (K, n, n).
+struct ArcNodes {
+  RowMatrix nodes;
+  std::optional<MatrixStack> transitions;
+};
+
+/// One arc sampled: times (S + 1,) [s], states (S + 1, n), transitions (S + 1, n, n).
+struct ArcSamples {
+  Vector times;
+  RowMatrix states;
+  MatrixStack transitions;
+};
 
 /// dX(t_f)/dT (n, S + 1) of integrated arcs (eqs. 2.14-2.16): column i is
 /// Phi(t_f, t_k) F(x_k) (u_{k-1} - u_k) at node k = switch_node[i] (1 <= k <= K - 1), the
@@ -56,15 +98,15 @@ using Indices = py::array_t<long long, py::array::c_style | py::array::forcecast
 /// `inputs` (K, m). fill(x, F) fills the nonzero entries of the zeroed row-major F (n, m);
 /// velocity(x, u, f) writes f(x, u) (n,).
 template <class Fill, class Velocity>
-RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitions,
-                            const RowMatrix &inputs, const Indices &switch_node, long m,
+RowMatrix terminal_jacobian(const RowMatrix &nodes, const StackView &transitions,
+                            const RowMatrix &inputs, const IndexView &switch_node, long m,
                             Fill fill, Velocity velocity) {
-  const long arcs = inputs.rows(), n = nodes.cols(), switches = switch_node.size();
-  if (arcs < 1 || nodes.rows() != arcs + 1 || inputs.cols() != m || transitions.ndim() != 3 ||
-      transitions.shape(0) != arcs || transitions.shape(1) != n || transitions.shape(2) != n)
+  const long arcs = inputs.rows(), n = nodes.cols(), switches = switch_node.size;
+  if (arcs < 1 || nodes.rows() != arcs + 1 || inputs.cols() != m || transitions.count != arcs ||
+      transitions.rows != n || transitions.cols != n)
     throw std::invalid_argument("terminal_jacobian needs nodes (K + 1, n), transitions "
                                 "(K, n, n) and inputs (K, m = " + std::to_string(m) + ")");
-  const long long *node_of = switch_node.data();
+  const long long *node_of = switch_node.data;
   for (long i = 0; i < switches; ++i)
     if (node_of[i] < 1 || node_of[i] > arcs - 1)
       throw std::invalid_argument("switch nodes must lie in [1, K - 1]");
@@ -72,7 +114,7 @@ RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitio
   std::vector<RowMatrix> to_final(static_cast<std::size_t>(arcs));
   RowMatrix product = RowMatrix::Identity(n, n);
   for (long k = arcs - 1; k >= 1; --k) {
-    const Eigen::Map<const RowMatrix> phi(transitions.data(k, 0, 0), n, n);
+    const Eigen::Map<const RowMatrix> phi(transitions.matrix(k), n, n);
     product = (product * phi).eval();
     to_final[static_cast<std::size_t>(k)] = product;
   }
@@ -201,10 +243,10 @@ class Dop853Step {
 template <class Derived>
 class ArcIntegrator {
  public:
-  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u, within `max_time`
-  /// [s] of wall time (else OutOfTime).
-  py::tuple propagate(const Vector &x, const Vector &u, double duration, bool transition,
-                      double rtol, double atol, double max_time) {
+  /// x_end (n,) and, with `transition`, Phi (n, n) after `duration` [s] at constant u,
+  /// within `max_time` [s] of wall time (else OutOfTime).
+  ArcEnd propagate(const Vector &x, const Vector &u, double duration, bool transition,
+                   double rtol, double atol, double max_time) {
     self().check_arc(x, u);
     const Deadline deadline(max_time);
     const long n = self().states();
@@ -213,26 +255,27 @@ class ArcIntegrator {
       Dop853Step stepper(y.size());
       integrate(stepper, y, u, duration, rtol, atol, deadline, nullptr);
     }
-    py::array_t<double> x_end(n, y.data());
-    if (!transition) return py::make_tuple(x_end, py::none());
-    return py::make_tuple(x_end, py::array_t<double>(std::vector<py::ssize_t>{n, n}, y.data() + n));
+    ArcEnd end{Eigen::Map<const Vector>(y.data(), n), std::nullopt};
+    if (transition) end.phi = Eigen::Map<const RowMatrix>(y.data() + n, n, n);
+    return end;
   }
 
   /// Consecutive arcs from x: row k of `controls` (K, m) held for durations[k] [s] (>= 0).
-  /// Returns (node states (K + 1, n), transition matrices (K, n, n) or None). Each arc
+  /// Returns the node states (K + 1, n) and, with `transition`, the arcs' transition
+  /// matrices (K, n, n). Each arc
   /// starts with the step the previous one would have taken next, not with a fresh
   /// initial-step guess: short arcs then take one or two steps. All arcs within `max_time` [s]
   /// of wall time (else OutOfTime).
-  py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
-                           bool transition, double rtol, double atol, double max_time) {
+  ArcNodes propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
+                          bool transition, double rtol, double atol, double max_time) {
     const long n = self().states(), arcs = durations.size();
     if (controls.rows() != arcs)
       throw std::invalid_argument("controls need one row per duration");
     const Deadline deadline(max_time);
-    py::array_t<double> nodes(std::vector<py::ssize_t>{arcs + 1, n});
-    py::array_t<double> phis(std::vector<py::ssize_t>{transition ? arcs : 0, n, n});
-    double *node = nodes.mutable_data();
-    double *phi = phis.mutable_data();
+    ArcNodes out{RowMatrix(arcs + 1, n), std::nullopt};
+    if (transition) out.transitions.emplace(arcs, n, n);
+    double *node = out.nodes.data();
+    if (x.size() != n) throw std::invalid_argument("x needs n = " + std::to_string(n) + " entries");
     std::copy(x.data(), x.data() + n, node);
     Vector start = x, u;
     double step = 0.0;  // none yet: the first arc guesses one
@@ -245,11 +288,10 @@ class ArcIntegrator {
       if (durations[k] > 0.0)
         integrate(stepper, y, u, durations[k], rtol, atol, deadline, nullptr, &step);
       std::copy(y.begin(), y.begin() + n, node + (k + 1) * n);
-      if (transition) std::copy(y.begin() + n, y.end(), phi + k * n * n);
+      if (transition) std::copy(y.begin() + n, y.end(), out.transitions->matrix(k));
       start = Eigen::Map<const Vector>(y.data(), n);
     }
-    if (!transition) return py::make_tuple(nodes, py::none());
-    return py::make_tuple(nodes, phis);
+    return out;
   }
 
   /// Right-hand sides f(x_k, u_k) of the rows of `states` (K, n) and `inputs` (K, m): (K, n).
@@ -271,21 +313,19 @@ class ArcIntegrator {
   }
 
   /// Input matrices F(x_k) of the rows of `states` (K, n): shape (K, n, inputs).
-  py::array_t<double> input_matrices(const RowMatrix &states) {
+  MatrixStack input_matrices(const RowMatrix &states) {
     const long n = self().states(), m = self().inputs(), count = states.rows();
     if (states.cols() != n)
       throw std::invalid_argument("input_matrices needs states of shape (K, " +
                                   std::to_string(n) + ")");
-    py::array_t<double> out(std::vector<py::ssize_t>{count, n, m});
-    double *F = out.mutable_data();
-    std::fill(F, F + count * n * m, 0.0);
-    for (long k = 0; k < count; ++k) self().fill_input_matrix(states.row(k).data(), F + k * n * m);
+    MatrixStack out(count, n, m);
+    for (long k = 0; k < count; ++k) self().fill_input_matrix(states.row(k).data(), out.matrix(k));
     return out;
   }
 
   /// dX(t_f)/dT (n, S + 1) of arcs integrated by propagate_arcs; see lagbang::terminal_jacobian.
-  RowMatrix terminal_jacobian(const RowMatrix &nodes, const Transitions &transitions,
-                              const RowMatrix &inputs, const Indices &switch_node) {
+  RowMatrix terminal_jacobian(const RowMatrix &nodes, const StackView &transitions,
+                              const RowMatrix &inputs, const IndexView &switch_node) {
     const long n = self().states();
     if (nodes.cols() != n)
       throw std::invalid_argument("terminal_jacobian needs nodes of shape (K + 1, " +
@@ -299,21 +339,19 @@ class ArcIntegrator {
         });
   }
 
-  /// (times (samples + 1,), states, transitions (samples + 1, n, n)) at the ends of `samples`
+  /// The times, states and transitions (samples + 1 of each) at the ends of `samples`
   /// equal sub-intervals of the arc: the arc's ends from the steps, the others from the
   /// dense output of the step that holds them; within `max_time` [s] of wall time (else
   /// OutOfTime).
-  py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples,
-                       double rtol, double atol, double max_time) {
+  ArcSamples sample_arc(const Vector &x, const Vector &u, double duration, long samples,
+                        double rtol, double atol, double max_time) {
     self().check_arc(x, u);
     const Deadline deadline(max_time);
     if (!(duration > 0.0) || samples < 1)
       throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
     const long n = self().states(), width = n + n * n;
-    py::array_t<double> t_out(samples + 1);
-    py::array_t<double> x_out(std::vector<py::ssize_t>{samples + 1, n});
-    py::array_t<double> phi_out(std::vector<py::ssize_t>{samples + 1, n, n});
-    double *times = t_out.mutable_data();  // numpy.linspace(0, duration, samples + 1)
+    ArcSamples out{Vector(samples + 1), RowMatrix(samples + 1, n), MatrixStack(samples + 1, n, n)};
+    double *times = out.times.data();  // numpy.linspace(0, duration, samples + 1)
     const double spacing = duration / static_cast<double>(samples);
     for (long i = 0; i < samples; ++i) times[i] = static_cast<double>(i) * spacing;
     times[samples] = duration;
@@ -329,14 +367,12 @@ class ArcIntegrator {
     };
     Dop853Step stepper(y.size());
     integrate(stepper, y, u, duration, rtol, atol, deadline, observe);
-    double *xs = x_out.mutable_data();
-    double *phis = phi_out.mutable_data();
     for (long k = 0; k <= samples; ++k) {
       const double *row = values.data() + k * width;
-      std::copy(row, row + n, xs + k * n);
-      std::copy(row + n, row + width, phis + k * n * n);
+      std::copy(row, row + n, out.states.row(k).data());
+      std::copy(row + n, row + width, out.transitions.matrix(k));
     }
-    return py::make_tuple(t_out, x_out, phi_out);
+    return out;
   }
 
  private:

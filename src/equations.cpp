@@ -1,18 +1,15 @@
-// The thesis's closed-form systems, compiled: lagbang._equations.
+// lagbang._equations: the arcs of systems whose equations are not a robot's, on the
+// integrator of src/arc_integrator.hpp. Bindings only; the flows are plain C++:
 //
-// Eq. (5.4) r-theta manipulator, eq. (5.5) satellite attitude and eq. (5.6) double pendulum
-// (H on the left, shared/seed/NOTES.md), written once here in scalar arithmetic with their
-// Jacobians by hand (Chapter IV; eq. (4.12) for dM^-1). lagbang/thesis.py wraps them as
-// ControlAffineSystem subclasses; their arcs are integrated by src/arc_integrator.hpp, so a
-// whole arc is one call with no Python right-hand side.
+// LinearFlow (src/linear_flow.hpp) propagates the linear systems (eqs. 2.1, 5.1) exactly, by
+// the matrix exponential, all of a schedule's arcs in one call.
 //
-// LinearFlow propagates the linear systems (eqs. 2.1, 5.1) exactly instead: the matrix
-// exponential of Eigen's MatrixFunctions (Pade scaling and squaring, the algorithm family
-// of SciPy's expm) per arc, all of a schedule's arcs in one call.
+// GeneratedFlow (src/generated_flow.hpp) runs equations given as C functions
+// (src/generated_equations.hpp): those lagbang.symbolic generates and compiles at run time,
+// and the thesis's eqs. 5.4-5.6, generated into src/thesis/ and compiled into lagbang._thesis.
 //
-// GeneratedFlow puts equations generated at run time (lagbang.symbolic, reached through C
-// function pointers: src/generated_equations.hpp) on the same integrator.
-//
+// The thesis's hand-written closed forms (eq. 5.4 r-theta, eq. 5.5 satellite, eq. 5.6 double
+// pendulum, H on the left) are still here, on EquationFlow, as the peer of the generated ones.
 // An equation type E has static constexpr n (states) and m (controls) and
 //   void dynamics(const double *x, const double *u, double *xdot, double *jacobian) const
 //     (jacobian row-major n x n, or nullptr when not wanted),
@@ -26,26 +23,22 @@
 #include <utility>
 #include <vector>
 
-#include <unsupported/Eigen/MatrixFunctions>
-
 #include "arc_integrator.hpp"
 #include "bindings.hpp"
 #include "generated_equations.hpp"
+#include "generated_flow.hpp"
+#include "linear_flow.hpp"
 
 namespace py = pybind11;
 
 namespace {
 
+using lagbang::check_sizes;
+using lagbang::GeneratedFlow;
+using lagbang::LinearFlow;
 using lagbang::RowMatrix;
 using lagbang::State;
 using lagbang::Vector;
-
-/// Refuse a state x that is not of size n, or controls u (when given) not of size m.
-void check_sizes(const Vector &x, long n, const Vector *u = nullptr, long m = 0) {
-  if (x.size() != n || (u && u->size() != m))
-    throw std::invalid_argument("x needs n = " + std::to_string(n) + " entries" +
-                                (u ? " and u m = " + std::to_string(m) : std::string()));
-}
 
 /// Eq. (5.4): x = [r, rdot, theta, thetadot], unit point mass.
 struct RTheta {
@@ -255,11 +248,10 @@ class EquationFlow : public lagbang::ArcIntegrator<EquationFlow<E>> {
     return F;
   }
 
-  py::array_t<double> input_jacobian(const Vector &x) const {
+  lagbang::MatrixStack input_jacobian(const Vector &x) const {
     check_state(x);
-    py::array_t<double> dF(std::vector<py::ssize_t>{n, m, n});
-    std::fill(dF.mutable_data(), dF.mutable_data() + n * m * n, 0.0);
-    equations_.input_jacobian(x.data(), dF.mutable_data());
+    lagbang::MatrixStack dF(n, m, n);
+    equations_.input_jacobian(x.data(), dF.values.data());
     return dF;
   }
 
@@ -269,171 +261,6 @@ class EquationFlow : public lagbang::ArcIntegrator<EquationFlow<E>> {
   void check_state(const Vector &x) const { check_sizes(x, n); }
 
   E equations_;
-};
-
-/// Equations generated at run time (src/generated_equations.hpp), on the arc integrator: the
-/// EquationFlow of sizes known only when the library is loaded.
-class GeneratedFlow : public lagbang::ArcIntegrator<GeneratedFlow> {
- public:
-  explicit GeneratedFlow(const lagbang::GeneratedEquations &equations) : e_(equations) {}
-
-  long states() const { return e_.n; }
-  long inputs() const { return e_.m; }
-  void fill_input_matrix(const double *x, double *F) const { e_.input_matrix(x, F); }
-  void check_arc(const Vector &x, const Vector &u) const { check_sizes(x, e_.n, &u, e_.m); }
-
-  /// y' for the stacked state [x; Phi] (or x alone), by the generated functions.
-  void rhs(const State &y, State &dy, const Vector &u) const {
-    if (y.size() == static_cast<std::size_t>(e_.n))
-      e_.velocity(y.data(), u.data(), dy.data());
-    else
-      e_.transition(y.data(), u.data(), dy.data());
-  }
-
-  Vector dynamics(const Vector &x, const Vector &u) const {
-    check_arc(x, u);
-    Vector f(e_.n);
-    e_.velocity(x.data(), u.data(), f.data());
-    return f;
-  }
-
-  std::pair<Vector, RowMatrix> dynamics_and_jacobian(const Vector &x, const Vector &u) const {
-    check_arc(x, u);
-    Vector f(e_.n);
-    RowMatrix jacobian(e_.n, e_.n);
-    e_.dynamics(x.data(), u.data(), f.data(), jacobian.data());
-    return {f, jacobian};
-  }
-
-  RowMatrix input_matrix(const Vector &x) const {
-    check_sizes(x, e_.n);
-    RowMatrix F(e_.n, e_.m);
-    e_.input_matrix(x.data(), F.data());
-    return F;
-  }
-
-  py::array_t<double> input_jacobian(const Vector &x) const {
-    check_sizes(x, e_.n);
-    py::array_t<double> dF(std::vector<py::ssize_t>{e_.n, e_.m, e_.n});
-    e_.input_jacobian(x.data(), dF.mutable_data());
-    return dF;
-  }
-
- private:
-  lagbang::GeneratedEquations e_;
-};
-
-/// x' = A x + B u, propagated exactly: expm([[A, B], [0, 0]] t) = [[Phi, Gamma], [0, I]].
-class LinearFlow {
- public:
-  LinearFlow(const RowMatrix &A, const RowMatrix &B) : n_(A.rows()), m_(B.cols()) {
-    if (A.cols() != n_ || B.rows() != n_)
-      throw std::invalid_argument("A must be (n, n) and B (n, m)");
-    augmented_ = Eigen::MatrixXd::Zero(n_ + m_, n_ + m_);
-    augmented_.topLeftCorner(n_, n_) = A;
-    augmented_.topRightCorner(n_, m_) = B;
-  }
-
-  /// (x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u (tolerances and
-  /// budget unused: one exponential).
-  py::tuple propagate(const Vector &x, const Vector &u, double duration, bool transition,
-                      double, double, double) const {
-    check(x.size(), u.size());
-    const Eigen::MatrixXd flow = exponential(duration);
-    const Vector x_end = flow.topLeftCorner(n_, n_) * x + flow.topRightCorner(n_, m_) * u;
-    if (!transition) return py::make_tuple(x_end, py::none());
-    return py::make_tuple(x_end, RowMatrix(flow.topLeftCorner(n_, n_)));
-  }
-
-  /// dX(t_f)/dT (n, S + 1) of arcs from propagate_arcs; see lagbang::terminal_jacobian.
-  RowMatrix terminal_jacobian(const RowMatrix &nodes, const lagbang::Transitions &transitions,
-                              const RowMatrix &controls,
-                              const lagbang::Indices &switch_node) const {
-    if (nodes.cols() != n_)
-      throw std::invalid_argument("terminal_jacobian needs nodes of shape (K + 1, " +
-                                  std::to_string(n_) + ")");
-    const auto A = augmented_.topLeftCorner(n_, n_);
-    const auto B = augmented_.topRightCorner(n_, m_);
-    return lagbang::terminal_jacobian(
-        nodes, transitions, controls, switch_node, m_,
-        [&](const double *, double *F) { Eigen::Map<RowMatrix>(F, n_, m_) = B; },
-        [&](const double *x, const Vector &u, double *f) {
-          Eigen::Map<Vector>(f, n_) = A * Eigen::Map<const Vector>(x, n_) + B * u;
-        });
-  }
-
-  /// (node states (K + 1, n), transitions (K, n, n) or None): row k of `controls` (K, m)
-  /// held for durations[k] [s] (tolerances unused), within `max_time` [s] of wall time (checked
-  /// before every arc; else OutOfTime).
-  py::tuple propagate_arcs(const Vector &x, const RowMatrix &controls, const Vector &durations,
-                           bool transition, double, double, double max_time) const {
-    const long arcs = durations.size();
-    if (controls.rows() != arcs) throw std::invalid_argument("controls need one row per duration");
-    const lagbang::Deadline deadline(max_time);
-    py::array_t<double> nodes(std::vector<py::ssize_t>{arcs + 1, n_});
-    py::array_t<double> phis(std::vector<py::ssize_t>{transition ? arcs : 0, n_, n_});
-    Eigen::Map<RowMatrix> node(nodes.mutable_data(), arcs + 1, n_);
-    Vector u;
-    check(x.size(), controls.cols());
-    node.row(0) = x.transpose();
-    for (long k = 0; k < arcs; ++k) {
-      deadline.check();
-      u = controls.row(k).transpose();
-      const Eigen::MatrixXd flow = exponential(durations[k]);
-      node.row(k + 1) = (flow.topLeftCorner(n_, n_) * node.row(k).transpose() +
-                         flow.topRightCorner(n_, m_) * u)
-                            .transpose();
-      if (transition)
-        Eigen::Map<RowMatrix>(phis.mutable_data() + k * n_ * n_, n_, n_) =
-            flow.topLeftCorner(n_, n_);
-    }
-    if (!transition) return py::make_tuple(nodes, py::none());
-    return py::make_tuple(nodes, phis);
-  }
-
-  /// (times (samples + 1,), states, transitions from the arc's start) at `samples` equal
-  /// sub-intervals of one arc: one exponential, repeated (tolerances and budget unused).
-  py::tuple sample_arc(const Vector &x, const Vector &u, double duration, long samples, double,
-                       double, double) const {
-    check(x.size(), u.size());
-    if (!(duration > 0.0) || samples < 1)
-      throw std::invalid_argument("sample_arc needs duration > 0 and samples >= 1");
-    const double spacing = duration / static_cast<double>(samples);
-    const Eigen::MatrixXd flow = exponential(spacing);
-    const Eigen::MatrixXd phi = flow.topLeftCorner(n_, n_);
-    const Vector drive = flow.topRightCorner(n_, m_) * u;
-    py::array_t<double> times(samples + 1);
-    py::array_t<double> states(std::vector<py::ssize_t>{samples + 1, n_});
-    py::array_t<double> transitions(std::vector<py::ssize_t>{samples + 1, n_, n_});
-    Eigen::Map<RowMatrix> state(states.mutable_data(), samples + 1, n_);
-    state.row(0) = x.transpose();
-    Eigen::Map<RowMatrix>(transitions.mutable_data(), n_, n_).setIdentity();
-    for (long k = 0; k < samples; ++k) {
-      times.mutable_data()[k] = static_cast<double>(k) * spacing;  // as numpy.linspace
-      state.row(k + 1) = (phi * state.row(k).transpose() + drive).transpose();
-      const Eigen::Map<const RowMatrix> before(transitions.data() + k * n_ * n_, n_, n_);
-      Eigen::Map<RowMatrix>(transitions.mutable_data() + (k + 1) * n_ * n_, n_, n_) =
-          phi * before;
-    }
-    times.mutable_data()[samples] = duration;
-    return py::make_tuple(times, states, transitions);
-  }
-
- private:
-  void check(long x_size, long u_size) const {
-    if (x_size != n_ || u_size != m_)
-      throw std::invalid_argument("x needs n = " + std::to_string(n_) + " entries and u m = " +
-                                  std::to_string(m_));
-  }
-
-  Eigen::MatrixXd exponential(double duration) const {
-    if (!std::isfinite(duration) || duration < 0.0)
-      throw std::invalid_argument("arc durations must be finite and >= 0");
-    return (augmented_ * duration).exp();
-  }
-
-  long n_, m_;
-  Eigen::MatrixXd augmented_;
 };
 
 /// The Python class of a flow F: EquationFlow<E> or GeneratedFlow.
@@ -446,29 +273,32 @@ py::class_<F> bind(py::module_ &m, const char *name, const char *doc) {
       .def("dynamics_and_jacobian", &F::dynamics_and_jacobian, py::arg("x"), py::arg("u"),
            "(f(x, u) (n,), df/dx (n, n)).")
       .def("input_matrix", &F::input_matrix, py::arg("x"), "F(x), shape (n, m).")
-      .def("input_matrices", &F::input_matrices, py::arg("states"),
+      .def("input_matrices", &lagbang::input_matrices<F>, py::arg("states"),
            "F(x_k) of the rows of `states` (K, n), shape (K, n, m).")
       .def("velocities", &F::velocities, py::arg("states"), py::arg("controls"),
            "f(x_k, u_k) of the rows of `states` (K, n) and `controls` (K, m), shape (K, n).")
-      .def("input_jacobian", &F::input_jacobian, py::arg("x"),
+      .def(
+          "input_jacobian",
+          [](const F &flow, const Vector &x) { return lagbang::to_array(flow.input_jacobian(x)); },
+          py::arg("x"),
            "dF/dx, shape (n, m, n), [i, j, k] = dF[i, j]/dx[k].")
-      .def("propagate", &F::propagate, py::arg("x"), py::arg("u"), py::arg("duration"),
+      .def("propagate", &lagbang::propagate<F>, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget,
            "(x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u; "
            "FloatingPointError when the solution stops being finite.")
-      .def("propagate_arcs", &F::propagate_arcs, py::arg("x"), py::arg("controls"),
+      .def("propagate_arcs", &lagbang::propagate_arcs<F>, py::arg("x"), py::arg("controls"),
            py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget,
            "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
            "controls (K, m) held for durations (K,) [s]; each arc starts with the step "
            "the previous one would have taken next.")
-      .def("terminal_jacobian", &F::terminal_jacobian, py::arg("nodes"),
+      .def("terminal_jacobian", &lagbang::terminal_jacobian<F>, py::arg("nodes"),
            py::arg("transitions"), py::arg("controls"), py::arg("switch_node"),
            "dX(t_f)/dT (n, S + 1) of arcs from propagate_arcs: column i is "
            "Phi(t_f, t_k) F(x_k) (u_{k-1} - u_k) at node k = switch_node[i], the last "
            "x'(t_f).")
-      .def("sample_arc", &F::sample_arc, py::arg("x"), py::arg("u"), py::arg("duration"),
+      .def("sample_arc", &lagbang::sample_arc<F>, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget,
            "(times (samples + 1,), states, transitions (samples + 1, n, n)) at "
@@ -478,26 +308,26 @@ py::class_<F> bind(py::module_ &m, const char *name, const char *doc) {
 }  // namespace
 
 PYBIND11_MODULE(_equations, m) {
-  m.doc() = "The thesis's closed-form systems (eqs. 5.4-5.6), compiled, with their arcs";
+  m.doc() = "Arcs of linear systems (matrix exponential) and of generated equations (DOP853)";
   lagbang::register_integration_errors();
   py::class_<LinearFlow>(m, "LinearFlow",
                          "x' = A x + B u, arcs by the matrix exponential (exact up to round-off).")
       .def(py::init<const RowMatrix &, const RowMatrix &>(), py::arg("A"), py::arg("B"))
-      .def("propagate", &LinearFlow::propagate, py::arg("x"), py::arg("u"), py::arg("duration"),
+      .def("propagate", &lagbang::propagate<LinearFlow>, py::arg("x"), py::arg("u"), py::arg("duration"),
            py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget,
            "(x_end (n,), Phi (n, n) or None) after `duration` [s] at constant u; the "
            "tolerances are accepted and unused.")
-      .def("propagate_arcs", &LinearFlow::propagate_arcs, py::arg("x"), py::arg("controls"),
+      .def("propagate_arcs", &lagbang::propagate_arcs<LinearFlow>, py::arg("x"), py::arg("controls"),
            py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget,
            "(node states (K + 1, n), transitions (K, n, n) or None) of consecutive arcs: "
            "controls (K, m) held for durations (K,) [s].")
-      .def("terminal_jacobian", &LinearFlow::terminal_jacobian, py::arg("nodes"),
+      .def("terminal_jacobian", &lagbang::terminal_jacobian<LinearFlow>, py::arg("nodes"),
            py::arg("transitions"), py::arg("controls"), py::arg("switch_node"),
            "dX(t_f)/dT (n, S + 1) of arcs from propagate_arcs: column i is "
            "Phi(t_f, t_k) B (u_{k-1} - u_k) at node k = switch_node[i], the last x'(t_f).")
-      .def("sample_arc", &LinearFlow::sample_arc, py::arg("x"), py::arg("u"),
+      .def("sample_arc", &lagbang::sample_arc<LinearFlow>, py::arg("x"), py::arg("u"),
            py::arg("duration"), py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget,
            "(times (samples + 1,), states, transitions from the arc's start) at `samples` "

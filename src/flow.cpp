@@ -373,7 +373,7 @@ gravity (3,) [m/s^2].
       .def("acceleration_derivatives", &ArcFlow::acceleration_derivatives, py::arg("q"),
            py::arg("v"), py::arg("tau"),
            "(d qdd/dq, d qdd/dv), each of shape (nv, nv), from computeABADerivatives.")
-      .def("propagate", &ArcFlow::propagate, py::arg("x"), py::arg("tau"), py::arg("duration"),
+      .def("propagate", &lagbang::propagate<ArcFlow>, py::arg("x"), py::arg("tau"), py::arg("duration"),
            py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget, R"doc(
 State after `duration` [s] at constant joint torques `tau` (nv,), and the transition
@@ -381,24 +381,24 @@ matrix Phi (2 nv, 2 nv) when `transition` (else None). A duration <= 0 returns (
 Raises FloatingPointError when the solution stops being finite, lagbang.exceptions.OutOfTime
 when `max_time` [s] of wall time pass first (checked before every step).
 )doc")
-      .def("propagate_arcs", &ArcFlow::propagate_arcs, py::arg("x"), py::arg("torques"),
+      .def("propagate_arcs", &lagbang::propagate_arcs<ArcFlow>, py::arg("x"), py::arg("torques"),
            py::arg("durations"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget, R"doc(
 (node states (K + 1, 2 nv), transitions (K, 2 nv, 2 nv) or None) of consecutive arcs: the
 joint torques of row k of `torques` (K, nv) held for durations[k] [s]; each arc starts with
 the step the previous one would have taken next.
 )doc")
-      .def("input_matrices", &ArcFlow::input_matrices, py::arg("states"),
+      .def("input_matrices", &lagbang::input_matrices<ArcFlow>, py::arg("states"),
            "F = [0; M^-1] (K, 2 nv, nv) for joint torques at the rows of `states` (K, 2 nv).")
       .def("velocities", &ArcFlow::velocities, py::arg("states"), py::arg("torques"),
            "x' = [v; aba(q, v, tau)] (K, 2 nv) at the rows of `states` (K, 2 nv) and "
            "`torques` (K, nv).")
-      .def("terminal_jacobian", &ArcFlow::terminal_jacobian, py::arg("nodes"),
+      .def("terminal_jacobian", &lagbang::terminal_jacobian<ArcFlow>, py::arg("nodes"),
            py::arg("transitions"), py::arg("torques"), py::arg("switch_node"), R"doc(
 dX(t_f)/dT (2 nv, S + 1) of arcs from propagate_arcs: column i is
 Phi(t_f, t_k) [0; M^-1(q_k)] (tau_{k-1} - tau_k) at node k = switch_node[i], the last x'(t_f).
 )doc")
-      .def("sample_arc", &ArcFlow::sample_arc, py::arg("x"), py::arg("tau"), py::arg("duration"),
+      .def("sample_arc", &lagbang::sample_arc<ArcFlow>, py::arg("x"), py::arg("tau"), py::arg("duration"),
            py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget, R"doc(
 (times (samples + 1,), states (samples + 1, 2 nv), transitions (samples + 1, 2 nv, 2 nv)) at

@@ -1,4 +1,5 @@
-"""The compiled thesis systems (lagbang._equations): arcs against SciPy, arguments, failures."""
+"""The compiled thesis systems (lagbang._thesis on lagbang._equations): arcs against SciPy,
+arguments, failures."""
 
 from __future__ import annotations
 
@@ -197,10 +198,11 @@ def test_batched_calls_refuse_wrong_shapes_with_the_expected_sizes():
 def test_compiled_equations_and_linear_arcs_stop_at_a_spent_budget():
     """With no time left, the first step (equations) or arc (matrix exponential) raises
     the library's OutOfTime; without a budget the same calls run."""
-    from lagbang._equations import LinearFlow, RTheta
+    from lagbang import _thesis
+    from lagbang._equations import GeneratedFlow, LinearFlow
     from lagbang.exceptions import OutOfTime
 
-    flow = RTheta()
+    flow = GeneratedFlow(*_thesis.EQUATIONS["r_theta"])
     x, u = np.array([1.0, 0.0, 0.0, 0.0]), np.array([1.0, 1.0])
     with pytest.raises(OutOfTime):
         flow.propagate(x, u, 1.0, False, 1e-10, 1e-12, 0.0)

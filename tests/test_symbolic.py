@@ -1,5 +1,6 @@
-"""lagbang.symbolic: exact generated derivatives, the compiled path against the closed forms
-and a URDF, the cache and the fallbacks, bad input; and the plain-Python path's bounds."""
+"""lagbang.symbolic: exact generated derivatives, the run-time path against the committed
+thesis systems and a URDF, the cache and the fallbacks, bad input; and the plain-Python
+path's bounds."""
 
 from __future__ import annotations
 
@@ -90,8 +91,10 @@ def test_generated_jacobians_equal_finite_differences(built, key, backend):
 
 
 @pytest.mark.parametrize("key", SYMBOLIC)
-def test_generated_systems_equal_the_hand_written_closed_forms(built, key):
-    """Eq. (5.6) from its Lagrangian, eqs. (5.4)-(5.5) as rates, against src/equations.cpp."""
+def test_run_time_systems_equal_the_committed_ones(built, key):
+    """Eqs. (5.4)-(5.5) as rates and eq. (5.6) from its Lagrangian (LUsolve, derivatives by
+    differentiation), against src/thesis/ (eq. 5.6 simplified, M^-1 by the adjugate,
+    eq. 4.12's derivatives)."""
     system, closed = built[key, "c"], SYMBOLIC[key][1]()
     assert isinstance(system, SymbolicSystem)
     assert isinstance(built[key, "numpy"], LambdifiedSystem)
@@ -110,7 +113,7 @@ def test_generated_systems_equal_the_hand_written_closed_forms(built, key):
 
 
 @pytest.mark.parametrize("key", ["5.2", "5.4a-1", "5.4a-2", "5.4b"])
-def test_thesis_rows_through_the_symbolic_path_give_the_closed_forms_schedules(built, key):
+def test_thesis_rows_through_the_run_time_path_give_the_committed_schedules(built, key):
     example = thesis.example(key)
     gravity = 0.0 if key == "5.4b" else 9.81
     factory = thesis.double_pendulum if key.startswith("5.4") else thesis.r_theta
@@ -269,7 +272,7 @@ def test_a_system_without_jacobians_warns_and_stays_accurate():
         thesis.double_pendulum()
 
 
-def test_ex_5_4_as_plain_python_converges_to_the_closed_forms_schedule():
+def test_ex_5_4_as_plain_python_converges_to_the_committed_schedule():
     example = thesis.example("5.4a-2")
     plain = solve_switching_times(
         examples.plain_double_pendulum(), example.x0, example.target, example.guess

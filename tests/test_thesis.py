@@ -1,11 +1,12 @@
-"""The thesis's examples: closed-form right-hand sides, and the URDF rows against the equations."""
+"""The thesis's examples: the generated right-hand sides against derivatives and independent
+models, and the URDF rows against the equations."""
 
 import itertools
 
 import numpy as np
 import pytest
 
-from lagbang import ControlAffineSystem, solve_switching_times, thesis
+from lagbang import ControlAffineSystem, InvalidInputError, Robot, solve_switching_times, thesis
 from tests.resimulate import resimulate
 
 
@@ -111,3 +112,68 @@ def test_pendulum_mass_and_bias_and_partials_agree_with_the_system():
     np.testing.assert_allclose(
         system.drift_jacobian(x)[np.ix_([1, 3], [0, 2, 1, 3])], expected, rtol=1e-12
     )
+
+
+@pytest.mark.parametrize(
+    ("factory", "urdf", "states", "controls"),
+    [
+        (thesis.r_theta, ("r_theta", None), [2, 0, 3, 1], [1, 0]),
+        (thesis.double_pendulum, ("double_pendulum", 9.81), [0, 2, 1, 3], [0, 1]),
+        (lambda: thesis.double_pendulum(0.0), ("double_pendulum", 0.0), [0, 2, 1, 3], [0, 1]),
+    ],
+    ids=["r-theta (5.4)", "double pendulum (5.6)", "double pendulum (5.6), no gravity"],
+)
+def test_generated_equations_equal_their_urdf_through_pinocchio(factory, urdf, states, controls):
+    """The generated eqs. (5.4) and (5.6) against an independent model: the thesis's robots as
+    URDFs, whose dynamics and derivatives are Pinocchio's (ABA and its analytic derivatives);
+    ``states`` and ``controls`` reorder the thesis's into the robot's."""
+    system = factory()
+    name, gravity = urdf
+    robot = Robot.from_urdf(thesis.robots_dir() / f"{name}.urdf", gravity=gravity)
+    for x, u in states_and_controls(system):
+        y, tau = x[states], u[controls]
+        np.testing.assert_allclose(
+            system.dynamics(x, u)[states], robot.dynamics(y, tau), rtol=0, atol=1e-10
+        )
+        np.testing.assert_allclose(
+            system.state_jacobian(x, u)[np.ix_(states, states)],
+            robot.state_jacobian(y, tau),
+            rtol=0,
+            atol=1e-9,
+        )
+        np.testing.assert_allclose(
+            system.input_matrix(x)[np.ix_(states, controls)],
+            robot.input_matrix(y),
+            rtol=0,
+            atol=1e-12,
+        )
+
+
+def satellite_rates(x, u):
+    """Eq. (5.5) in NumPy, written from the thesis (no code shared with the generator)."""
+    (I4, I5, I6), k = thesis.SATELLITE_INERTIA, thesis.SATELLITE_GAIN
+    w = np.sin(x[0]) * x[4] + np.cos(x[0]) * x[5]
+    return np.array(
+        [
+            x[3] + np.tan(x[1]) * w,
+            np.cos(x[0]) * x[4] - np.sin(x[0]) * x[5],
+            w / np.cos(x[1]),
+            I4 * x[4] * x[5] + k[0] * u[0],
+            I5 * x[3] * x[5] + k[1] * u[1],
+            I6 * x[3] * x[4] + k[2] * u[2],
+        ]
+    )
+
+
+def test_generated_satellite_equals_eq_5_5_in_numpy():
+    system = thesis.satellite()
+    for x, u in states_and_controls(system):
+        np.testing.assert_allclose(system.dynamics(x, u), satellite_rates(x, u), rtol=1e-14)
+    np.testing.assert_array_equal(
+        system.input_matrix(np.ones(6))[3:], np.diag(thesis.SATELLITE_GAIN)
+    )
+
+
+def test_a_pendulum_gravity_without_compiled_equations_is_refused_with_the_way_out():
+    with pytest.raises(InvalidInputError, match=r"examples\.double_pendulum\(gravity\)"):
+        thesis.double_pendulum(1.62)

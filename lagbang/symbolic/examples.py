@@ -19,21 +19,30 @@ from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
 
 from ..system import ControlAffineSystem, Matrix, Vector
 from ..thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
-from .lagrange import from_lagrange
+from .lagrange import from_lagrange, lagrange_model
+from .model import SymbolicModel
 from .system import Backend, from_sympy
+
+#: A system's states, controls and rates, in the arguments' order of :func:`from_sympy`.
+Rates = tuple[list[sympy.Expr], list[sympy.Expr], list[sympy.Expr]]
+
+
+def r_theta_rates() -> Rates:
+    """Eq. (5.4)'s states ``[r, rdot, theta, thetadot]``, controls and rates."""
+    r, rd, th, thd, u1, u2 = sympy.symbols("r rdot theta thetadot u1 u2", real=True)
+    rates = [rd, r * thd**2 + u1, thd, -2 * rd * thd / r + u2 / r**2]
+    return [r, rd, th, thd], [u1, u2], rates
 
 
 def r_theta(backend: Backend = "auto") -> ControlAffineSystem:
     r"""Eq. (5.4): ``x = [r, rdot, theta, thetadot]``, :math:`|u_i| \le 1`."""
-    r, rd, th, thd, u1, u2 = sympy.symbols("r rdot theta thetadot u1 u2", real=True)
-    rates = [rd, r * thd**2 + u1, thd, -2 * rd * thd / r + u2 / r**2]
-    return from_sympy([r, rd, th, thd], [u1, u2], rates, [-1, -1], [1, 1], backend=backend)
+    return from_sympy(*r_theta_rates(), [-1, -1], [1, 1], backend=backend)
 
 
-def satellite(backend: Backend = "auto") -> ControlAffineSystem:
-    r"""Eq. (5.5): three attitude angles and three body rates, :math:`|u_i| \le 1`."""
-    x = sympy.symbols("x1:7", real=True)
-    u = sympy.symbols("u1:4", real=True)
+def satellite_rates() -> Rates:
+    """Eq. (5.5)'s states (three angles, three body rates), controls and rates."""
+    x = list(sympy.symbols("x1:7", real=True))
+    u = list(sympy.symbols("u1:4", real=True))
     (x1, x2, _, x4, x5, x6), (I4, I5, I6), k = x, SATELLITE_INERTIA, SATELLITE_GAIN
     w = sympy.sin(x1) * x5 + sympy.cos(x1) * x6
     rates = [
@@ -44,10 +53,15 @@ def satellite(backend: Backend = "auto") -> ControlAffineSystem:
         I5 * x4 * x6 + k[1] * u[1],
         I6 * x4 * x5 + k[2] * u[2],
     ]
-    return from_sympy(x, u, rates, [-1, -1, -1], [1, 1, 1], backend=backend)
+    return x, u, rates
 
 
-def double_pendulum_lagrangian(gravity: float = 9.81) -> LagrangesMethod:
+def satellite(backend: Backend = "auto") -> ControlAffineSystem:
+    r"""Eq. (5.5): three attitude angles and three body rates, :math:`|u_i| \le 1`."""
+    return from_sympy(*satellite_rates(), [-1, -1, -1], [1, 1, 1], backend=backend)
+
+
+def double_pendulum_lagrangian(gravity: float | sympy.Symbol = 9.81) -> LagrangesMethod:
     r"""Ex. 5.4's arm as a :class:`~sympy.physics.mechanics.LagrangesMethod`.
 
     Two links in a vertical plane, angles ``q1`` (from the horizontal) and ``q2``
@@ -55,7 +69,8 @@ def double_pendulum_lagrangian(gravity: float = 9.81) -> LagrangesMethod:
     :data:`lagbang.thesis.PENDULUM`, ``gravity`` [m/s²]:
     :math:`L = T - V` with
     :math:`T = \sum_i \tfrac12 m_i |v_i|^2 + \tfrac12 I_i \omega_i^2`,
-    :math:`V = g \sum_i m_i z_i`.
+    :math:`V = g \sum_i m_i z_i`; ``gravity`` may be a symbol (``lagbang.symbolic.generate``
+    prints :math:`M` and :math:`H` for any gravity).
     """
     q1, q2 = dynamicsymbols("q1 q2")
     t = dynamicsymbols._t
@@ -71,7 +86,8 @@ def double_pendulum_lagrangian(gravity: float = 9.81) -> LagrangesMethod:
     v1, v2 = centre1.diff(t), centre2.diff(t)
     w1, w2 = q1.diff(t), q1.diff(t) + q2.diff(t)
     kinetic = (m1 * v1.dot(v1) + I1 * w1**2 + m2 * v2.dot(v2) + I2 * w2**2) / 2
-    potential = sympy.Float(gravity) * (m1 * centre1[1] + m2 * centre2[1])
+    g = gravity if isinstance(gravity, sympy.Symbol) else sympy.Float(gravity)
+    potential = g * (m1 * centre1[1] + m2 * centre2[1])
     return LagrangesMethod(kinetic - potential, [q1, q2])
 
 
@@ -83,6 +99,14 @@ def double_pendulum(gravity: float = 9.81, backend: Backend = "auto") -> Control
     return from_lagrange(
         method, [q1, q2], [-350.0, -100.0], [350.0, 100.0], interleaved=True, backend=backend
     )
+
+
+def double_pendulum_model(gravity: float = 9.81) -> SymbolicModel:
+    """Eq. (5.6)'s model with Ch. IV's Jacobians
+    (:func:`~lagbang.symbolic.lagrange.lagrange_model`), in :func:`double_pendulum`'s
+    state order: the one ``src/thesis/`` holds as C++."""
+    method = double_pendulum_lagrangian(gravity)
+    return lagrange_model(method, list(method.q), interleaved=True)
 
 
 def plain_double_pendulum(gravity: float = 9.81) -> ControlAffineSystem:
