@@ -1,11 +1,14 @@
 """Ex. 5.2-5.4 through lagbang.symbolic against the hand-written closed forms, same run.
 
-Per thesis row, ``solve_switching_times`` from the thesis's guess on the system of
-``lagbang.thesis`` (equations hand-written in ``src/equations.cpp``) and on the same
-equations through :mod:`lagbang.symbolic` (generated C, ``lagbang.symbolic.examples``),
-in alternating turns so a slow spell of a shared machine falls on both: medians and
-the paired ratio (median over turns of generated / hand-written; target <= 1.5x) and
-the ratio of the fastest runs (each side's least disturbed one).
+Per thesis row, ``solve_switching_times`` from the thesis's guess on three versions of
+the same equations, in alternating turns so a slow spell of a shared machine falls on
+all: the hand-written closed forms (``lagbang._equations.RTheta``, ``Satellite``,
+``DoublePendulum``, ``src/equations.cpp``), the committed generated C++ of
+``lagbang.thesis`` (``src/thesis/``, ``python -m lagbang.symbolic.generate``) and
+:mod:`lagbang.symbolic` generating and compiling C at run time
+(``lagbang.symbolic.examples``): medians, the paired ratios (median over turns of
+committed / hand-written and run-time / hand-written; target <= 1.5x) and the ratios
+of the fastest runs (each side's least disturbed one).
 Then one arc with its transition matrix per system (the integrator's inner loop), the
 time to build each symbolic system (SymPy algebra and C compilation, cold and cached
 library), the same solves on plain NumPy callables without Jacobians
@@ -37,6 +40,8 @@ from typing import Any
 import numpy as np
 
 from lagbang import ControlAffineSystem, solve_switching_times, thesis
+from lagbang._compiled import CompiledEquations
+from lagbang._equations import DoublePendulum, RTheta, Satellite
 from lagbang._files import atomic_write
 from lagbang.exceptions import PerformanceWarning
 from lagbang.symbolic import examples
@@ -58,6 +63,21 @@ def systems(key: str, backend: str) -> ControlAffineSystem:
     return examples.double_pendulum(gravity, backend=backend)  # type: ignore[arg-type]
 
 
+def hand_written(key: str) -> ControlAffineSystem:
+    """The hand-written closed form of the thesis row ``key`` (``src/equations.cpp``)."""
+    if key == "5.2":
+        flow: Any = RTheta()
+        names = (["r", "rdot", "theta", "thetadot"], ["u1", "u2"])
+    elif key.startswith("5.3"):
+        flow = Satellite(thesis.SATELLITE_INERTIA, thesis.SATELLITE_GAIN)
+        names = ([f"x{i}" for i in range(1, 7)], ["u1", "u2", "u3"])
+    else:
+        flow = DoublePendulum(**thesis.PENDULUM, gravity=0.0 if key == "5.4b" else 9.81)
+        names = (["q1", "q1dot", "q2", "q2dot"], ["u1", "u2"])
+    committed = thesis.example(key).system()
+    return CompiledEquations(flow, committed.lower, committed.upper, *names)
+
+
 def solve(system: ControlAffineSystem, example: thesis.ThesisExample, **options: Any) -> Any:
     return solve_switching_times(
         system, example.x0, example.target, example.guess, maxiter=200, **options
@@ -71,80 +91,95 @@ def wall(call: Callable[[], Any]) -> tuple[float, Any]:
     return time.perf_counter() - start, value
 
 
+#: The three versions of a thesis system raced, by their names in the JSON.
+VERSIONS = ("hand_written", "committed", "runtime")
+
+
 def race(key: str, turns: int) -> dict[str, Any]:
-    """Alternating timed solves of row ``key`` on the closed form and the generated C."""
+    """Alternating timed solves of row ``key`` on each of :data:`VERSIONS`."""
     example = thesis.example(key)
-    closed, generated = example.system(), systems(key, "c")
-    solve(closed, example), solve(generated, example)  # warm caches
-    times: dict[str, list[float]] = {"closed": [], "generated": []}
+    versions = dict(zip(VERSIONS, (hand_written(key), example.system(), systems(key, "c"))))
+    for system in versions.values():
+        solve(system, example)  # warm caches
+    times: dict[str, list[float]] = {name: [] for name in versions}
     results = {}
     for _ in range(turns):
-        for name, system in (("closed", closed), ("generated", generated)):
+        for name, system in versions.items():
             seconds, results[name] = wall(functools.partial(solve, system, example))
             times[name].append(seconds)
-    same = np.allclose(
-        results["closed"].schedule.to_vector(),
-        results["generated"].schedule.to_vector(),
-        rtol=0,
-        atol=1e-8,
+    reference = results["hand_written"]
+    same = all(
+        r.status == reference.status
+        and np.allclose(r.schedule.to_vector(), reference.schedule.to_vector(), rtol=0, atol=1e-8)
+        for r in results.values()
     )
-    paired = [g / c for g, c in zip(times["generated"], times["closed"])]
-    return {
+    row: dict[str, Any] = {
         "example": key,
-        "status": results["generated"].status,
-        "iterations": results["generated"].iterations,
-        "same_schedule_1e-8": bool(
-            same and results["closed"].status == results["generated"].status
-        ),
-        "closed_median_s": statistics.median(times["closed"]),
-        "generated_median_s": statistics.median(times["generated"]),
-        "ratio_of_medians": statistics.median(times["generated"])
-        / statistics.median(times["closed"]),
-        "paired_ratio": statistics.median(paired),
-        "ratio_of_best": min(times["generated"]) / min(times["closed"]),
+        "status": reference.status,
+        "iterations": {name: r.iterations for name, r in results.items()},
+        "same_schedule_1e-8": bool(same),
         "turns": turns,
     }
+    for name in versions:
+        row[f"{name}_median_s"] = statistics.median(times[name])
+    for name in ("committed", "runtime"):
+        paired = [g / c for g, c in zip(times[name], times["hand_written"])]
+        row[f"{name}_paired_ratio"] = statistics.median(paired)
+        row[f"{name}_ratio_of_best"] = min(times[name]) / min(times["hand_written"])
+    return row
 
 
-def arc(name: str, closed: ControlAffineSystem, generated: ControlAffineSystem) -> dict[str, Any]:
-    """One 0.3 s arc with its transition matrix on each system [us]: 15 alternating rounds
-    of a timeit batch each; the best round of each and the paired ratio (median over
-    rounds of generated / closed, which a slow spell of the machine scales alike)."""
+def arc(name: str, versions: dict[str, ControlAffineSystem]) -> dict[str, Any]:
+    """One 0.3 s arc with its transition matrix on each version [us]: 15 alternating rounds
+    of a timeit batch each; the best round of each and the paired ratios (median over
+    rounds of committed or run-time / hand-written, which a slow spell of the machine
+    scales alike)."""
+    reference = versions["hand_written"]
     rng = np.random.default_rng(3)
-    x = rng.uniform(-1.0, 1.0, closed.n_states)
+    x = rng.uniform(-1.0, 1.0, reference.n_states)
     x[0] = abs(x[0]) + 0.5
-    u = closed.upper.copy()
+    u = reference.upper.copy()
     timers = {
         label: timeit.Timer(functools.partial(system.propagate, x, u, 0.3, True))
-        for label, system in (("closed", closed), ("generated", generated))
+        for label, system in versions.items()
     }
-    count = timers["closed"].autorange()[0]
-    rounds: dict[str, list[float]] = {"closed": [], "generated": []}
+    count = timers["hand_written"].autorange()[0]
+    rounds: dict[str, list[float]] = {label: [] for label in versions}
     for _ in range(15):
         for label, timer in timers.items():
             rounds[label].append(timer.timeit(count) / count * 1e6)
-    paired = [g / c for g, c in zip(rounds["generated"], rounds["closed"])]
-    return {
-        "system": name,
-        "closed_arc_us": min(rounds["closed"]),
-        "generated_arc_us": min(rounds["generated"]),
-        "paired_ratio": statistics.median(paired),
-    }
+    row: dict[str, Any] = {"system": name}
+    for label in versions:
+        row[f"{label}_arc_us"] = min(rounds[label])
+    for label in ("committed", "runtime"):
+        paired = [g / c for g, c in zip(rounds[label], rounds["hand_written"])]
+        row[f"{label}_paired_ratio"] = statistics.median(paired)
+    return row
 
 
 def builds() -> list[dict[str, Any]]:
-    """Seconds [s] to build each symbolic system with an empty cache, then with it filled."""
+    """Seconds [s] to build each symbolic system with an empty cache, then with it filled,
+    and each committed system of ``lagbang.thesis`` (no SymPy, no compiler)."""
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         os.environ["LAGBANG_CACHE_DIR"] = cache
-        for name, factory in (
-            ("r-theta (5.4)", examples.r_theta),
-            ("satellite (5.5)", examples.satellite),
-            ("double pendulum (5.6)", examples.double_pendulum),
+        for name, factory, committed in (
+            ("r-theta (5.4)", examples.r_theta, thesis.r_theta),
+            ("satellite (5.5)", examples.satellite, thesis.satellite),
+            ("double pendulum (5.6)", examples.double_pendulum, thesis.double_pendulum),
         ):
             cold, _ = wall(factory)
             warm, _ = wall(factory)
-            rows.append({"system": name, "cold_cache_s": cold, "cached_library_s": warm})
+            timer = timeit.Timer(committed)
+            count = timer.autorange()[0]
+            rows.append(
+                {
+                    "system": name,
+                    "cold_cache_s": cold,
+                    "cached_library_s": warm,
+                    "committed_s": min(timer.repeat(5, count)) / count,
+                }
+            )
         del os.environ["LAGBANG_CACHE_DIR"]
     return rows
 
@@ -203,34 +238,42 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--turns", type=int, default=15, help="timed solves per system and row")
     args = parser.parse_args()
-    print("| ex. | status | it. | closed form [ms] | generated C [ms] | paired | best |")
-    print("|---|---|---|---|---|---|---|")
+    print(
+        "| ex. | status | it. | hand-written [ms] | committed [ms] | run-time [ms] "
+        "| committed paired | run-time paired |"
+    )
+    print("|---|---|---|---|---|---|---|---|")
     races = []
     for key in ROWS:
         races.append(race(key, args.turns))
         r = races[-1]
         print(
-            f"| {key} | {r['status']} | {r['iterations']} | {r['closed_median_s'] * 1e3:.2f} "
-            f"| {r['generated_median_s'] * 1e3:.2f} | {r['paired_ratio']:.2f}x "
-            f"| {r['ratio_of_best']:.2f}x |",
+            f"| {key} | {r['status']} | {r['iterations']['committed']} "
+            f"| {r['hand_written_median_s'] * 1e3:.2f} | {r['committed_median_s'] * 1e3:.2f} "
+            f"| {r['runtime_median_s'] * 1e3:.2f} | {r['committed_paired_ratio']:.2f}x "
+            f"| {r['runtime_paired_ratio']:.2f}x |",
             flush=True,
         )
     arcs = [
-        arc("r-theta (5.4)", thesis.r_theta(), examples.r_theta()),
-        arc("satellite (5.5)", thesis.satellite(), examples.satellite()),
-        arc("double pendulum (5.6)", thesis.double_pendulum(), examples.double_pendulum()),
+        arc(name, dict(zip(VERSIONS, (hand_written(key), thesis.example(key).system(), runtime))))
+        for name, key, runtime in (
+            ("r-theta (5.4)", "5.2", examples.r_theta()),
+            ("satellite (5.5)", "5.3a", examples.satellite()),
+            ("double pendulum (5.6)", "5.4a-1", examples.double_pendulum()),
+        )
     ]
     for a in arcs:
         print(
-            f"arc {a['system']}: closed {a['closed_arc_us']:.1f} us, generated "
-            f"{a['generated_arc_us']:.1f} us (paired {a['paired_ratio']:.2f}x)",
+            f"arc {a['system']}: hand-written {a['hand_written_arc_us']:.1f} us, committed "
+            f"{a['committed_arc_us']:.1f} us (paired {a['committed_paired_ratio']:.2f}x), "
+            f"run-time {a['runtime_arc_us']:.1f} us (paired {a['runtime_paired_ratio']:.2f}x)",
             flush=True,
         )
     build_rows = builds()
     for b in build_rows:
         print(
             f"build {b['system']}: {b['cold_cache_s']:.2f} s cold, "
-            f"{b['cached_library_s']:.2f} s cached",
+            f"{b['cached_library_s']:.2f} s cached, committed {b['committed_s'] * 1e6:.1f} us",
             flush=True,
         )
     slow = python_paths()
@@ -244,7 +287,9 @@ def main() -> None:
         "cpu_count": os.cpu_count(),
         "target_ratio": TARGET_RATIO,
         "within_target": all(
-            min(r["paired_ratio"], r["ratio_of_best"]) <= TARGET_RATIO for r in races
+            min(r[f"{v}_paired_ratio"], r[f"{v}_ratio_of_best"]) <= TARGET_RATIO
+            for r in races
+            for v in ("committed", "runtime")
         ),
         "solves": races,
         "arcs": arcs,
