@@ -1,14 +1,16 @@
-"""Ex. 5.2-5.4 through lagbang.symbolic against the hand-written closed forms, same run.
+"""Ex. 5.2-5.4: the committed generated C++ against lagbang.symbolic at run time, same run.
 
-Per thesis row, ``solve_switching_times`` from the thesis's guess on three versions of
-the same equations, in alternating turns so a slow spell of a shared machine falls on
-all: the hand-written closed forms (``lagbang._equations.RTheta``, ``Satellite``,
-``DoublePendulum``, ``src/equations.cpp``), the committed generated C++ of
-``lagbang.thesis`` (``src/thesis/``, ``python -m lagbang.symbolic.generate``) and
+Per thesis row, ``solve_switching_times`` from the thesis's guess on two builds of the
+same equations, in alternating turns so a slow spell of a shared machine falls on
+both: the committed generated C++ of ``lagbang.thesis`` (``src/thesis/``, printed by
+``python -m lagbang.symbolic.generate``, compiled into the wheel) and
 :mod:`lagbang.symbolic` generating and compiling C at run time
-(``lagbang.symbolic.examples``): medians, the paired ratios (median over turns of
-committed / hand-written and run-time / hand-written; target <= 1.5x) and the ratios
-of the fastest runs (each side's least disturbed one).
+(``lagbang.symbolic.examples``; the double pendulum by ``LUsolve`` and
+differentiation instead of eq. 4.12): medians, the paired ratio (median over turns of
+run-time / committed; issue 20's target was <= 1.5x against the hand-written closed
+forms, which this script raced until they were removed: the committed
+``results/symbolic.json`` is that last run, columns ``hand_written``) and the ratio of
+the fastest runs (each side's least disturbed one).
 Then one arc with its transition matrix per system (the integrator's inner loop), the
 time to build each symbolic system (SymPy algebra and C compilation, cold and cached
 library), the same solves on plain NumPy callables without Jacobians
@@ -40,8 +42,6 @@ from typing import Any
 import numpy as np
 
 from lagbang import ControlAffineSystem, solve_switching_times, thesis
-from lagbang._compiled import CompiledEquations
-from lagbang._equations import DoublePendulum, RTheta, Satellite
 from lagbang._files import atomic_write
 from lagbang.exceptions import PerformanceWarning
 from lagbang.symbolic import examples
@@ -63,21 +63,6 @@ def systems(key: str, backend: str) -> ControlAffineSystem:
     return examples.double_pendulum(gravity, backend=backend)  # type: ignore[arg-type]
 
 
-def hand_written(key: str) -> ControlAffineSystem:
-    """The hand-written closed form of the thesis row ``key`` (``src/equations.cpp``)."""
-    if key == "5.2":
-        flow: Any = RTheta()
-        names = (["r", "rdot", "theta", "thetadot"], ["u1", "u2"])
-    elif key.startswith("5.3"):
-        flow = Satellite(thesis.SATELLITE_INERTIA, thesis.SATELLITE_GAIN)
-        names = ([f"x{i}" for i in range(1, 7)], ["u1", "u2", "u3"])
-    else:
-        flow = DoublePendulum(**thesis.PENDULUM, gravity=0.0 if key == "5.4b" else 9.81)
-        names = (["q1", "q1dot", "q2", "q2dot"], ["u1", "u2"])
-    committed = thesis.example(key).system()
-    return CompiledEquations(flow, committed.lower, committed.upper, *names)
-
-
 def solve(system: ControlAffineSystem, example: thesis.ThesisExample, **options: Any) -> Any:
     return solve_switching_times(
         system, example.x0, example.target, example.guess, maxiter=200, **options
@@ -91,14 +76,15 @@ def wall(call: Callable[[], Any]) -> tuple[float, Any]:
     return time.perf_counter() - start, value
 
 
-#: The three versions of a thesis system raced, by their names in the JSON.
-VERSIONS = ("hand_written", "committed", "runtime")
+#: The versions of a thesis system raced, by their names in the JSON; the first is the
+#: reference of the ratios.
+VERSIONS = ("committed", "runtime")
 
 
 def race(key: str, turns: int) -> dict[str, Any]:
     """Alternating timed solves of row ``key`` on each of :data:`VERSIONS`."""
     example = thesis.example(key)
-    versions = dict(zip(VERSIONS, (hand_written(key), example.system(), systems(key, "c"))))
+    versions = dict(zip(VERSIONS, (example.system(), systems(key, "c"))))
     for system in versions.values():
         solve(system, example)  # warm caches
     times: dict[str, list[float]] = {name: [] for name in versions}
@@ -107,7 +93,7 @@ def race(key: str, turns: int) -> dict[str, Any]:
         for name, system in versions.items():
             seconds, results[name] = wall(functools.partial(solve, system, example))
             times[name].append(seconds)
-    reference = results["hand_written"]
+    reference = results[VERSIONS[0]]
     same = all(
         r.status == reference.status
         and np.allclose(r.schedule.to_vector(), reference.schedule.to_vector(), rtol=0, atol=1e-8)
@@ -122,19 +108,18 @@ def race(key: str, turns: int) -> dict[str, Any]:
     }
     for name in versions:
         row[f"{name}_median_s"] = statistics.median(times[name])
-    for name in ("committed", "runtime"):
-        paired = [g / c for g, c in zip(times[name], times["hand_written"])]
+    for name in VERSIONS[1:]:
+        paired = [g / c for g, c in zip(times[name], times[VERSIONS[0]])]
         row[f"{name}_paired_ratio"] = statistics.median(paired)
-        row[f"{name}_ratio_of_best"] = min(times[name]) / min(times["hand_written"])
+        row[f"{name}_ratio_of_best"] = min(times[name]) / min(times[VERSIONS[0]])
     return row
 
 
 def arc(name: str, versions: dict[str, ControlAffineSystem]) -> dict[str, Any]:
     """One 0.3 s arc with its transition matrix on each version [us]: 15 alternating rounds
     of a timeit batch each; the best round of each and the paired ratios (median over
-    rounds of committed or run-time / hand-written, which a slow spell of the machine
-    scales alike)."""
-    reference = versions["hand_written"]
+    rounds of run-time / committed, which a slow spell of the machine scales alike)."""
+    reference = versions[VERSIONS[0]]
     rng = np.random.default_rng(3)
     x = rng.uniform(-1.0, 1.0, reference.n_states)
     x[0] = abs(x[0]) + 0.5
@@ -143,7 +128,7 @@ def arc(name: str, versions: dict[str, ControlAffineSystem]) -> dict[str, Any]:
         label: timeit.Timer(functools.partial(system.propagate, x, u, 0.3, True))
         for label, system in versions.items()
     }
-    count = timers["hand_written"].autorange()[0]
+    count = timers[VERSIONS[0]].autorange()[0]
     rounds: dict[str, list[float]] = {label: [] for label in versions}
     for _ in range(15):
         for label, timer in timers.items():
@@ -151,8 +136,8 @@ def arc(name: str, versions: dict[str, ControlAffineSystem]) -> dict[str, Any]:
     row: dict[str, Any] = {"system": name}
     for label in versions:
         row[f"{label}_arc_us"] = min(rounds[label])
-    for label in ("committed", "runtime"):
-        paired = [g / c for g, c in zip(rounds[label], rounds["hand_written"])]
+    for label in VERSIONS[1:]:
+        paired = [g / c for g, c in zip(rounds[label], rounds[VERSIONS[0]])]
         row[f"{label}_paired_ratio"] = statistics.median(paired)
     return row
 
@@ -238,24 +223,20 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--turns", type=int, default=15, help="timed solves per system and row")
     args = parser.parse_args()
-    print(
-        "| ex. | status | it. | hand-written [ms] | committed [ms] | run-time [ms] "
-        "| committed paired | run-time paired |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
+    print("| ex. | status | it. | committed [ms] | run-time [ms] | run-time paired |")
+    print("|---|---|---|---|---|---|")
     races = []
     for key in ROWS:
         races.append(race(key, args.turns))
         r = races[-1]
         print(
             f"| {key} | {r['status']} | {r['iterations']['committed']} "
-            f"| {r['hand_written_median_s'] * 1e3:.2f} | {r['committed_median_s'] * 1e3:.2f} "
-            f"| {r['runtime_median_s'] * 1e3:.2f} | {r['committed_paired_ratio']:.2f}x "
+            f"| {r['committed_median_s'] * 1e3:.2f} | {r['runtime_median_s'] * 1e3:.2f} "
             f"| {r['runtime_paired_ratio']:.2f}x |",
             flush=True,
         )
     arcs = [
-        arc(name, dict(zip(VERSIONS, (hand_written(key), thesis.example(key).system(), runtime))))
+        arc(name, dict(zip(VERSIONS, (thesis.example(key).system(), runtime))))
         for name, key, runtime in (
             ("r-theta (5.4)", "5.2", examples.r_theta()),
             ("satellite (5.5)", "5.3a", examples.satellite()),
@@ -264,9 +245,8 @@ def main() -> None:
     ]
     for a in arcs:
         print(
-            f"arc {a['system']}: hand-written {a['hand_written_arc_us']:.1f} us, committed "
-            f"{a['committed_arc_us']:.1f} us (paired {a['committed_paired_ratio']:.2f}x), "
-            f"run-time {a['runtime_arc_us']:.1f} us (paired {a['runtime_paired_ratio']:.2f}x)",
+            f"arc {a['system']}: committed {a['committed_arc_us']:.1f} us, run-time "
+            f"{a['runtime_arc_us']:.1f} us (paired {a['runtime_paired_ratio']:.2f}x)",
             flush=True,
         )
     build_rows = builds()
@@ -289,7 +269,7 @@ def main() -> None:
         "within_target": all(
             min(r[f"{v}_paired_ratio"], r[f"{v}_ratio_of_best"]) <= TARGET_RATIO
             for r in races
-            for v in ("committed", "runtime")
+            for v in VERSIONS[1:]
         ),
         "solves": races,
         "arcs": arcs,

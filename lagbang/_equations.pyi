@@ -66,8 +66,8 @@ class _EquationFlow(_Arcs):
     def input_jacobian(self, x: ArrayLike) -> _Array: ...
 
 class GeneratedFlow(_EquationFlow):
-    """Generated C functions (lagbang.symbolic), by their addresses: see
-    src/generated_equations.hpp for their signatures."""
+    """Generated C functions (lagbang.symbolic at run time, lagbang._thesis compiled in), by
+    their addresses: see src/generated_equations.hpp for their signatures."""
 
     def __init__(
         self,
@@ -79,23 +79,3 @@ class GeneratedFlow(_EquationFlow):
         input_matrix: int,
         input_jacobian: int,
     ) -> None: ...
-
-class RTheta(_EquationFlow):
-    def __init__(self) -> None: ...
-
-class Satellite(_EquationFlow):
-    def __init__(self, inertia: ArrayLike, gain: ArrayLike) -> None: ...
-
-class DoublePendulum(_EquationFlow):
-    def __init__(
-        self,
-        l1: float,
-        l2: float,
-        m1: float,
-        m2: float,
-        I1: float,
-        I2: float,
-        gravity: float,
-    ) -> None: ...
-    def mass_and_bias(self, q: ArrayLike, v: ArrayLike) -> tuple[_Array, _Array]: ...
-    def partials(self, q: ArrayLike, v: ArrayLike) -> tuple[_Array, _Array]: ...

@@ -229,12 +229,13 @@ NOTES = {
     "5.2": "The default method stops at another zero-error point (the set is "
     "3-dimensional); minimum_time gives the thesis's 1.9644.",
     "5.3a": "Certified minimum 7.15999 s is below the thesis's 7.2224 s. The seed method "
-    "stalls short of the goal (its line search finds no decrease; error 1.9e-3 after 102 "
-    "iterations): where it stops moves with the integrator's round-off (18 iterations, "
-    "error 5e-3, on an earlier build; it converged in 63 only at rtol exactly 1e-10).",
+    "stalls short of the goal (its line search finds no decrease; error 1.9e-3 after 70 "
+    "iterations): where it stops moves with the round-off of the equations and the "
+    "integrator (102 iterations on the hand-written closed forms; 18, error 5e-3, on an "
+    "earlier build; it converged in 63 only at rtol exactly 1e-10).",
     "5.3b": "Certified minimum 22.4114 s is below the thesis's 23.2743 s; the seed "
     "method drifts to a degenerate corner (all switches at t_f) and creeps there until "
-    "its 200-iteration limit (error 0.15).",
+    "its 200-iteration limit (error 0.07; 0.15 on the hand-written closed forms).",
     "5.4a-1": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4a-2": "H moved to the left-hand side of eq. (5.6) (NOTES.md).",
     "5.4b": "The thesis's printed T (3 digits) misses the goal by 2.4 rad/s; from the "

@@ -373,8 +373,8 @@ gravity (3,) [m/s^2].
       .def("acceleration_derivatives", &ArcFlow::acceleration_derivatives, py::arg("q"),
            py::arg("v"), py::arg("tau"),
            "(d qdd/dq, d qdd/dv), each of shape (nv, nv), from computeABADerivatives.")
-      .def("propagate", &lagbang::propagate<ArcFlow>, py::arg("x"), py::arg("tau"), py::arg("duration"),
-           py::arg("transition"), py::arg("rtol"), py::arg("atol"),
+      .def("propagate", &lagbang::propagate<ArcFlow>, py::arg("x"), py::arg("tau"),
+           py::arg("duration"), py::arg("transition"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget, R"doc(
 State after `duration` [s] at constant joint torques `tau` (nv,), and the transition
 matrix Phi (2 nv, 2 nv) when `transition` (else None). A duration <= 0 returns (x, I).
@@ -398,8 +398,8 @@ the step the previous one would have taken next.
 dX(t_f)/dT (2 nv, S + 1) of arcs from propagate_arcs: column i is
 Phi(t_f, t_k) [0; M^-1(q_k)] (tau_{k-1} - tau_k) at node k = switch_node[i], the last x'(t_f).
 )doc")
-      .def("sample_arc", &lagbang::sample_arc<ArcFlow>, py::arg("x"), py::arg("tau"), py::arg("duration"),
-           py::arg("samples"), py::arg("rtol"), py::arg("atol"),
+      .def("sample_arc", &lagbang::sample_arc<ArcFlow>, py::arg("x"), py::arg("tau"),
+           py::arg("duration"), py::arg("samples"), py::arg("rtol"), py::arg("atol"),
            py::arg("max_time") = lagbang::kNoBudget, R"doc(
 (times (samples + 1,), states (samples + 1, 2 nv), transitions (samples + 1, 2 nv, 2 nv)) at
 numpy.linspace(0, duration, samples + 1): the arc's ends from the steps, the others from

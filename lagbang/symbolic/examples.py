@@ -1,12 +1,14 @@
 r"""The thesis's Ex. 5.2-5.4 systems written in SymPy, through :mod:`lagbang.symbolic`.
 
-The same equations as :mod:`lagbang.thesis` (whose closed forms are written by
-hand in ``src/equations.cpp``), in the same state orders, with their derivatives
-generated: eqs. (5.4) and (5.5) as rates, eq. (5.6) from its Lagrangian (Ch. IV)
-by :func:`~lagbang.symbolic.lagrange.from_lagrange`; and eq. (5.6) once more as plain
-NumPy callables without Jacobians (:func:`plain_double_pendulum`), the path a user
-without this module takes. ``benchmarks/bench_symbolic.py`` races the three;
-``tests/test_symbolic.py`` checks that they agree.
+The source of :mod:`lagbang.thesis`'s systems: ``python -m lagbang.symbolic.generate``
+prints the models of :func:`r_theta_rates`, :func:`satellite_rates` and
+:func:`double_pendulum_model` as the committed C++ of ``src/thesis/``. Built here at
+run time instead, eqs. (5.4) and (5.5) as rates and eq. (5.6) from its Lagrangian
+(Ch. IV) by :func:`~lagbang.symbolic.lagrange.from_lagrange`, as a user of this module
+writes them; and eq. (5.6) once more as plain NumPy callables without Jacobians
+(:func:`plain_double_pendulum`), the path a user without it takes.
+``benchmarks/bench_symbolic.py`` races them; ``tests/test_symbolic.py`` checks that
+they agree.
 """
 
 from __future__ import annotations
