@@ -1,11 +1,16 @@
-"""Ex. 5.2-5.4 through lagbang.symbolic against the hand-written closed forms, same run.
+"""Ex. 5.2-5.4: the committed generated C++ against lagbang.symbolic at run time, same run.
 
-Per thesis row, ``solve_switching_times`` from the thesis's guess on the system of
-``lagbang.thesis`` (equations hand-written in ``src/equations.cpp``) and on the same
-equations through :mod:`lagbang.symbolic` (generated C, ``lagbang.symbolic.examples``),
-in alternating turns so a slow spell of a shared machine falls on both: medians and
-the paired ratio (median over turns of generated / hand-written; target <= 1.5x) and
-the ratio of the fastest runs (each side's least disturbed one).
+Per thesis row, ``solve_switching_times`` from the thesis's guess on two builds of the
+same equations, in alternating turns so a slow spell of a shared machine falls on
+both: the committed generated C++ of ``lagbang.thesis`` (``src/thesis/``, printed by
+``python -m lagbang.symbolic.generate``, compiled into the wheel) and
+:mod:`lagbang.symbolic` generating and compiling C at run time
+(``lagbang.symbolic.examples``; the double pendulum by ``LUsolve`` and
+differentiation instead of eq. 4.12): medians, the paired ratio (median over turns of
+run-time / committed; issue 20's target was <= 1.5x against the hand-written closed
+forms, which this script raced until they were removed: the committed
+``results/symbolic.json`` is that last run, columns ``hand_written``) and the ratio of
+the fastest runs (each side's least disturbed one).
 Then one arc with its transition matrix per system (the integrator's inner loop), the
 time to build each symbolic system (SymPy algebra and C compilation, cold and cached
 library), the same solves on plain NumPy callables without Jacobians
@@ -71,80 +76,95 @@ def wall(call: Callable[[], Any]) -> tuple[float, Any]:
     return time.perf_counter() - start, value
 
 
+#: The versions of a thesis system raced, by their names in the JSON; the first is the
+#: reference of the ratios.
+VERSIONS = ("committed", "runtime")
+
+
 def race(key: str, turns: int) -> dict[str, Any]:
-    """Alternating timed solves of row ``key`` on the closed form and the generated C."""
+    """Alternating timed solves of row ``key`` on each of :data:`VERSIONS`."""
     example = thesis.example(key)
-    closed, generated = example.system(), systems(key, "c")
-    solve(closed, example), solve(generated, example)  # warm caches
-    times: dict[str, list[float]] = {"closed": [], "generated": []}
+    versions = dict(zip(VERSIONS, (example.system(), systems(key, "c"))))
+    for system in versions.values():
+        solve(system, example)  # warm caches
+    times: dict[str, list[float]] = {name: [] for name in versions}
     results = {}
     for _ in range(turns):
-        for name, system in (("closed", closed), ("generated", generated)):
+        for name, system in versions.items():
             seconds, results[name] = wall(functools.partial(solve, system, example))
             times[name].append(seconds)
-    same = np.allclose(
-        results["closed"].schedule.to_vector(),
-        results["generated"].schedule.to_vector(),
-        rtol=0,
-        atol=1e-8,
+    reference = results[VERSIONS[0]]
+    same = all(
+        r.status == reference.status
+        and np.allclose(r.schedule.to_vector(), reference.schedule.to_vector(), rtol=0, atol=1e-8)
+        for r in results.values()
     )
-    paired = [g / c for g, c in zip(times["generated"], times["closed"])]
-    return {
+    row: dict[str, Any] = {
         "example": key,
-        "status": results["generated"].status,
-        "iterations": results["generated"].iterations,
-        "same_schedule_1e-8": bool(
-            same and results["closed"].status == results["generated"].status
-        ),
-        "closed_median_s": statistics.median(times["closed"]),
-        "generated_median_s": statistics.median(times["generated"]),
-        "ratio_of_medians": statistics.median(times["generated"])
-        / statistics.median(times["closed"]),
-        "paired_ratio": statistics.median(paired),
-        "ratio_of_best": min(times["generated"]) / min(times["closed"]),
+        "status": reference.status,
+        "iterations": {name: r.iterations for name, r in results.items()},
+        "same_schedule_1e-8": bool(same),
         "turns": turns,
     }
+    for name in versions:
+        row[f"{name}_median_s"] = statistics.median(times[name])
+    for name in VERSIONS[1:]:
+        paired = [g / c for g, c in zip(times[name], times[VERSIONS[0]])]
+        row[f"{name}_paired_ratio"] = statistics.median(paired)
+        row[f"{name}_ratio_of_best"] = min(times[name]) / min(times[VERSIONS[0]])
+    return row
 
 
-def arc(name: str, closed: ControlAffineSystem, generated: ControlAffineSystem) -> dict[str, Any]:
-    """One 0.3 s arc with its transition matrix on each system [us]: 15 alternating rounds
-    of a timeit batch each; the best round of each and the paired ratio (median over
-    rounds of generated / closed, which a slow spell of the machine scales alike)."""
+def arc(name: str, versions: dict[str, ControlAffineSystem]) -> dict[str, Any]:
+    """One 0.3 s arc with its transition matrix on each version [us]: 15 alternating rounds
+    of a timeit batch each; the best round of each and the paired ratios (median over
+    rounds of run-time / committed, which a slow spell of the machine scales alike)."""
+    reference = versions[VERSIONS[0]]
     rng = np.random.default_rng(3)
-    x = rng.uniform(-1.0, 1.0, closed.n_states)
+    x = rng.uniform(-1.0, 1.0, reference.n_states)
     x[0] = abs(x[0]) + 0.5
-    u = closed.upper.copy()
+    u = reference.upper.copy()
     timers = {
         label: timeit.Timer(functools.partial(system.propagate, x, u, 0.3, True))
-        for label, system in (("closed", closed), ("generated", generated))
+        for label, system in versions.items()
     }
-    count = timers["closed"].autorange()[0]
-    rounds: dict[str, list[float]] = {"closed": [], "generated": []}
+    count = timers[VERSIONS[0]].autorange()[0]
+    rounds: dict[str, list[float]] = {label: [] for label in versions}
     for _ in range(15):
         for label, timer in timers.items():
             rounds[label].append(timer.timeit(count) / count * 1e6)
-    paired = [g / c for g, c in zip(rounds["generated"], rounds["closed"])]
-    return {
-        "system": name,
-        "closed_arc_us": min(rounds["closed"]),
-        "generated_arc_us": min(rounds["generated"]),
-        "paired_ratio": statistics.median(paired),
-    }
+    row: dict[str, Any] = {"system": name}
+    for label in versions:
+        row[f"{label}_arc_us"] = min(rounds[label])
+    for label in VERSIONS[1:]:
+        paired = [g / c for g, c in zip(rounds[label], rounds[VERSIONS[0]])]
+        row[f"{label}_paired_ratio"] = statistics.median(paired)
+    return row
 
 
 def builds() -> list[dict[str, Any]]:
-    """Seconds [s] to build each symbolic system with an empty cache, then with it filled."""
+    """Seconds [s] to build each symbolic system with an empty cache, then with it filled,
+    and each committed system of ``lagbang.thesis`` (no SymPy, no compiler)."""
     rows = []
     with tempfile.TemporaryDirectory() as cache:
         os.environ["LAGBANG_CACHE_DIR"] = cache
-        for name, factory in (
-            ("r-theta (5.4)", examples.r_theta),
-            ("satellite (5.5)", examples.satellite),
-            ("double pendulum (5.6)", examples.double_pendulum),
+        for name, factory, committed in (
+            ("r-theta (5.4)", examples.r_theta, thesis.r_theta),
+            ("satellite (5.5)", examples.satellite, thesis.satellite),
+            ("double pendulum (5.6)", examples.double_pendulum, thesis.double_pendulum),
         ):
             cold, _ = wall(factory)
             warm, _ = wall(factory)
-            rows.append({"system": name, "cold_cache_s": cold, "cached_library_s": warm})
+            timer = timeit.Timer(committed)
+            count = timer.autorange()[0]
+            rows.append(
+                {
+                    "system": name,
+                    "cold_cache_s": cold,
+                    "cached_library_s": warm,
+                    "committed_s": min(timer.repeat(5, count)) / count,
+                }
+            )
         del os.environ["LAGBANG_CACHE_DIR"]
     return rows
 
@@ -203,34 +223,37 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--turns", type=int, default=15, help="timed solves per system and row")
     args = parser.parse_args()
-    print("| ex. | status | it. | closed form [ms] | generated C [ms] | paired | best |")
-    print("|---|---|---|---|---|---|---|")
+    print("| ex. | status | it. | committed [ms] | run-time [ms] | run-time paired |")
+    print("|---|---|---|---|---|---|")
     races = []
     for key in ROWS:
         races.append(race(key, args.turns))
         r = races[-1]
         print(
-            f"| {key} | {r['status']} | {r['iterations']} | {r['closed_median_s'] * 1e3:.2f} "
-            f"| {r['generated_median_s'] * 1e3:.2f} | {r['paired_ratio']:.2f}x "
-            f"| {r['ratio_of_best']:.2f}x |",
+            f"| {key} | {r['status']} | {r['iterations']['committed']} "
+            f"| {r['committed_median_s'] * 1e3:.2f} | {r['runtime_median_s'] * 1e3:.2f} "
+            f"| {r['runtime_paired_ratio']:.2f}x |",
             flush=True,
         )
     arcs = [
-        arc("r-theta (5.4)", thesis.r_theta(), examples.r_theta()),
-        arc("satellite (5.5)", thesis.satellite(), examples.satellite()),
-        arc("double pendulum (5.6)", thesis.double_pendulum(), examples.double_pendulum()),
+        arc(name, dict(zip(VERSIONS, (thesis.example(key).system(), runtime))))
+        for name, key, runtime in (
+            ("r-theta (5.4)", "5.2", examples.r_theta()),
+            ("satellite (5.5)", "5.3a", examples.satellite()),
+            ("double pendulum (5.6)", "5.4a-1", examples.double_pendulum()),
+        )
     ]
     for a in arcs:
         print(
-            f"arc {a['system']}: closed {a['closed_arc_us']:.1f} us, generated "
-            f"{a['generated_arc_us']:.1f} us (paired {a['paired_ratio']:.2f}x)",
+            f"arc {a['system']}: committed {a['committed_arc_us']:.1f} us, run-time "
+            f"{a['runtime_arc_us']:.1f} us (paired {a['runtime_paired_ratio']:.2f}x)",
             flush=True,
         )
     build_rows = builds()
     for b in build_rows:
         print(
             f"build {b['system']}: {b['cold_cache_s']:.2f} s cold, "
-            f"{b['cached_library_s']:.2f} s cached",
+            f"{b['cached_library_s']:.2f} s cached, committed {b['committed_s'] * 1e6:.1f} us",
             flush=True,
         )
     slow = python_paths()
@@ -244,7 +267,9 @@ def main() -> None:
         "cpu_count": os.cpu_count(),
         "target_ratio": TARGET_RATIO,
         "within_target": all(
-            min(r["paired_ratio"], r["ratio_of_best"]) <= TARGET_RATIO for r in races
+            min(r[f"{v}_paired_ratio"], r[f"{v}_ratio_of_best"]) <= TARGET_RATIO
+            for r in races
+            for v in VERSIONS[1:]
         ),
         "solves": races,
         "arcs": arcs,
