@@ -139,3 +139,11 @@ def test_a_holding_torque_beyond_its_limit_is_no_feasible_plan() -> None:
     assert not better(short, holding, "", long, inside, "")  # type: ignore[arg-type]
     assert better(short, inside, "", long, inside, "")  # type: ignore[arg-type]
     assert better(long, cert(), "", short, inside, "")  # type: ignore[arg-type]
+    # a holding torque over its limit beats a crossed speed bound or a missed target
+    # (Panda-P4: 1.09 times a torque limit against the torque-only optimum at 20 times
+    # the speed limits, 0.05 s shorter)
+    crossed, missed = cert("state_bound"), cert("sign")
+    missed.terminal_error = np.full(4, 0.1)
+    assert better(long, holding, "", short, crossed, "")  # type: ignore[arg-type]
+    assert better(long, holding, "", short, missed, "")  # type: ignore[arg-type]
+    assert not better(short, crossed, "", long, holding, "")  # type: ignore[arg-type]

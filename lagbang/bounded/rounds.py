@@ -273,13 +273,19 @@ def better(
     message_b: str,
 ) -> bool:
     """Whether ``a`` beats ``b``: certified first, then reaching the target within the
-    bounds and the holding controls within theirs, then the shorter :math:`t_f`."""
+    bounds and the holding controls within theirs, then reaching it within the bounds
+    only, then the rest; the shorter :math:`t_f` among equals."""
 
     def rank(schedule: Schedule, cert: BoundedCertificate, message: str) -> tuple[int, float]:
         error = cert.terminal_error
         reached = error is not None and float(abs(error).max()) <= 1e-6
-        feasible = reached and not {"state_bound", "holding_control"} & set(cert.failed_checks)
-        level = 0 if cert.ok and not message else (1 if feasible else 2)
+        failed = set(cert.failed_checks)
+        if cert.ok and not message:
+            level = 0
+        elif reached and not {"state_bound", "holding_control"} & failed:
+            level = 1
+        else:  # the target missed or a bound crossed last
+            level = 2 if reached and "state_bound" not in failed else 3
         return level, schedule.final_time
 
     return rank(a, cert_a, message_a) < rank(b, cert_b, message_b)

@@ -1,7 +1,8 @@
 r"""Minimum time with state bounds: held arcs where a bang arc would cross a bound.
 
-Starts, tried in turn until one is certified (the best is kept: certified,
-then reaching the target within the bounds, then the shorter :math:`t_f`):
+Starts, tried in turn until one is certified (the best is kept,
+:func:`lagbang.bounded.rounds.better`: certified, then reaching the target within
+the bounds and the torque limits, then the shorter :math:`t_f`):
 
 * **Continuation** from the torque-only optimum (:func:`lagbang.minimum_time`)
   or a given schedule: the bounds are lowered from just below the
