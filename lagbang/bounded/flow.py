@@ -109,25 +109,29 @@ class ArcField:
         :math:`\partial u_J/\partial x = -F_{IJ}^{-1} A_{0,I}` (len(held), n)."""
         if not self.held.size:
             return self.base, np.empty((0, x.size))
-        F = self.system.input_matrix(x)
-        u = self.control(x, F)
-        A0 = self.system.dynamics_and_jacobian(x, u)[1]
-        return u, -np.linalg.solve(F[np.ix_(self.rows, self.held)], A0[self.rows])
+        _, u, _, _, du = self._linearised(x)
+        return u, du
 
     def velocity(self, x: Vector) -> Vector:
         r""":math:`f(x)`, shape (n,)."""
         return self.system.dynamics(x, self.control(x))
 
     def velocity_and_jacobian(self, x: Vector) -> tuple[Vector, Matrix]:
-        r""":math:`f(x)` (n,) and :math:`\partial f/\partial x` (n, n)."""
+        r""":math:`f(x)` (n,) and its Jacobian (n, n),
+        :math:`A_0 + F_J\,\partial u_J/\partial x`."""
         if not self.held.size:
             return self.system.dynamics_and_jacobian(x, self.base)
+        F, _, f, A0, du = self._linearised(x)
+        return f, A0 + F[:, self.held] @ du
+
+    def _linearised(self, x: Vector) -> tuple[Matrix, Vector, Vector, Matrix, Matrix]:
+        """F (n, m), the control u (m,), f (n,), the frozen-control Jacobian A0 (n, n) and
+        du_J/dx (len(held), n) at ``x``, one system linearisation for all of them."""
         F = self.system.input_matrix(x)
         u = self.control(x, F)
         f, A0 = self.system.dynamics_and_jacobian(x, u)
-        FJ = F[:, self.held]
-        correction = np.linalg.solve(F[np.ix_(self.rows, self.held)], A0[self.rows])
-        return f, A0 - FJ @ correction
+        du = -np.linalg.solve(F[np.ix_(self.rows, self.held)], A0[self.rows])
+        return F, u, f, A0, du
 
     def propagate(
         self, x: Vector, duration: float, transition: bool, rtol: float, atol: float
