@@ -23,9 +23,7 @@ PACKAGE = ROOT / "lagbang"
 #: Most lines a module may have (STYLE.md: files under ~400 lines).
 MAX_LINES = 400
 #: Modules allowed more than MAX_LINES, with the reason: each is being changed elsewhere.
-LONG_MODULES = {
-    "lagbang.thesis": "the thesis's examples, being moved out of the package (issue 22)",
-}
+LONG_MODULES: dict[str, str] = {}
 #: Edges allowed to close a cycle, with the reason.
 CYCLE_EXEMPTIONS = {
     ("lagbang.system.base", "lagbang.symbolic"): (

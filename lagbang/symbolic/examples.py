@@ -20,7 +20,7 @@ import sympy
 from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
 
 from ..system import ControlAffineSystem, Matrix, Vector
-from ..thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
+from ..thesis_systems import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
 from .lagrange import from_lagrange, lagrange_model
 from .model import SymbolicModel
 from .system import Backend, from_sympy
