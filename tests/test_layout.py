@@ -25,13 +25,7 @@ MAX_LINES = 400
 #: Modules allowed more than MAX_LINES, with the reason: each is being changed elsewhere.
 LONG_MODULES: dict[str, str] = {}
 #: Edges allowed to close a cycle, with the reason.
-CYCLE_EXEMPTIONS = {
-    ("lagbang.system.base", "lagbang.symbolic"): (
-        "ControlAffineSystem.from_sympy and .from_lagrange are public constructors on the "
-        "base class of the systems that lagbang.symbolic builds (function-level imports); "
-        "without them symbolic/ depends on system/ alone"
-    ),
-}
+CYCLE_EXEMPTIONS: dict[tuple[str, str], str] = {}
 
 
 def module_name(path: Path) -> str:
@@ -130,7 +124,7 @@ def part(name: str) -> str:
 
 def test_the_graph_reader_sees_lazy_and_relative_imports() -> None:
     """The reader finds a function-level relative import and a ``from pkg import module``."""
-    assert "lagbang.symbolic" in imported_modules("lagbang.system.base")  # inside a method
+    assert "lagbang.bounded.search" in imported_modules("lagbang.plans.planner")  # in a function
     assert "lagbang.robot.model" in imported_modules("lagbang.robot")  # from .model import
     assert _cycle({"a": {"b"}, "b": {"c"}, "c": {"a"}}) == ["a", "b", "c", "a"]
     assert _cycle({"a": {"b"}, "b": set()}) is None

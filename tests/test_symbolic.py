@@ -14,9 +14,9 @@ import pytest
 import sympy
 from sympy.physics.mechanics import LagrangesMethod, dynamicsymbols
 
-from lagbang import ControlAffineSystem, Robot, solve_switching_times, thesis
+from lagbang import Robot, solve_switching_times, thesis
 from lagbang.exceptions import CompilationError, PerformanceWarning, SymbolicModelError
-from lagbang.symbolic import SymbolicSystem, _compiler, examples, from_sympy
+from lagbang.symbolic import SymbolicSystem, _compiler, examples, from_lagrange, from_sympy
 from lagbang.symbolic._numpy import LambdifiedSystem
 
 ROBOTS = Path(__file__).resolve().parents[1] / "robots"
@@ -149,9 +149,7 @@ def cart_pole_lagrangian():
 def test_cart_pole_from_lagranges_method_equals_its_urdf_through_pinocchio():
     method, parameters = cart_pole_lagrangian()
     x, theta = method.q
-    symbolic = ControlAffineSystem.from_lagrange(
-        method, [x], [-20.0], [20.0], parameters=parameters
-    )
+    symbolic = from_lagrange(method, [x], [-20.0], [20.0], parameters=parameters)
     robot = Robot.from_urdf(ROBOTS / "cart_pole.urdf", actuated=["cart"])
     assert symbolic.state_names == ["x", "theta", "xdot", "thetadot"]
     assert robot.state_names == ["q_cart", "q_pole", "v_cart", "v_pole"]
@@ -215,14 +213,14 @@ def test_lagranges_method_with_a_foreign_or_repeated_actuated_coordinate_is_refu
     x, theta = method.q
     phi = dynamicsymbols("phi")
     with pytest.raises(SymbolicModelError, match=r"phi\(t\) is not a coordinate") as raised:
-        ControlAffineSystem.from_lagrange(method, [phi], [-1.0], [1.0], parameters=parameters)
+        from_lagrange(method, [phi], [-1.0], [1.0], parameters=parameters)
     assert raised.value.offending == phi
     with pytest.raises(SymbolicModelError, match="named twice"):
-        ControlAffineSystem.from_lagrange(method, [x, x], [-1, -1], [1, 1], parameters=parameters)
+        from_lagrange(method, [x, x], [-1, -1], [1, 1], parameters=parameters)
     with pytest.raises(SymbolicModelError, match="LagrangesMethod"):
-        ControlAffineSystem.from_lagrange(object(), [x], [-1.0], [1.0])
+        from_lagrange(object(), [x], [-1.0], [1.0])
     with pytest.raises(SymbolicModelError, match="mentions I, which is neither"):  # no parameters
-        ControlAffineSystem.from_lagrange(method, [x], [-1.0], [1.0], backend="numpy")
+        from_lagrange(method, [x], [-1.0], [1.0], backend="numpy")
 
 
 # -- the cache and the fallbacks -------------------------------------------------------------

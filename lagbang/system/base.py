@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Callable, Sequence
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -77,7 +76,7 @@ class ControlAffineSystem(ArcIntegration):
             warnings.warn(
                 "no drift_jacobian or input_jacobian given: they are computed by central "
                 "differences (2n model calls each) and the system is integrated by SciPy "
-                "with Python at every step; ControlAffineSystem.from_sympy gives exact "
+                "with Python at every step; lagbang.symbolic.from_sympy gives exact "
                 "Jacobians and a compiled integrator (docs/symbolic.md)",
                 PerformanceWarning,
                 stacklevel=2,
@@ -119,41 +118,6 @@ class ControlAffineSystem(ArcIntegration):
             "and input_matrix(x) shape (n, m) for x of shape (n,); pass "
             "state_dimension=n explicitly",
         )
-
-    @classmethod
-    def from_sympy(
-        cls,
-        states: Sequence[Any],
-        controls: Sequence[Any],
-        rates: Sequence[Any],
-        lower: ArrayLike,
-        upper: ArrayLike,
-        **options: Any,
-    ) -> ControlAffineSystem:
-        r"""The system :math:`\dot x = f(x, u)` written in SymPy, compiled, with exact Jacobians.
-
-        :func:`lagbang.symbolic.from_sympy`, which documents the ``options``
-        (``parameters``, ``state_names``, ``control_names``, ``backend``);
-        ``docs/symbolic.md`` shows how to write a system.
-        """
-        from ..symbolic import from_sympy
-
-        return from_sympy(states, controls, rates, lower, upper, **options)
-
-    @classmethod
-    def from_lagrange(
-        cls,
-        method: Any,
-        actuated: Sequence[Any],
-        lower: ArrayLike,
-        upper: ArrayLike,
-        **options: Any,
-    ) -> ControlAffineSystem:
-        """The system of a :class:`sympy.physics.mechanics.LagrangesMethod` with torques on the
-        ``actuated`` coordinates (Ch. IV): :func:`lagbang.symbolic.from_lagrange`."""
-        from ..symbolic import from_lagrange
-
-        return from_lagrange(method, actuated, lower, upper, **options)
 
     @staticmethod
     def _names(names: Sequence[str] | None, prefix: str, size: int, label: str) -> list[str]:
