@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from lagbang import Robot, Schedule, solve_switching_times
-from lagbang.plans import Plan
+from lagbang.plans import Plan, SolverReport
 from lagbang.plans.limits import check_limits
 from lagbang.simulate import sample_states
 
@@ -92,11 +92,7 @@ def solved_plan(robot: Robot | None = None) -> Plan:
         schedule=result.schedule,
         certificate=result.certificate,
         terminal_error=result.terminal_error,
-        solver_status=result.status,
-        solver_message=result.message,
-        solver_success=result.success,
-        iterations=result.iterations,
-        wall_time=result.wall_time,
+        solver=SolverReport.of(result),
         limit_violations=check_limits(
             robot, times, sample_states(robot, x0, result.schedule, times)
         ),

@@ -41,8 +41,7 @@ def test_json_round_trip_is_exact(pendulum_plan, tmp_path):
         assert _same_floats(getattr(loaded, name), getattr(pendulum_plan, name)), name
     assert loaded.schedule == pendulum_plan.schedule
     assert loaded.final_time == pendulum_plan.final_time
-    for field in ("solver_status", "solver_message", "solver_success", "iterations", "wall_time"):
-        assert getattr(loaded, field) == getattr(pendulum_plan, field), field
+    assert loaded.solver == pendulum_plan.solver
     assert loaded.limit_violations == pendulum_plan.limit_violations
     np.testing.assert_allclose(loaded.terminal_error, pendulum_plan.terminal_error, atol=1e-10)
     assert loaded.certificate.ok and loaded.status == "certified" and loaded.success

@@ -73,7 +73,7 @@ def test_switch_times_and_initial_torque_are_per_joint(pendulum_plan):
     np.testing.assert_allclose(pendulum_plan.switch_times["joint2"], [0.319, 0.453], atol=2e-3)
     assert pendulum_plan.initial_torque == {"joint1": -350.0, "joint2": 100.0}
     assert pendulum_plan.final_time == pendulum_plan.schedule.final_time
-    assert pendulum_plan.success and pendulum_plan.status == pendulum_plan.solver_status
+    assert pendulum_plan.success and pendulum_plan.status == pendulum_plan.solver.status
 
 
 def test_torque_is_vectorised_and_right_continuous(pendulum_plan):
@@ -158,7 +158,7 @@ def test_velocity_violation_warns_with_joint_time_and_value(monkeypatch, tmp_pat
     robot = pendulum_robot(tmp_path, velocity_limit=3.0)
     with pytest.warns(UserWarning, match=r"joint 'joint2' speed [0-9.]+ rad/s > limit 3 rad/s"):
         made = plan(robot, PENDULUM_START, PENDULUM_GOAL, guess=PENDULUM_GUESS)
-    assert made.solver_success and not made.success
+    assert made.solver.success and not made.success
     assert made.status == "limit_violation"
     assert {(v.joint, v.kind) for v in made.limit_violations} == {
         ("joint1", "velocity"),
@@ -319,7 +319,7 @@ def test_limits_are_checked_on_an_attempt_that_misses_the_goal():
         made = plan(
             pendulum_robot(), [0.0, 0.0], [0.0, 0.0], goal_velocity=[19.0, 19.0], max_time=2.0
         )
-    assert made.solver_status == made.status == "unreachable"
+    assert made.solver.status == made.status == "unreachable"
     assert made.limits_checked and made.limit_violations
     assert not made.success
 

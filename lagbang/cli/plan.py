@@ -34,13 +34,13 @@ def summary(plan: Plan) -> str:
     robot = plan.robot
     units = dict(zip(robot.joint_names, joint_units(robot)))
     width = max(len(name) for name in robot.joint_names)
-    at_target = plan.solver_status == Status.AT_TARGET
+    at_target = plan.solver.status == Status.AT_TARGET
     reached = plan.certificate is not None or at_target
     attempted = bool(np.all(np.isfinite(plan.terminal_error)))  # else nothing was simulated
     nearest = "" if reached else " of the nearest attempt, which misses the goal"
     solver = (
-        f"solver: {plan.solver_status} after {plan.iterations} iterations, "
-        f"{plan.wall_time:.2f} s, {plan.starts} start(s); terminal error "
+        f"solver: {plan.solver.status} after {plan.solver.iterations} iterations, "
+        f"{plan.solver.wall_time:.2f} s, {plan.starts} start(s); terminal error "
         f"{np.linalg.norm(plan.terminal_error):.3g}"
     )
     if len(plan.extremals) > 1:

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from ..exceptions import InvalidScheduleError, PlanFileError
 from ..schedule import KIND_NAMES, Schedule
 from .limits import LIMIT_KINDS
+from .solver import SolverReport
 
 Vector = NDArray[np.float64]
 
@@ -193,11 +194,7 @@ class PlanRecord:
     schedule: Schedule
     velocity_limits: Vector | None
     terminal_error: Vector
-    solver_status: str
-    solver_message: str
-    solver_success: bool
-    iterations: int
-    wall_time: float
+    solver: SolverReport
     status: str
 
 
@@ -249,11 +246,13 @@ def read_record(data: Any) -> PlanRecord:
         schedule=schedule,
         velocity_limits=speeds,
         terminal_error=fields.numbers("terminal_error", 2 * n, finite=False),
-        solver_status=solver.text("status"),
-        solver_message=solver.text("message"),
-        solver_success=solver.flag("success"),
-        iterations=solver.count("iterations"),
-        wall_time=solver.number("wall_time", minimum=0.0),
+        solver=SolverReport(
+            status=solver.text("status"),
+            message=solver.text("message"),
+            success=solver.flag("success"),
+            iterations=solver.count("iterations"),
+            wall_time=solver.number("wall_time", minimum=0.0),
+        ),
         status=fields.text("status"),
     )
 

@@ -30,6 +30,7 @@ from .files import (
 from .limits import LimitViolation, joint_units
 from .recheck import recheck_plan
 from .sampling import checked_times, sample_times
+from .solver import SolverReport
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -55,14 +56,9 @@ class Plan:
         if the re-simulated schedule misses it).
     terminal_error : ndarray, shape (2 nv,)
         :math:`X(t_f) - X_d` (re-simulated when read from JSON).
-    solver_status, solver_message : str
-        What :func:`lagbang.minimum_time` reported.
-    solver_success : bool
-        Whether the solver reached the goal.
-    iterations : int
-        Solver iterations.
-    wall_time : float
-        Solve time [s].
+    solver : SolverReport
+        What the search reported (status, message, success, iterations, wall time):
+        the plan's own status adds the limit checks to it.
     limit_violations : list of LimitViolation
         Every stretch on which a joint leaves its URDF position or velocity limits
         (velocity: the limits the plan was made with, when it was), of the nearest
@@ -72,7 +68,7 @@ class Plan:
         or None for a torque-only plan.
     check : PlanCheck or None
         For a plan read from a file: what re-checking it found (its verdict is the
-        plan's; ``solver_*`` keep what the solver reported when it was made).
+        plan's; ``solver`` keeps what the solver reported when it was made).
         None for a plan made by :func:`plan`.
     limits_checked : bool
         False when there was no trajectory to check (no start was simulated, it
@@ -92,11 +88,7 @@ class Plan:
     schedule: Schedule
     certificate: Any
     terminal_error: Vector
-    solver_status: str
-    solver_message: str
-    solver_success: bool
-    iterations: int
-    wall_time: float
+    solver: SolverReport
     limit_violations: list[LimitViolation]
     velocity_bounds: StateBounds | None = None
     check: PlanCheck | None = None
@@ -114,7 +106,7 @@ class Plan:
     def success(self) -> bool:
         """True when the goal is reached and no joint limit is violated (read from a
         file: when re-checking certifies it, :attr:`check`)."""
-        reached = self.solver_success if self.check is None else self.check.success
+        reached = self.solver.success if self.check is None else self.check.success
         return reached and self.limits_checked and not self.limit_violations
 
     @property
@@ -127,7 +119,7 @@ class Plan:
         Read from a file, the re-check's :class:`~lagbang.plans.check.CheckStatus`
         stands for the solver's, and ``"goal_missed"`` comes before ``"limit_violation"``.
         """
-        verdict = self.solver_status if self.check is None else str(self.check.status)
+        verdict = self.solver.status if self.check is None else str(self.check.status)
         missed = verdict in (CheckStatus.GOAL_MISSED, Status.UNREACHABLE)
         if missed:
             return verdict
@@ -138,8 +130,8 @@ class Plan:
     @property
     def message(self) -> str:
         """The solver's (or re-check's) message, then each limit violation and what to change."""
-        said = self.solver_message if self.check is None else self.check.message
-        if self.status == Status.TIME_LIMIT and not self.limits_checked and self.solver_success:
+        said = self.solver.message if self.check is None else self.check.message
+        if self.status == Status.TIME_LIMIT and not self.limits_checked and self.solver.success:
             return (
                 f"{said}; the joint limits were not checked: the time budget ran out after "
                 "the solve (raise max_time)"
@@ -286,7 +278,7 @@ def limit_message(plan: Plan) -> str:
     hidden = len(plan.limit_violations) - len(shown)
     if hidden:
         listing += f"; and {hidden} more (Plan.limit_violations lists them all)"
-    what = "the trajectory" if plan.solver_status != Status.UNREACHABLE else "the nearest attempt"
+    what = "the trajectory" if plan.solver.status != Status.UNREACHABLE else "the nearest attempt"
     return (
         f"{what} violates {len(plan.limit_violations)} joint limit(s): {listing}. "
         "Move the start/goal away from the limits, lower the torque limits "
@@ -355,11 +347,7 @@ def plan_from_dict(
         schedule=record.schedule,
         certificate=found.certificate,
         terminal_error=found.terminal_error,
-        solver_status=record.solver_status,
-        solver_message=record.solver_message,
-        solver_success=record.solver_success,
-        iterations=record.iterations,
-        wall_time=record.wall_time,
+        solver=record.solver,
         limit_violations=found.limit_violations,
         velocity_bounds=found.velocity_bounds,
         check=found.check,

@@ -43,6 +43,7 @@ from .limits import (
     velocity_limit_bounds,
 )
 from .motion import Plan, limit_message
+from .solver import SolverReport
 
 logger = logging.getLogger(__name__)
 
@@ -203,11 +204,7 @@ def plan(
         schedule=schedule,
         certificate=result.certificate,
         terminal_error=np.asarray(result.terminal_error, dtype=float),
-        solver_status=str(result.status),
-        solver_message=str(result.message),
-        solver_success=bool(result.success),
-        iterations=int(result.iterations),
-        wall_time=float(result.wall_time),
+        solver=SolverReport.of(result),
         limit_violations=violations,
         velocity_bounds=bounds,
         limits_checked=checked,
