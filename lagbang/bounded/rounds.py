@@ -30,6 +30,7 @@ from numpy.typing import NDArray
 from ..optimize._final_time import minimise_final_time
 from ..optimize._gauss_newton import solve_gauss_newton
 from ..schedule import KIND_NAMES, Schedule
+from ..search.problem import SEARCH_RTOL
 from ..simulate import Arcs
 from ..system import ControlAffineSystem
 from .bounds import StateBounds
@@ -44,8 +45,6 @@ Vector = NDArray[np.float64]
 CROSSING_TOL = 1e-6
 #: Samples of the trajectory per round when looking for crossings.
 CROSSING_SAMPLES = 2001
-#: Relative tolerance of the search's integrations (as :func:`lagbang.minimum_time`'s).
-SEARCH_RTOL = 1e-6
 #: Switches of different controls closer than this fraction of :math:`t_f` are one instant
 #: (:func:`_coincident`).
 COINCIDENT = 1e-8
