@@ -36,21 +36,29 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         'installed: install it by `pip install -e ".[bench]"` (or `pip install casadi`)'
     ) from exc
 
-from lagbang.thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA
+from lagbang import ControlAffineSystem, sample_states
+from lagbang.thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA, ThesisExample
 
 Vector = NDArray[np.float64]
 
 
-def shooting_nlp(dynamics: ca.Function, n: int, m: int, intervals: int) -> dict[str, Any]:
+def shooting_nlp(
+    dynamics: ca.Function, n: int, m: int, intervals: int, substeps: int = 1
+) -> dict[str, Any]:
     """The free-final-time multiple-shooting NLP: variables ``[t_f, vec(X), vec(U)]`` with
     ``X`` (n, N + 1) and ``U`` (m, N), objective :math:`t_f`, constraints the RK4 defects
-    :math:`X_{k+1} - \\mathrm{RK4}(X_k, U_k, t_f/N)` (bounds are the caller's)."""
+    :math:`X_{k+1} - \\mathrm{RK4}(X_k, U_k, t_f/N)` (bounds are the caller's); with
+    ``substeps`` M > 1, M RK4 steps of :math:`t_f/(N M)` per interval (the same controls,
+    an integration error :math:`M^4` times smaller)."""
     x, u, h = ca.SX.sym("x", n), ca.SX.sym("u", m), ca.SX.sym("h")
-    k1 = dynamics(x, u)
-    k2 = dynamics(x + 0.5 * h * k1, u)
-    k3 = dynamics(x + 0.5 * h * k2, u)
-    k4 = dynamics(x + h * k3, u)
-    step = ca.Function("rk4", [x, u, h], [x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)])
+    y, dt = x, h / substeps
+    for _ in range(substeps):
+        k1 = dynamics(y, u)
+        k2 = dynamics(y + 0.5 * dt * k1, u)
+        k3 = dynamics(y + 0.5 * dt * k2, u)
+        k4 = dynamics(y + dt * k3, u)
+        y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    step = ca.Function("rk4", [x, u, h], [y])
     tf = ca.MX.sym("tf")
     X = ca.MX.sym("X", n, intervals + 1)
     U = ca.MX.sym("U", m, intervals)
@@ -210,6 +218,32 @@ def model_for(key: str) -> CasadiModel:
     return model
 
 
+def model_check(
+    model: CasadiModel, system: ControlAffineSystem, x0: Vector, samples: int = 20
+) -> float:
+    """Largest difference between the CasADi model and ``system.dynamics`` at ``samples``
+    random states within 0.3 (normal) of ``x0`` and random controls inside the bounds."""
+    rng = np.random.default_rng(0)
+    worst = 0.0
+    for _ in range(samples):
+        x = x0 + 0.3 * rng.standard_normal(system.n_states)
+        u = rng.uniform(system.lower, system.upper)
+        fx = np.asarray(model.dynamics(x, u)).ravel()
+        worst = max(worst, float(np.abs(fx - system.dynamics(x, u)).max()))
+    return worst
+
+
+def guess_trajectory(
+    system: ControlAffineSystem, ex: ThesisExample, intervals: int
+) -> tuple[Vector, Vector]:
+    """States ``(N + 1, n)`` and controls ``(N, m)`` of the thesis guess on a grid of
+    ``intervals`` equal intervals over its ``t_f``: IPOPT's start from the guess."""
+    t = np.linspace(0.0, ex.guess.final_time, intervals + 1)
+    states = sample_states(system, ex.x0, ex.guess, t)
+    controls = ex.guess.controls(0.5 * (t[1:] + t[:-1]), system.lower, system.upper)
+    return states, controls
+
+
 @dataclass(frozen=True)
 class DirectResult:
     """One IPOPT solve of the transcription.
@@ -253,15 +287,22 @@ class DirectTranscription:
         Number of shooting intervals ``N``.
     max_iter, tol
         IPOPT's iteration limit and convergence tolerance.
+    substeps
+        RK4 steps per interval (:func:`shooting_nlp`).
     """
 
     def __init__(
-        self, model: CasadiModel, intervals: int = 200, max_iter: int = 3000, tol: float = 1e-8
+        self,
+        model: CasadiModel,
+        intervals: int = 200,
+        max_iter: int = 3000,
+        tol: float = 1e-8,
+        substeps: int = 1,
     ) -> None:
         start = time.perf_counter()
         n, m, N = model.n_states, model.n_controls, intervals
         self.model, self.intervals = model, N
-        nlp = shooting_nlp(model.dynamics, n, m, N)
+        nlp = shooting_nlp(model.dynamics, n, m, N, substeps)
         options: dict[str, Any] = {
             "print_time": False,
             "ipopt.print_level": 0,

@@ -71,7 +71,7 @@ if importlib.util.find_spec("casadi") is None:
 
 import numpy as np
 import pinocchio as pin
-from _casadi_models import DirectTranscription, model_for
+from _casadi_models import DirectTranscription, guess_trajectory, model_check, model_for
 
 from lagbang import (
     ControlAffineSystem,
@@ -79,7 +79,6 @@ from lagbang import (
     Schedule,
     certify,
     minimum_time,
-    sample_states,
     simulate,
     thesis,
 )
@@ -286,26 +285,6 @@ def paired_runs(
     return lag, direct
 
 
-def guess_trajectory(system: Any, ex: ThesisExample) -> tuple[np.ndarray, np.ndarray]:
-    """States ``(N + 1, n)`` and controls ``(N, m)`` of the thesis guess on IPOPT's grid."""
-    t = np.linspace(0.0, ex.guess.final_time, INTERVALS + 1)
-    states = sample_states(system, ex.x0, ex.guess, t)
-    controls = ex.guess.controls(0.5 * (t[1:] + t[:-1]), system.lower, system.upper)
-    return states, controls
-
-
-def model_check(model: Any, system: Any, ex: ThesisExample, samples: int = 20) -> float:
-    """Largest difference between the CasADi model and ``system.dynamics`` near ``x0``."""
-    rng = np.random.default_rng(0)
-    worst = 0.0
-    for _ in range(samples):
-        x = ex.x0 + 0.3 * rng.standard_normal(system.n_states)
-        u = rng.uniform(system.lower, system.upper)
-        fx = np.asarray(model.dynamics(x, u)).ravel()
-        worst = max(worst, float(np.abs(fx - system.dynamics(x, u)).max()))
-    return worst
-
-
 # -- sections ---------------------------------------------------------------
 def thesis_rows() -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
     """lagbang and CasADi on every example from the guess, and once per problem from none."""
@@ -318,9 +297,9 @@ def thesis_rows() -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
         if kind not in transcriptions:
             transcriptions[kind] = DirectTranscription(model, INTERVALS)
         transcription = transcriptions[kind]
-        mismatch = model_check(model, system, ex)
+        mismatch = model_check(model, system, ex.x0)
         print(f"{ex.key}: from the guess ...", flush=True)
-        states, controls = guess_trajectory(system, ex)
+        states, controls = guess_trajectory(system, ex, INTERVALS)
         lag, direct = paired_runs(
             lambda s=system, e=ex, **kw: minimum_time(s, e.x0, e.target, e.guess, **kw),
             transcription,
