@@ -84,14 +84,14 @@ def test_ex_5_1b_from_no_guess_finds_three_switches():
     "key", ["5.2", "5.2-urdf", "5.4a-1-urdf", "5.4a-2-urdf", "5.4b-urdf", "5.3a"]
 )
 def test_thesis_robots_certified_no_slower_than_the_thesis(key):
+    """No slower than the thesis, except on 5.4b, whose thesis schedule (t_f .368) does not
+    reach the goal (test_optimize); tests/test_optimality_peers.py compares every one of
+    these rows with a direct transcription."""
     ex = thesis.example(key)
     result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
     assert result.success, result.message
     assert result.certificate.ok
-    if key.startswith("5.4b"):
-        # The thesis's 5.4b schedule (t_f .368) does not reach the goal: see test_optimize.
-        assert result.final_time == pytest.approx(0.385237, abs=1e-5)
-    else:
+    if not key.startswith("5.4b"):
         assert result.final_time <= ex.thesis_T[-1] + 1e-5
     check_reaches(result, ex)
 
@@ -99,24 +99,28 @@ def test_thesis_robots_certified_no_slower_than_the_thesis(key):
 @pytest.mark.slow
 @pytest.mark.parametrize("key", ["5.3b", "5.4a-2", "5.4b"])
 def test_thesis_equations_certified(key):
+    """As above on the equations (5.4b against a direct transcription only)."""
     ex = thesis.example(key)
     result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
     assert result.success, result.message
-    urdf_or_eq = ex.thesis_T[-1] if key != "5.4b" else 0.385238
-    assert result.final_time <= urdf_or_eq + 1e-5
+    if key != "5.4b":
+        assert result.final_time <= ex.thesis_T[-1] + 1e-5
     check_reaches(result, ex, atol=1e-6)
 
 
 def test_a_wrong_initial_sign_is_read_off_the_switching_function():
     """Ex. 5.3b from the thesis guess: SLSQP ends at t_f 23.27 with u3 on the wrong
-    bound from t = 0; the next round takes u3's signs from sigma_3 and is certified."""
+    bound from t = 0; the next round takes u3's signs from sigma_3 and is certified, at
+    the t_f of the search from every start (tests/test_optimality_peers.py compares that
+    one with a direct transcription)."""
     ex = thesis.example("5.3b")
     result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess, max_starts=1)
     assert result.success, result.message
     first, second = result.structures
     assert first[0][2] == -second[0][2] == -1  # u3 starts at the other bound
     assert first[2] > result.final_time + 0.5
-    assert result.final_time == pytest.approx(22.411387, abs=1e-5)
+    every_start = minimum_time(ex.system(), ex.x0, ex.target, ex.guess)
+    assert result.final_time == pytest.approx(every_start.final_time, abs=1e-8)
     check_reaches(result, ex, atol=1e-6)
 
 
@@ -184,12 +188,14 @@ def test_rejects_zero_rounds_or_starts(option):
 
 
 def test_result_certificate_belongs_to_the_result_schedule():
-    """With one round, the round's repair is not returned under the round's certificate."""
+    """With one round, the round's repair is not returned under the round's certificate:
+    the round's SLSQP stops where the thesis's method did (its T: t_f 23.2743 s, the
+    switches to 3e-3 s, u2's second switch at t_f dropped)."""
     ex = thesis.example("5.3b")
     result = minimum_time(ex.system(), ex.x0, ex.target, ex.guess, max_rounds=1, max_starts=1)
     assert result.status == "not_certified"
     assert result.certificate.schedule.to_vector() == pytest.approx(result.schedule.to_vector())
-    assert result.final_time == pytest.approx(23.2727597, abs=1e-6)
+    np.testing.assert_allclose(result.schedule.to_vector(), np.delete(ex.thesis_T, 3), atol=3e-3)
 
 
 def test_describe_structure():
@@ -371,7 +377,7 @@ def test_a_converged_slsqp_point_with_void_switches_is_polished_without_a_new_sl
     assert runs == [((3,), True)]
     assert result.success and result.schedule.switch_counts == (2,)
     assert result.schedule.initial.tolist() == [-ex.guess.initial[0]]
-    np.testing.assert_allclose(result.final_time, 4.9924153778, atol=1e-9)
+    np.testing.assert_allclose(result.final_time, optimal_schedule(ex.x0).final_time, atol=1e-9)
 
 
 @pytest.mark.parametrize(
