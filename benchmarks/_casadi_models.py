@@ -1,9 +1,10 @@
 r"""The thesis systems in CasADi, and a direct free-final-time transcription of them.
 
-The baseline for ``bench_minimum_time.py``: the same minimum-time problems as
+The baseline for ``bench_minimum_time.py`` and the peer of
+``tests/test_optimality_peers.py``: the same minimum-time problems as
 :mod:`lagbang.thesis`, solved the textbook way -- multiple shooting with
 ``N`` intervals of piecewise-constant controls inside the box bounds, one RK4
-step per interval, and IPOPT minimising :math:`t_f`:
+step (or ``substeps``) per interval, and IPOPT minimising :math:`t_f`:
 
 .. math::
 
