@@ -171,6 +171,34 @@ def test_velocity_violation_warns_with_joint_time_and_value(monkeypatch, tmp_pat
     assert "raise the URDF limits" in made.message
 
 
+@pytest.mark.parametrize(
+    ("kinds", "held", "advice", "not_said"),
+    [
+        (["position_upper"], False, "Move the start/goal away", "raise max_time"),
+        (["velocity"], False, "Plan with velocity_limits", "move the start/goal"),
+        (["torque", "velocity"], True, "raise max_time", "Plan with velocity_limits"),
+        (["position_lower", "velocity"], True, "; the search found no schedule", "URDF"),
+    ],
+)
+def test_the_limit_message_advises_by_the_kind_of_violation(
+    pendulum_plan, kinds, held, advice, not_said
+):
+    """A position limit is the start's and goal's business; a speed or torque limit that a
+    velocity-limited plan crosses is its search's (raise max_time); a torque-only plan
+    that crosses a speed limit should hold it."""
+    from dataclasses import replace
+
+    from lagbang.bounded import velocity_bounds
+    from lagbang.plans.motion import limit_message
+
+    violations = [LimitViolation("joint1", kind, 0.1, 9.0, 3.0, 0.05, 0.15) for kind in kinds]
+    bounds = velocity_bounds(2, [0, 1], [3.0, 3.0]) if held else None
+    made = replace(pendulum_plan, limit_violations=violations, velocity_bounds=bounds)
+    text = limit_message(made)
+    assert text.startswith(f"the trajectory violates {len(kinds)} joint limit(s)")
+    assert advice in text and not_said not in text
+
+
 def test_strict_limits_raise(monkeypatch, tmp_path):
     use_engine_solver(monkeypatch)
     robot = pendulum_robot(tmp_path, velocity_limit=3.0)

@@ -279,11 +279,31 @@ def limit_message(plan: Plan) -> str:
     if hidden:
         listing += f"; and {hidden} more (Plan.limit_violations lists them all)"
     what = "the trajectory" if plan.solver.status != Status.UNREACHABLE else "the nearest attempt"
-    return (
-        f"{what} violates {len(plan.limit_violations)} joint limit(s): {listing}. "
-        "Move the start/goal away from the limits, lower the torque limits "
-        "(torque_limits=...), or raise the URDF limits"
-    )
+    count = len(plan.limit_violations)
+    return f"{what} violates {count} joint limit(s): {listing}. {_advice(plan)}"
+
+
+def _advice(plan: Plan) -> str:
+    """What to change against ``plan``'s kinds of violation: a position limit is the
+    start's and goal's business; a speed or torque limit that a velocity-limited plan
+    crosses is the search's (it found nothing within them in its budget)."""
+    kinds = {item.kind for item in plan.limit_violations}
+    advice = []
+    if kinds & {"position_lower", "position_upper"}:
+        advice.append("move the start/goal away from the position limits")
+    if kinds & {"velocity", "torque"}:
+        if plan.velocity_bounds is None:
+            advice.append(
+                "plan with velocity_limits (the URDF's when not given), lower the torque "
+                "limits (torque_limits=...), or raise the URDF limits"
+            )
+        else:
+            advice.append(
+                "the search found no schedule within the speed and torque limits in its "
+                "budget: raise max_time, or plan a shorter motion (docs/limitations.md)"
+            )
+    text = "; ".join(advice)
+    return text[:1].upper() + text[1:]
 
 
 def plan_from_dict(
