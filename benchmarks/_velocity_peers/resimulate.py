@@ -23,6 +23,7 @@ def resimulate(
     v_max: Vector,
     *,
     samples_per_interval: int = 10,
+    position_limits: tuple[Vector, Vector] | None = None,
 ) -> TrajectoryCheck:
     """Integrate :math:`\\ddot q = \\mathrm{ABA}(q, \\dot q, U_k)` over each interval.
 
@@ -41,12 +42,16 @@ def resimulate(
     samples_per_interval
         Dense-output instants per interval at which the velocity is checked
         (besides both ends).
+    position_limits : (lower, upper), ndarrays of shape (nv,), optional
+        Position limits [rad or m] to measure the trajectory against
+        (``TrajectoryCheck.position_excess``); None: not measured.
     """
     n, N = model.nv, len(controls)
     data = model.createData()
     h = final_time / N
     x = np.concatenate([start, np.zeros(n)])
     worst_v = 0.0
+    excess = np.zeros(n)
     for k in range(N):
         tau = controls[k]
 
@@ -56,6 +61,10 @@ def resimulate(
         sol = solve_ivp(rhs, (0.0, h), x, method="DOP853", rtol=RTOL, atol=ATOL, dense_output=True)
         dense = sol.sol(np.linspace(0.0, h, samples_per_interval + 2))
         worst_v = max(worst_v, float(np.max(np.abs(dense[n:].T) / v_max)))
+        if position_limits is not None:
+            lower, upper = position_limits
+            q = dense[:n].T
+            excess = np.maximum(excess, np.max(np.maximum(lower - q, q - upper), axis=0))
         x = sol.y[:, -1]
     goal_error = max(float(np.max(np.abs(x[:n] - goal))), float(np.max(np.abs(x[n:]))))
     return TrajectoryCheck(
@@ -66,5 +75,8 @@ def resimulate(
         how=(
             f"piecewise-constant torques replayed by pinocchio.aba + scipy DOP853 "
             f"(rtol {RTOL:g}, atol {ATOL:g}), {samples_per_interval + 2} instants per interval"
+        ),
+        position_excess=(
+            None if position_limits is None else tuple(float(e) for e in np.maximum(excess, 0.0))
         ),
     )

@@ -27,6 +27,9 @@ class TrajectoryCheck:
         :math:`\\max_{t, j} |\\tau_j(t)| / \\tau^{max}_j`.
     how : str
         What was sampled and how the torques were obtained.
+    position_excess : tuple of float or None
+        Per joint, how far the trajectory goes beyond the joint's position limits
+        [rad or m] (0: inside); None when they were not checked.
     """
 
     samples: int
@@ -34,6 +37,7 @@ class TrajectoryCheck:
     max_velocity_ratio: float
     max_torque_ratio: float
     how: str
+    position_excess: tuple[float, ...] | None = None
 
     def within(self, ratio_tol: float = 1e-3, goal_tol: float = 1e-3) -> bool:
         """Whether both ratios are at most ``1 + ratio_tol`` and the goal error at most

@@ -90,6 +90,9 @@ class VelocityTranscription:
         Number of shooting intervals ``N``.
     tol, max_iter, max_wall_time
         IPOPT's ``tol``, ``max_iter`` and ``max_wall_time`` [s].
+    max_cpu_time
+        IPOPT's ``max_cpu_time`` [s], if given: a limit that a busy machine does not
+        shorten.
     """
 
     def __init__(
@@ -100,6 +103,7 @@ class VelocityTranscription:
         tol: float = IPOPT_TOL,
         max_iter: int = IPOPT_MAX_ITER,
         max_wall_time: float = IPOPT_MAX_WALL_TIME,
+        max_cpu_time: float | None = None,
     ) -> None:
         start = time.perf_counter()
         self.model, self.intervals = model, intervals
@@ -113,6 +117,8 @@ class VelocityTranscription:
             "ipopt.max_wall_time": max_wall_time,
             "ipopt.tol": tol,
         }
+        if max_cpu_time is not None:
+            options["ipopt.max_cpu_time"] = max_cpu_time
         self.solver = ca.nlpsol("velocity_minimum_time", "ipopt", nlp, options)
         self.build_time = time.perf_counter() - start
 
@@ -193,8 +199,11 @@ def solve_transcription(
     torque_limit: ArrayLike,
     velocity_limit: ArrayLike,
     guesses: Sequence[InitialGuess],
+    position_limits: tuple[Vector, Vector] | None = None,
 ) -> tuple[PeerResult, Vector | None]:
-    """Solve from every guess; keep the lowest successful ``t_f`` and replay it.
+    """Solve from every guess; keep the lowest successful ``t_f`` and replay it (the
+    replay measures how far it leaves ``position_limits``, (lower, upper) [rad or m],
+    if given: the transcription does not bound positions).
 
     Returns
     -------
@@ -218,7 +227,14 @@ def solve_transcription(
         "starts": [{k: v for k, v in s.items() if k != "controls"} for s in solves],
     }
     check = resimulate(
-        transcription.model, q0, q1, best["controls"], best["final_time"], tau_max, v_max
+        transcription.model,
+        q0,
+        q1,
+        best["controls"],
+        best["final_time"],
+        tau_max,
+        v_max,
+        position_limits=position_limits,
     )
     message = (
         f"IPOPT {best['status']} from the {best['start']!r} start"
