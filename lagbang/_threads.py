@@ -1,14 +1,12 @@
 """Single-threaded BLAS for the engine's many tiny matrix operations.
 
-OpenBLAS spreads even a 3x3 product over its thread pool; on a loaded 2-core
-machine that made SciPy's ``expm`` on a 3x3 matrix 13x slower (330 us instead
-of 26 us, measured here). The public entry points run with one BLAS thread.
-Finding the loaded BLAS libraries costs about 1 ms, so it is done once, by a
-:class:`threadpoolctl.ThreadpoolController` made at the first call (15 µs per
-limit after that); nested entry points skip the limit, and so does a call
-when every BLAS pool already runs one thread (``OPENBLAS_NUM_THREADS=1``, as
-the benchmarks set it: about 1 µs to ask the pools).
-"""
+OpenBLAS spreads even a 3x3 product over its thread pool, which on a loaded
+machine makes such products many times slower; the public entry points run
+with one BLAS thread. Finding the loaded BLAS libraries is slow, so it is done
+once, by a :class:`threadpoolctl.ThreadpoolController` made at the first call;
+nested entry points skip the limit, and so does a call when every BLAS pool
+already runs one thread (``OPENBLAS_NUM_THREADS=1``, as the benchmarks set it).
+The measurements behind this are in ``docs/tuning.md``."""
 
 from __future__ import annotations
 

@@ -85,17 +85,10 @@ class SwitchingTimeProblem:
     def residual(self, T: Vector) -> Vector:
         """Weighted terminal error, shape (n,), as accurate as :meth:`residual_and_jacobian`'s.
 
-        Without the transition matrix in DOP853's error control the state
-        comes out 5-15x less accurate at the same tolerances (measured on the
-        certified schedules of Ex. 5.4a and 5.2-urdf at rtol 1e-6: 1.3e-6
-        against 1.8e-7, 9.6e-8 against 6.6e-9; about 50x on the RKF78
-        integrator before it), enough to make a line search reject good steps
-        near the solution; so this integrates at
-        :data:`STATE_ONLY_TIGHTENING` times the tolerances: at 0.1 they come
-        out about as accurate as the simulation with the transition matrix
-        (Ex. 5.4a, search rtol 1e-6: 1.1e-7 state only at rtol 1e-7 against
-        1.8e-7 with the matrix at 1e-6), where the 0.01 chosen on RKF78 made
-        them 20x more accurate (9.1e-9) and cost more steps.
+        Without the transition matrix in DOP853's error control the state comes out
+        less accurate at the same tolerances, enough to make a line search reject good
+        steps near the solution; so this integrates at :data:`STATE_ONLY_TIGHTENING`
+        times the tolerances (``docs/tuning.md``).
         """
         self._count()
         rtol, atol = STATE_ONLY_TIGHTENING * self.rtol, STATE_ONLY_TIGHTENING * self.atol
