@@ -139,9 +139,8 @@ def solve_switching_times(
     final_jacobian
         Gauss-Newton: whether a converged result carries ``terminal_jacobian``.
         With False, a last step that the linearisation predicts to converge is
-        checked by a simulation without sensitivities (cheaper: measured 5 % of
-        :func:`lagbang.minimum_time` on 5.2-urdf, whose polish uses it), and
-        the result's ``terminal_jacobian`` may be None.
+        checked by a simulation without sensitivities (cheaper), and the
+        result's ``terminal_jacobian`` may be None.
     step_memory
         Gauss-Newton: start each iteration's backtracking at the step length
         accepted in the previous iteration (doubled when that was a full

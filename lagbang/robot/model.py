@@ -290,11 +290,8 @@ class Robot(CompiledArcs, ControlAffineSystem):
         the sum over every actuated torque; gravity and the other torques
         ignored), moving rest to rest over :math:`|\Delta q_j|` in
         :math:`2 \sqrt{|\Delta q_j| / a_j}`, plus :math:`|\Delta v_j| / a_j` for
-        the change of velocity; the slowest joint sets the scale. Measured
-        choices: :math:`1/M_{jj}` instead of :math:`(M^{-1})_{jj}` is 5x too long
-        on the light double pendulum of example-robot-data (5 N·m), and the sum
-        over all torques for every joint made the UR5 shoulder motion's search
-        take 6.6 s instead of 0.65 s.
+        the change of velocity; the slowest joint sets the scale (why these
+        choices: ``docs/tuning.md``, ``HORIZON_FACTORS``).
 
         Returns
         -------
