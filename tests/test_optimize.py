@@ -220,6 +220,16 @@ def test_bad_input():
         solve_switching_times(system, ex.x0, ex.target, ex.guess, jacobian=np.full((2, 2), np.nan))
 
 
+@pytest.mark.parametrize(
+    "option", [{"step_memory": True}, {"final_jacobian": False}, {"jacobian": np.eye(2)}]
+)
+def test_a_gauss_newton_option_with_another_method_is_refused(option):
+    ex = thesis.example("2.1b")
+    (name,) = option
+    with pytest.raises(InvalidInputError, match=f"{name}: applies to method='gauss-newton' only"):
+        solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, method="seed", **option)
+
+
 def finite_escape(bound: float) -> ControlAffineSystem:
     """x' = x^2 + u, |u| <= bound: solutions escape to infinity in finite time."""
     return ControlAffineSystem(

@@ -164,6 +164,13 @@ def solve_switching_times(
     """
     if method not in METHODS:
         raise InvalidInputError("method", f"unknown method {method!r}; choose one of {METHODS}")
+    if method != "gauss-newton":
+        given = {"final_jacobian": not final_jacobian, "step_memory": bool(step_memory)}
+        given["jacobian"] = jacobian is not None
+        for name in (name for name, used in given.items() if used):
+            raise InvalidInputError(
+                name, f"applies to method='gauss-newton' only, not {method!r}; drop it"
+            )
     check_schedule(system, guess, "guess", moving=True)
     x0v = as_vector(x0, "x0", system.n_states)
     target_v = as_vector(target, "target", system.n_states)
