@@ -49,6 +49,7 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
+from _quotes import markers, write_block
 from scipy.integrate import solve_ivp
 
 from lagbang import Plan, PlanFailure, Robot
@@ -58,8 +59,7 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "batch.json"
 #: Files that quote :func:`readme_block` between :data:`BEGIN` and :data:`END`.
 READMES = (HERE / "README.md", HERE.parent / "docs" / "benchmarks.md")
-BEGIN = "<!-- batch.json: begin (python benchmarks/bench_batch.py --report) -->"
-END = "<!-- batch.json: end -->"
+BEGIN, END = markers("batch.json", "python benchmarks/bench_batch.py --report")
 PENDULUM_URDF = HERE.parent / "robots" / "double_pendulum.urdf"
 
 PENDULUM_QUERIES = 1000
@@ -227,10 +227,7 @@ def readme_block(results: dict[str, Any]) -> str:
 def write_readmes(results: dict[str, Any]) -> None:
     """Replace the block between :data:`BEGIN` and :data:`END` of every :data:`READMES`."""
     for readme in READMES:
-        text = readme.read_text()
-        head, rest = text.split(BEGIN, 1)
-        tail = rest.split(END, 1)[1]
-        readme.write_text(f"{head}{BEGIN}\n{readme_block(results)}\n{END}{tail}")
+        write_block(readme, BEGIN, END, readme_block(results))
 
 
 def main() -> None:

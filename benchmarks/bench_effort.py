@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _quotes import write_block
 
 import lagbang
 
@@ -116,28 +117,23 @@ BEGIN, END = "<!-- effort-summary -->", "<!-- /effort-summary -->"
 
 def summary_block(results: dict[str, Any]) -> str:
     """The Markdown that ``docs/search-effort.md`` quotes between :data:`BEGIN` and
-    :data:`END`, from ``results`` (the JSON's contents)."""
+    :data:`END`, from ``results`` (the JSON's contents), without the markers."""
     s, settings = results["summary"], results["settings"]
     worst = s["worst_quick_over_thorough"]
     return (
-        f"{BEGIN}\n"
         f"{settings['motions']} motions (seed {settings['seed']}, budget "
         f"{settings['budget_s']:g} s each, commit {results['commit']}): both levels certified "
         f"{s['certified_both']}; several certified extremals on {s['several_extremals']}; "
         f"the quick default returned a slower extremal than the thorough search on "
         f"{s['quick_slower_than_thorough']} (worst by a factor {worst:.4g}). Median wall "
         f"time: quick {s['median_wall_quick_s']:.3g} s, thorough "
-        f"{s['median_wall_thorough_s']:.3g} s (it takes its starts until the budget).\n"
-        f"{END}"
+        f"{s['median_wall_thorough_s']:.3g} s (it takes its starts until the budget)."
     )
 
 
 def write_doc(results: dict[str, Any]) -> None:
     """Replace the block of :data:`DOC` by :func:`summary_block`."""
-    text = DOC.read_text()
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1] if END in rest else rest
-    DOC.write_text(head + summary_block(results) + tail)
+    write_block(DOC, BEGIN, END, summary_block(results))
 
 
 if __name__ == "__main__":

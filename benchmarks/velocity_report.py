@@ -3,40 +3,33 @@
 ``python benchmarks/velocity_report.py`` rewrites the block of ``benchmarks/README.md``
 between :data:`BEGIN` and :data:`END` from the committed JSON, so the README quotes
 exactly the run it names (``tests/test_velocity_peers.py`` checks that it does).
-Needs only the standard library.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
+
+from _quotes import fmt, listing, markers, met, write_block
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "velocity_limits.json"
 README = HERE / "README.md"
-BEGIN = "<!-- velocity_limits.json: begin (python benchmarks/velocity_report.py) -->"
-END = "<!-- velocity_limits.json: end -->"
-
-
-def _fmt(value: Any, spec: str) -> str:
-    if value is None or (isinstance(value, float) and not math.isfinite(value)):
-        return "–"
-    return format(value, spec)
+BEGIN, END = markers("velocity_limits.json", "python benchmarks/velocity_report.py")
 
 
 def _lagbang(lag: dict[str, Any], key: str, spec: str) -> str:
     if not lag["available"]:
         return "n/a"
-    return _fmt(lag.get(key), spec)
+    return fmt(lag.get(key), spec)
 
 
 def _times(method: dict[str, Any], spec: str) -> str:
     """``median wall (median CPU)`` [s]."""
     if "median_wall_s" not in method:
         return "n/a" if method.get("available") is False else "–"
-    return f"{_fmt(method['median_wall_s'], spec)} ({_fmt(method['median_cpu_s'], spec)})"
+    return f"{fmt(method['median_wall_s'], spec)} ({fmt(method['median_cpu_s'], spec)})"
 
 
 def _status(lag: dict[str, Any]) -> str:
@@ -57,12 +50,12 @@ def markdown_table(results: dict[str, Any]) -> str:
         t, d, lag, r = row["toppra"], row["direct_transcription"], row["lagbang"], row["ratios"]
         ipopt = f"{d['status']}, {d['iterations']} it" if "status" in d else d.get("skipped")
         lines.append(
-            f"| {row['motion']} | {_fmt(t.get('final_time'), '.4f')} | {_times(t, '.3f')} "
-            f"| {_fmt(d.get('final_time'), '.4f')} | {_times(d, '.1f')} "
+            f"| {row['motion']} | {fmt(t.get('final_time'), '.4f')} | {_times(t, '.3f')} "
+            f"| {fmt(d.get('final_time'), '.4f')} | {_times(d, '.1f')} "
             f"| {ipopt} | {_lagbang(lag, 'final_time', '.4f')} | {_times(lag, '.3f')} "
-            f"| {_status(lag)} | {_fmt(r['tf_lagbang_over_toppra'], '.3f')} "
-            f"| {_fmt(r['tf_lagbang_over_direct'], '.3f')} "
-            f"| {_fmt(r['tf_direct_over_toppra'], '.3f')} |"
+            f"| {_status(lag)} | {fmt(r['tf_lagbang_over_toppra'], '.3f')} "
+            f"| {fmt(r['tf_lagbang_over_direct'], '.3f')} "
+            f"| {fmt(r['tf_direct_over_toppra'], '.3f')} |"
         )
     return "\n".join(lines)
 
@@ -79,10 +72,10 @@ def checks_table(results: dict[str, Any]) -> str:
         d = row["direct_transcription"].get("check") or {}
         lag = row["lagbang"]
         lines.append(
-            f"| {row['motion']} | {_fmt(t.get('max_velocity_ratio'), '.6f')} "
-            f"| {_fmt(t.get('max_torque_ratio'), '.6f')} "
-            f"| {_fmt(d.get('max_velocity_ratio'), '.6f')} "
-            f"| {_fmt(d.get('max_torque_ratio'), '.6f')} | {_fmt(d.get('goal_error'), '.1e')} "
+            f"| {row['motion']} | {fmt(t.get('max_velocity_ratio'), '.6f')} "
+            f"| {fmt(t.get('max_torque_ratio'), '.6f')} "
+            f"| {fmt(d.get('max_velocity_ratio'), '.6f')} "
+            f"| {fmt(d.get('max_torque_ratio'), '.6f')} | {fmt(d.get('goal_error'), '.1e')} "
             f"| {_lagbang(lag, 'max_velocity_ratio', '.6f')} "
             f"| {_lagbang(lag, 'max_torque_ratio', '.6f')} |"
         )
@@ -114,17 +107,41 @@ def readme_block(results: dict[str, Any]) -> str:
     )
 
 
+#: The issue's target [s]: UR5 and Panda velocity-limited plans certified within this.
+ARM_TARGET_S = 1.0
+
+
+def summary(results: dict[str, Any]) -> str:
+    """The figures ``docs/benchmarks.md`` quotes: the peers' settings and lagbang's verdicts."""
+    settings, motions = results["settings"], results["motions"]
+    by_status: dict[str, list[str]] = {}
+    for row in motions:
+        by_status.setdefault(_status(row["lagbang"]), []).append(row["motion"])
+    arms = [row["lagbang"] for row in motions if row["motion"].startswith(("UR5", "Panda"))]
+    ok = all(
+        lag.get("status") == "certified" and lag["median_wall_s"] < ARM_TARGET_S for lag in arms
+    )
+    below = [
+        row["motion"]
+        for row in motions
+        if row["lagbang"].get("status") == "certified"
+        and row["ratios"]["tf_lagbang_over_direct"] is not None
+        and row["ratios"]["tf_lagbang_over_direct"] <= 1.0
+    ]
+    return (
+        f"TOPP-RA on the straight joint-space path ({settings['toppra_gridpoints']} grid "
+        f"points) and a CasADi + IPOPT transcription (N = {settings['intervals']}, RK4, started "
+        f"from TOPP-RA) beside lagbang, on the {len(motions)} motions of "
+        "`benchmarks/velocity_motions.py`. The issue's target, UR5/Panda velocity-limited "
+        f"plans certified in under {ARM_TARGET_S:g} s, is **{met(ok)}**. lagbang's plans: "
+        + "; ".join(f"`{status}` on {listing(names)}" for status, names in by_status.items())
+        + f" (certified at most at the transcription's t_f: {listing(below)})."
+    )
+
+
 def update_readme(results_path: Path = RESULTS, readme: Path = README) -> bool:
     """Rewrite the README block from ``results_path``; True if the README changed."""
-    results = json.loads(results_path.read_text())
-    text = readme.read_text()
-    head, rest = text.split(BEGIN, 1)
-    _, tail = rest.split(END, 1)
-    new = f"{head}{BEGIN}\n{readme_block(results)}\n{END}{tail}"
-    if new == text:
-        return False
-    readme.write_text(new)
-    return True
+    return write_block(readme, BEGIN, END, readme_block(json.loads(results_path.read_text())))
 
 
 if __name__ == "__main__":

@@ -201,12 +201,12 @@ def test_progress_is_a_bar_on_a_terminal_and_lines_elsewhere():
 
 def test_the_readmes_quote_the_committed_batch_json(monkeypatch):
     monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from _quotes import quoted
     from bench_batch import BEGIN, END, READMES, RESULTS, readme_block
 
-    expected = readme_block(json.loads(RESULTS.read_text())).strip()
+    expected = readme_block(json.loads(RESULTS.read_text()))
     for readme in READMES:
-        block = readme.read_text().split(BEGIN, 1)[1].split(END, 1)[0]
-        assert block.strip() == expected, (
+        assert quoted(readme, BEGIN, END) == expected, (
             f"{readme} is stale: run `python benchmarks/bench_batch.py --report`"
         )
 

@@ -66,15 +66,15 @@ def test_a_thorough_plan_reports_every_extremal_and_returns_the_fastest(start, g
         np.testing.assert_allclose(x, np.concatenate([goal, [0.0, 0.0]]), atol=1e-6)
 
 
-def test_the_doc_quotes_the_committed_effort_json() -> None:
-    import importlib.util
+def test_the_doc_quotes_the_committed_effort_json(monkeypatch: pytest.MonkeyPatch) -> None:
     import json
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_effort.py"
-    spec = importlib.util.spec_from_file_location("bench_effort", path)
-    assert spec is not None and spec.loader is not None
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
-    results = json.loads(bench.RESULTS.read_text())
-    assert bench.summary_block(results) in bench.DOC.read_text()
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import bench_effort
+    from _quotes import quoted
+
+    results = json.loads(bench_effort.RESULTS.read_text())
+    assert quoted(bench_effort.DOC, bench_effort.BEGIN, bench_effort.END) == (
+        bench_effort.summary_block(results)
+    ), "docs/search-effort.md is stale: run `python benchmarks/bench_effort.py`"

@@ -77,10 +77,10 @@ def test_toppra_and_the_transcription_honour_both_limits_on_r_theta():
 
 
 def test_readme_quotes_the_committed_velocity_limits_json():
+    from _quotes import quoted
     from velocity_report import BEGIN, END, README, RESULTS, readme_block
 
-    block = README.read_text().split(BEGIN, 1)[1].split(END, 1)[0]
-    assert block.strip() == readme_block(json.loads(RESULTS.read_text())).strip(), (
+    assert quoted(README, BEGIN, END) == readme_block(json.loads(RESULTS.read_text())), (
         "benchmarks/README.md is stale: run `python benchmarks/velocity_report.py`"
     )
 

@@ -132,7 +132,7 @@ def from_sympy(
             warnings.warn(
                 "no C compiler found (tried $LAGBANG_CC, $CC, cc, gcc, clang): this symbolic "
                 "system is evaluated by NumPy and integrated by SciPy, with Python at every "
-                "step (benchmarks/README.md measures the cost); install a C compiler (or set "
+                "step (docs/benchmarks.md measures the cost); install a C compiler (or set "
                 "LAGBANG_CC) for the compiled path",
                 PerformanceWarning,
                 stacklevel=2,
