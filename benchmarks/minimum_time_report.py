@@ -13,25 +13,27 @@ from typing import Any
 
 from _quotes import fmt, listing, met, span
 
-#: The issue's targets: median wall time [s] of a thesis row, speed-up over IPOPT, and the
-#: median wall time [s] of a certified UR5 motion.
+#: The issue's targets (``bench_minimum_time.py``'s ``TARGET_*``, which its JSON counts in
+#: ``targets`` but does not hold): median wall time [s] of a thesis row, speed-up over
+#: IPOPT, and the median wall time [s] of a certified UR5 motion.
 ROW_TARGET_S = 0.1
 SPEEDUP_TARGET = 10.0
 UR5_TARGET_S = 1.0
 #: IPOPT's return statuses, as the table names them.
 IPOPT = {"Solve_Succeeded": "ok", "Infeasible_Problem_Detected": "infeasible"}
-#: The three speed-up ratios of a row (IPOPT / lagbang) and their names.
+#: The three speed-up ratios of a row (IPOPT / lagbang), their names, and the JSON's count of
+#: the rows where each reaches the target.
 RATIOS = {
-    "ratio_casadi_over_lagbang": "ratio of medians",
-    "paired_ratio_casadi_over_lagbang": "paired ratio",
-    "best_ratio_casadi_over_lagbang": "best ratio",
+    "ratio_casadi_over_lagbang": ("ratio of medians", "rows_10x_faster_wall"),
+    "paired_ratio_casadi_over_lagbang": ("paired ratio", "rows_10x_faster_paired"),
+    "best_ratio_casadi_over_lagbang": ("best ratio", "rows_10x_faster_best"),
 }
 
 
 def _table(rows: list[dict[str, Any]]) -> list[str]:
     lines = [
         "| ex. | lagbang t_f [s] | certified | lagbang [ms] | CasADi t_f [s] | IPOPT "
-        "| CasADi [ms] | " + " | ".join(RATIOS.values()) + " |",
+        "| CasADi [ms] | " + " | ".join(name for name, _ in RATIOS.values()) + " |",
         "|---|---:|---|---:|---:|---|---:|---:|---:|---:|",
     ]
     for row in rows:
@@ -51,20 +53,22 @@ def _smallest_ratio(row: dict[str, Any]) -> float:
     return min(float(row[key]) for key in RATIOS)
 
 
-def _speedup(guess: list[dict[str, Any]], none: list[dict[str, Any]]) -> str:
+def _speedup(results: dict[str, Any]) -> str:
     """The bullet on the speed-up over IPOPT, by each ratio, from a guess and from none."""
-    by = {name: sum(row[key] >= SPEEDUP_TARGET for row in guess) for key, name in RATIOS.items()}
-    smallest = [(min(guess, key=itemgetter(key)), key, name) for key, name in RATIOS.items()]
+    guess, none = results["thesis_from_guess"], results["thesis_from_no_guess"]
+    by = {name: results["targets"][count] for name, count in RATIOS.values()}
+    smallest = [(min(guess, key=itemgetter(key)), key, name) for key, (name, _) in RATIOS.items()]
     geometric = [
         (math.exp(statistics.fmean(math.log(row[key]) for row in guess)), name)
-        for key, name in RATIOS.items()
+        for key, (name, _) in RATIOS.items()
     ]
     failed = [row for row in guess if not row["casadi"]["success"]]
     slow_none = [row for row in none if _smallest_ratio(row) < SPEEDUP_TARGET]
     fast_none = [row for row in none if row not in slow_none]
     text = (
         f"* **{SPEEDUP_TARGET:g}x faster than the direct transcription: "
-        f"{met(all(n == len(guess) for n in by.values()))}**: of {len(guess)} rows, "
+        f"{met(all(n == results['targets']['rows'] for n in by.values()))}**: of "
+        f"{len(guess)} rows, "
         + ", ".join(f"{n} by the {name}" for name, n in by.items())
         + "; the smallest are "
         + listing(f"{row[key]:.1f}x ({row['key']}, {name})" for row, key, name in smallest)
@@ -92,27 +96,33 @@ def _speedup(guess: list[dict[str, Any]], none: list[dict[str, Any]]) -> str:
     return text + ";"
 
 
-def _targets(guess: list[dict[str, Any]], none: list[dict[str, Any]]) -> list[str]:
-    """The bullets on the issue's targets for the thesis rows."""
-    ok = [row for row in guess if row["casadi"]["success"]]
-    gaps = [row["casadi"]["final_time"] - row["lagbang"]["final_time"] for row in ok]
-    not_larger = sum(bool(row["lagbang_tf_not_larger"]) for row in ok)
-    certified = sum(bool(row["lagbang"]["certified"]) for row in guess)
-    certified_none = sum(bool(row["lagbang"]["certified"]) for row in none)
-    wall = [row["lagbang"]["median_wall_s"] for row in guess]
-    cpu = [row["lagbang"]["median_cpu_s"] for row in guess]
-    fast = sum(max(w, c) < ROW_TARGET_S for w, c in zip(wall, cpu))
+def _targets(results: dict[str, Any]) -> list[str]:
+    """The bullets on the issue's targets for the thesis rows (the JSON's ``targets``)."""
+    guess, none, t = (
+        results["thesis_from_guess"],
+        results["thesis_from_no_guess"],
+        results["targets"],
+    )
+    gaps = [
+        row["casadi"]["final_time"] - row["lagbang"]["final_time"]
+        for row in guess
+        if row["casadi"]["success"]
+    ]
+    not_larger, ok = t["rows_tf_not_larger_where_ipopt_succeeded"], t["rows_casadi_succeeded"]
+    fast = min(t["rows_under_0.1_s_wall"], t["rows_under_0.1_s_cpu"])
+    certified = [sum(bool(row["lagbang"]["certified"]) for row in rows) for rows in (guess, none)]
     return [
-        f"* **every thesis example certified: {met(certified == len(guess))}** ({certified} "
-        f"of {len(guess)} from the guess, {certified_none} of {len(none)} from no guess);",
-        f"* **t_f no larger than the direct transcription's: "
-        f"{met(not_larger == len(ok))}** on {not_larger} of the {len(ok)} rows where IPOPT "
-        f"succeeds (its grid costs it {min(gaps):.0e} to {max(gaps):.0e} s);",
-        f"* **under {ROW_TARGET_S:g} s median: {met(fast == len(guess))} on {fast} of "
-        f"{len(guess)} rows** ({span((w * 1e3 for w in wall), '.1f')} ms wall, "
-        f"{span((c * 1e3 for c in cpu), '.1f')} ms CPU); from no guess "
-        f"{span((row['lagbang']['median_wall_s'] * 1e3 for row in none), '.2g')} ms;",
-        _speedup(guess, none),
+        f"* **every thesis example certified: {met(t['all_certified'])}** ({certified[0]} of "
+        f"{len(guess)} from the guess, {certified[1]} of {len(none)} from no guess);",
+        f"* **t_f no larger than the direct transcription's: {met(not_larger == ok)}** on "
+        f"{not_larger} of the {ok} rows where IPOPT succeeds (its grid costs it "
+        f"{min(gaps):.0e} to {max(gaps):.0e} s);",
+        f"* **under {ROW_TARGET_S:g} s median: {met(fast == t['rows'])} on {fast} of "
+        f"{t['rows']} rows** "
+        f"({span((row['lagbang']['median_wall_s'] * 1e3 for row in guess), '.1f')} ms wall, "
+        f"{span((row['lagbang']['median_cpu_s'] * 1e3 for row in guess), '.1f')} ms CPU); "
+        f"from no guess {span((r['lagbang']['median_wall_s'] * 1e3 for r in none), '.2g')} ms;",
+        _speedup(results),
     ]
 
 
@@ -127,11 +137,12 @@ def _ur5_run(run: dict[str, Any]) -> str:
     )
 
 
-def _ur5(motions: list[dict[str, Any]]) -> list[str]:
-    """The UR5 motions: the target, and each motion's result from a guess and from none."""
-    runs = [m[key] for m in motions for key in ("from_guess", "from_no_guess")]
-    ok = all(r["certified"] and r["median_wall_s"] < UR5_TARGET_S for r in runs)
-    lines = [f"* **UR5 rest-to-rest certified in under {UR5_TARGET_S:g} s: {met(ok)}.**"]
+def _ur5(motions: list[dict[str, Any]], targets: dict[str, Any]) -> list[str]:
+    """The UR5 motions: the target (the benchmark's verdict), and each motion's results."""
+    lines = [
+        f"* **UR5 rest-to-rest certified in under {UR5_TARGET_S:g} s: "
+        f"{met(targets['ur5_certified_under_1_s'])}** (by a certified run's median)."
+    ]
     for m in motions:
         guess, none = m["from_guess"], m["from_no_guess"]
         verdict = listing(
@@ -201,7 +212,6 @@ def _scaling(results: dict[str, Any]) -> str:
 def minimum_time(results: dict[str, Any]) -> str:
     """``results/minimum_time.json``: the block of ``docs/benchmarks.md``."""
     settings = results["settings"]
-    guess, none = results["thesis_from_guess"], results["thesis_from_no_guess"]
     return "\n".join(
         [
             f"The transcription has N = {settings['intervals']} intervals. Median wall time of "
@@ -211,16 +221,16 @@ def minimum_time(results: dict[str, Any]) -> str:
             "",
             "From the thesis's guess:",
             "",
-            *_table(guess),
+            *_table(results["thesis_from_guess"]),
             "",
             "From no guess (each distinct problem once):",
             "",
-            *_table(none),
+            *_table(results["thesis_from_no_guess"]),
             "",
             "Against the targets:",
             "",
-            *_targets(guess, none),
-            *_ur5(results["ur5"]),
+            *_targets(results),
+            *_ur5(results["ur5"], results["targets"]),
             "",
             _scaling(results),
         ]
