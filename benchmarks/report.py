@@ -114,7 +114,7 @@ def symbolic(results: dict[str, Any]) -> str:
     budget = results["budget"]
     lines += [
         "",
-        f"- **Target (<= {target:g}x) {met(results['within_target'])} on every row**: the "
+        f"- **Target (<= {target:g}x on every row): {met(results['within_target'])}**: the "
         f"committed C++ is paired {ratios('committed_paired_ratio')} of the hand-written "
         f"closed forms (best runs {ratios('committed_ratio_of_best')}), the run-time C paired "
         f"{ratios('runtime_paired_ratio')} (best runs {ratios('runtime_ratio_of_best')}); "
