@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import inspect
 import math
 import numbers
@@ -134,6 +135,16 @@ def count(value: Any, name: str, minimum: int = 1) -> int:
     return int(value)
 
 
+@functools.cache
+def _keyword_only(func: Callable[..., Any]) -> tuple[str, ...] | None:
+    """The keyword-only parameters of ``func``, or None if it takes ``**kwargs``: once per
+    function: :func:`inspect.signature` is slow next to a small solve."""
+    parameters = inspect.signature(func).parameters.values()
+    if any(parameter.kind is inspect.Parameter.VAR_KEYWORD for parameter in parameters):
+        return None
+    return tuple(p.name for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY)
+
+
 def check_keywords(
     options: Mapping[str, Any], func: Callable[..., Any], name: str, extra: Sequence[str] = ()
 ) -> None:
@@ -145,11 +156,12 @@ def check_keywords(
     InvalidInputError
         Naming the unknown keys and the valid ones.
     """
-    parameters = inspect.signature(func).parameters.values()
-    if any(parameter.kind is inspect.Parameter.VAR_KEYWORD for parameter in parameters):
+    if not options:
+        return
+    keywords = _keyword_only(func)
+    if keywords is None:
         return  # ``func`` takes any keyword
-    known = [p.name for p in parameters if p.kind is inspect.Parameter.KEYWORD_ONLY]
-    known += list(extra)
+    known = [*keywords, *extra]
     unknown = sorted(str(key) for key in options if key not in known)
     if unknown:
         raise InvalidInputError(name, f"unknown option(s) {unknown}; choose from {sorted(known)}")
