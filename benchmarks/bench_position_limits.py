@@ -18,7 +18,9 @@ on seeded random rest-to-rest Panda motions (gravity, URDF torque and velocity l
   status and the position violations it reports itself.
 
 ``python benchmarks/bench_position_limits.py [--count N] [--seed S]`` (needs
-``pip install -e ".[bench]"``) writes ``benchmarks/results/position_limits.json``.
+``pip install -e ".[bench]"``) writes ``benchmarks/results/position_limits.json`` and
+its quote in ``docs/velocity-limits.md``; ``--report`` only rewrites the quote from the
+committed JSON.
 Each motion takes up to :data:`IPOPT_MAX_CPU_TIME` of CPU plus :data:`LAGBANG_MAX_TIME`.
 """
 
@@ -31,11 +33,13 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse
 import json
+import math
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _quotes import fmt, markers, write_block
 from _velocity_peers.toppra_ import solve_toppra
 from _velocity_peers.transcription import (
     VelocityTranscription,
@@ -49,6 +53,8 @@ from lagbang import Robot
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "position_limits.json"
+DOC = HERE.parent / "docs" / "velocity-limits.md"
+BEGIN, END = markers("position_limits.json", "python benchmarks/bench_position_limits.py --report")
 
 #: Share of each joint's range kept clear at both ends for starts and goals.
 MARGIN = 0.1
@@ -143,11 +149,64 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
+def _within_speeds(lag: dict[str, Any]) -> bool:
+    """Whether lagbang's trajectory stays within the speed limits (to 1e-6 relative)."""
+    return float(lag.get("max_velocity_ratio", math.inf)) <= 1.0 + 1e-6
+
+
+def summary_block(results: dict[str, Any]) -> str:
+    """The Markdown that :data:`DOC` quotes between :data:`BEGIN` and :data:`END`."""
+    settings, counts, rows = results["settings"], results["summary"], results["motions"]
+    unsolved = counts["motions"] - counts["direct_solved"]
+    statuses = ", ".join(f"{n} `{s}`" for s, n in sorted(counts["lagbang_statuses"].items()))
+    inside = [row for row in rows if _within_speeds(row["lagbang"])]
+    lines = [
+        f"On {counts['motions']} seeded random rest-to-rest Panda motions (seed "
+        f"{settings['seed']}; starts in the position box inset by {settings['margin']:.0%} of "
+        f"each range, goals within {settings['displacement_rad']:g} rad per joint; commit "
+        f"{results['commit']}) the velocity-limited optimum, the transcription with "
+        f"N = {settings['intervals']} and no position bound replayed by `pinocchio.aba` + "
+        f"SciPy, leaves the position limits on **{counts['direct_leaving_position_limits']} of "
+        f"the {counts['direct_solved']}** motions it solved"
+        + (f" ({unsolved} stopped at IPOPT's CPU-time limit)" if unsolved else "")
+        + f". lagbang's velocity-limited plans ({settings['lagbang_max_time_s']:g} s budget): "
+        f"{statuses}; {len(inside)} stay within the speed limits, and "
+        f"{counts['lagbang_position_violations']} report a position violation, "
+        f"{sum(bool(row['lagbang'].get('position_violations')) for row in inside)} of them "
+        "within the speed limits; "
+        f"{sum(row['lagbang']['final_time'] > row['toppra']['final_time'] for row in inside)} "
+        f"of the {len(inside)} within them are slower than TOPP-RA's straight path.",
+        "",
+        "| motion | TOPP-RA t_f | transcription t_f | IPOPT | position excess [rad] "
+        "| lagbang | t_f | max speed / limit | position violations |",
+        "|---|---:|---:|---|---:|---|---:|---:|---|",
+    ]
+    for row in rows:
+        direct, lag = row["direct_transcription"], row["lagbang"]
+        check = direct.get("check") or {}
+        excess = max(check["position_excess"]) if check.get("position_excess") else None
+        lines.append(
+            f"| {row['motion']} | {fmt(row['toppra'].get('final_time'), '.4f')} "
+            f"| {fmt(direct.get('final_time'), '.4f')} | {direct.get('status', '–')} "
+            f"| {fmt(excess, '.3g')} | {lag.get('status', lag.get('skipped', '–'))} "
+            f"| {fmt(lag.get('final_time'), '.4f')} | {fmt(lag.get('max_velocity_ratio'), '.3g')} "
+            f"| {', '.join(lag.get('position_violations', [])) or '–'} |"
+        )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--count", type=int, default=12, help="random motions (default 12)")
     parser.add_argument("--seed", type=int, default=18, help="random seed (default 18)")
+    parser.add_argument(
+        "--report", action="store_true", help="only rewrite the doc's quote from the JSON"
+    )
     args = parser.parse_args(argv)
+    if args.report:
+        committed = json.loads(RESULTS.read_text())
+        write_block(DOC, BEGIN, END, summary_block(committed))
+        return committed
     robot = Robot.from_example_robot_data("panda")
     transcription = VelocityTranscription(
         robot.model, INTERVALS, tol=IPOPT_TOL, max_cpu_time=IPOPT_MAX_CPU_TIME
@@ -183,6 +242,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "motions": rows,
     }
     RESULTS.write_text(json.dumps(results, indent=2) + "\n")
+    write_block(DOC, BEGIN, END, summary_block(results))
     print(json.dumps(results["summary"], indent=2))
     return results
 

@@ -91,3 +91,35 @@ def test_unknown_start_is_refused_with_the_valid_choices():
 
     with pytest.raises(ValueError, match="toppra_faster"):
         initial_guesses(None, None, 1.0, np.ones(2), starts=["straight"])
+
+
+def test_the_doc_quotes_the_committed_position_limits_json():
+    pytest.importorskip("toppra")
+    pytest.importorskip("casadi")
+    import bench_position_limits as bench
+    from _quotes import quoted
+
+    results = json.loads(bench.RESULTS.read_text())
+    assert quoted(bench.DOC, bench.BEGIN, bench.END) == bench.summary_block(results), (
+        "docs/velocity-limits.md is stale: run `python benchmarks/bench_position_limits.py "
+        "--report`"
+    )
+
+
+def test_random_panda_motions_are_inside_the_box_and_seeded():
+    pytest.importorskip("toppra")
+    pytest.importorskip("casadi")
+    from bench_position_limits import DISPLACEMENT, MARGIN, random_motions
+
+    from lagbang import Robot
+
+    robot = Robot.from_example_robot_data("panda")
+    first, again = random_motions(robot, 5, 18), random_motions(robot, 5, 18)
+    inset = MARGIN * (robot.position_upper - robot.position_lower)
+    for (start, goal), (start_again, goal_again) in zip(first, again):
+        np.testing.assert_array_equal(start, start_again)
+        np.testing.assert_array_equal(goal, goal_again)
+        for q in (start, goal):
+            assert np.all(q >= robot.position_lower + inset)
+            assert np.all(q <= robot.position_upper - inset)
+        assert np.all(np.abs(goal - start) <= DISPLACEMENT)
