@@ -1,8 +1,9 @@
 """The README's velocity-limit tables, generated from ``results/velocity_limits.json``.
 
-``python benchmarks/velocity_report.py`` rewrites the block of ``benchmarks/README.md``
-between :data:`BEGIN` and :data:`END` from the committed JSON, so the README quotes
-exactly the run it names (``tests/test_velocity_peers.py`` checks that it does).
+``python benchmarks/velocity_report.py`` rewrites the blocks of ``benchmarks/README.md``
+and ``docs/velocity-limits.md`` between :data:`BEGIN` and :data:`END` from the committed
+JSON, so both quote exactly the run they name (``tests/test_velocity_peers.py`` checks
+that they do).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from _quotes import fmt, listing, markers, met, write_block
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "velocity_limits.json"
 README = HERE / "README.md"
+DOC = HERE.parent / "docs" / "velocity-limits.md"
 BEGIN, END = markers("velocity_limits.json", "python benchmarks/velocity_report.py")
 
 
@@ -139,11 +141,48 @@ def summary(results: dict[str, Any]) -> str:
     )
 
 
-def update_readme(results_path: Path = RESULTS, readme: Path = README) -> bool:
-    """Rewrite the README block from ``results_path``; True if the README changed."""
-    return write_block(readme, BEGIN, END, readme_block(json.loads(results_path.read_text())))
+def _ratio(row: dict[str, Any], peer: str) -> float | None:
+    """lagbang's t_f over ``peer``'s, certified or not (None when either has none)."""
+    mine, theirs = row["lagbang"].get("final_time"), row[peer].get("final_time")
+    if mine is None or theirs is None or not row[peer].get("success", False):
+        return None
+    return float(mine) / float(theirs)
+
+
+def arms_block(results: dict[str, Any]) -> str:
+    """What ``docs/velocity-limits.md`` quotes: lagbang's verdict on each arm motion, its
+    t_f against both peers' (certified or not) and the largest speed and torque ratios."""
+    rows = [row for row in results["motions"] if row["motion"].startswith(("UR5", "Panda"))]
+    certified = sum(row["lagbang"].get("status") == "certified" for row in rows)
+    commits = listing(sorted({str(row["lagbang"].get("commit", "–")) for row in rows}))
+    lines = [
+        f"Committed run (lagbang's rows at commit {commits}): **{certified} of {len(rows)} "
+        "arm motions certified**. The ratios compare t_f whatever the status; speeds and "
+        "torques are lagbang's trajectory sampled against the limits.",
+        "",
+        "| motion | lagbang | t_f [s] | / TOPP-RA | / transcription | max speed / limit "
+        "| max torque / limit |",
+        "|---|---|---:|---:|---:|---:|---:|",
+    ]
+    for row in rows:
+        lag = row["lagbang"]
+        lines.append(
+            f"| {row['motion']} | {_status(lag)} | {_lagbang(lag, 'final_time', '.5f')} "
+            f"| {fmt(_ratio(row, 'toppra'), '.4f')} "
+            f"| {fmt(_ratio(row, 'direct_transcription'), '.4f')} "
+            f"| {_lagbang(lag, 'max_velocity_ratio', '.4g')} "
+            f"| {_lagbang(lag, 'max_torque_ratio', '.3g')} |"
+        )
+    return "\n".join(lines)
+
+
+def update_docs(results_path: Path = RESULTS) -> list[Path]:
+    """Rewrite the README's and the doc's blocks from ``results_path``; the files changed."""
+    results = json.loads(results_path.read_text())
+    changed = write_block(README, BEGIN, END, readme_block(results))
+    return [README] * changed + [DOC] * write_block(DOC, BEGIN, END, arms_block(results))
 
 
 if __name__ == "__main__":
-    changed = update_readme()
-    print(f"{README} {'updated' if changed else 'already current'}")
+    changed = update_docs()
+    print(f"updated {[str(path) for path in changed]}" if changed else "already current")

@@ -76,13 +76,14 @@ def test_toppra_and_the_transcription_honour_both_limits_on_r_theta():
     assert 1.9644 < direct.final_time < toppra.final_time
 
 
-def test_readme_quotes_the_committed_velocity_limits_json():
+def test_readme_and_doc_quote_the_committed_velocity_limits_json():
     from _quotes import quoted
-    from velocity_report import BEGIN, END, README, RESULTS, readme_block
+    from velocity_report import BEGIN, DOC, END, README, RESULTS, arms_block, readme_block
 
-    assert quoted(README, BEGIN, END) == readme_block(json.loads(RESULTS.read_text())), (
-        "benchmarks/README.md is stale: run `python benchmarks/velocity_report.py`"
-    )
+    results = json.loads(RESULTS.read_text())
+    stale = "is stale: run `python benchmarks/velocity_report.py`"
+    assert quoted(README, BEGIN, END) == readme_block(results), f"benchmarks/README.md {stale}"
+    assert quoted(DOC, BEGIN, END) == arms_block(results), f"docs/velocity-limits.md {stale}"
 
 
 def test_unknown_start_is_refused_with_the_valid_choices():
