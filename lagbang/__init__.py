@@ -24,7 +24,12 @@ from .exceptions import (
     RobotModelError,
 )
 from .linear import LinearSystem
-from .optimize import SwitchingTimeResult, solve_switching_times
+from .optimize import (
+    GaussNewtonOptions,
+    ProjectionOptions,
+    SwitchingTimeResult,
+    solve_switching_times,
+)
 from .plans import LimitViolation, Plan, plan
 from .robot import Robot
 from .schedule import Schedule
@@ -41,6 +46,7 @@ __all__ = [
     "ControlAffineSystem",
     "ControlCertificate",
     "ExecutorError",
+    "GaussNewtonOptions",
     "InvalidInputError",
     "InvalidScheduleError",
     "LagbangError",
@@ -55,6 +61,7 @@ __all__ = [
     "Plan",
     "PlanFailure",
     "PlanFileError",
+    "ProjectionOptions",
     "Robot",
     "RobotModelError",
     "Schedule",

@@ -9,6 +9,7 @@ import pytest
 
 from lagbang import (
     ControlAffineSystem,
+    GaussNewtonOptions,
     InvalidInputError,
     LinearSystem,
     NumericalError,
@@ -311,7 +312,7 @@ def test_slsqp_objective_scale_stops_the_zig_zag_on_ex_5_1a_2(monkeypatch):
         ex.target,
         ex.guess,
         maxiter=mt.START_ITERATIONS,
-        step_memory=True,
+        options=GaussNewtonOptions(step_memory=True),
         tol=mt.SEARCH_TOL,
         rtol=mt.SEARCH_RTOL,
         atol=mt.SEARCH_ATOL,

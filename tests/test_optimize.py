@@ -8,8 +8,10 @@ from scipy.optimize import minimize
 
 from lagbang import (
     ControlAffineSystem,
+    GaussNewtonOptions,
     InvalidInputError,
     LinearSystem,
+    ProjectionOptions,
     Schedule,
     solve_switching_times,
     thesis,
@@ -101,7 +103,12 @@ def test_without_final_jacobian_the_last_step_is_confirmed_state_only(monkeypatc
     for wanted in (True, False):
         jacobians[0] = 0
         result = solve_switching_times(
-            system, ex.x0, ex.target, near.schedule, rtol=1e-10, final_jacobian=wanted
+            system,
+            ex.x0,
+            ex.target,
+            near.schedule,
+            rtol=1e-10,
+            options=GaussNewtonOptions(final_jacobian=wanted),
         )
         assert result.success and result.iterations == 1
         results[wanted] = (result, jacobians[0])
@@ -128,7 +135,12 @@ def test_a_given_search_jacobian_takes_the_polish_step_without_sensitivities(mon
     assert near.success and near.terminal_jacobian is not None
     jacobians = count_jacobians(monkeypatch)
     own = solve_switching_times(
-        system, ex.x0, ex.target, near.schedule, rtol=1e-10, final_jacobian=False
+        system,
+        ex.x0,
+        ex.target,
+        near.schedule,
+        rtol=1e-10,
+        options=GaussNewtonOptions(final_jacobian=False),
     )
     assert jacobians[0] == 1
     jacobians[0] = 0
@@ -138,8 +150,7 @@ def test_a_given_search_jacobian_takes_the_polish_step_without_sensitivities(mon
         ex.target,
         near.schedule,
         rtol=1e-10,
-        final_jacobian=False,
-        jacobian=near.terminal_jacobian,
+        options=GaussNewtonOptions(final_jacobian=False, jacobian=near.terminal_jacobian),
     )
     assert jacobians[0] == 0
     assert own.success and given.success and given.terminal_jacobian is None
@@ -157,7 +168,9 @@ def test_step_memory_spares_the_rejected_full_steps_far_from_the_target():
     ex = thesis.example("5.1a-2")
     system = ex.system()
     plain = solve_switching_times(system, ex.x0, ex.target, ex.guess)
-    remembered = solve_switching_times(system, ex.x0, ex.target, ex.guess, step_memory=True)
+    remembered = solve_switching_times(
+        system, ex.x0, ex.target, ex.guess, options=GaussNewtonOptions(step_memory=True)
+    )
     assert plain.success and remembered.success
     assert remembered.simulations <= plain.simulations - 2
     for result in (plain, remembered):
@@ -213,21 +226,40 @@ def test_bad_input():
     with pytest.raises(InvalidInputError, match="x0"):
         solve_switching_times(system, [np.nan, 0], ex.target, ex.guess)
     with pytest.raises(
-        InvalidInputError, match=r"jacobian: must be a finite array of shape \(2, 2\)"
+        InvalidInputError, match=r"options.jacobian: must be a finite array of shape \(2, 2\)"
     ):
-        solve_switching_times(system, ex.x0, ex.target, ex.guess, jacobian=np.zeros((2, 3)))
-    with pytest.raises(InvalidInputError, match="jacobian: must be a finite"):
-        solve_switching_times(system, ex.x0, ex.target, ex.guess, jacobian=np.full((2, 2), np.nan))
+        solve_switching_times(
+            system,
+            ex.x0,
+            ex.target,
+            ex.guess,
+            options=GaussNewtonOptions(jacobian=np.zeros((2, 3))),
+        )
+    with pytest.raises(InvalidInputError, match="options.jacobian: must be a finite"):
+        nan = GaussNewtonOptions(jacobian=np.full((2, 2), np.nan))
+        solve_switching_times(system, ex.x0, ex.target, ex.guess, options=nan)
+    with pytest.raises(InvalidInputError, match="options.active_tol: must be a finite"):
+        negative = ProjectionOptions(active_tol=-1.0)
+        solve_switching_times(system, ex.x0, ex.target, ex.guess, method="seed", options=negative)
 
 
 @pytest.mark.parametrize(
-    "option", [{"step_memory": True}, {"final_jacobian": False}, {"jacobian": np.eye(2)}]
+    ("method", "options", "expected"),
+    [
+        ("seed", GaussNewtonOptions(step_memory=True), "ProjectionOptions"),
+        ("steepest", GaussNewtonOptions(), "ProjectionOptions"),
+        ("gauss-newton", ProjectionOptions(), "GaussNewtonOptions"),
+        ("gauss-newton", {"step_memory": True}, "GaussNewtonOptions"),
+    ],
 )
-def test_a_gauss_newton_option_with_another_method_is_refused(option):
+def test_options_of_another_method_are_refused(method, options, expected):
     ex = thesis.example("2.1b")
-    (name,) = option
-    with pytest.raises(InvalidInputError, match=f"{name}: applies to method='gauss-newton' only"):
-        solve_switching_times(ex.system(), ex.x0, ex.target, ex.guess, method="seed", **option)
+    with pytest.raises(
+        InvalidInputError, match=f"options: method='{method}' takes lagbang.{expected}"
+    ):
+        solve_switching_times(
+            ex.system(), ex.x0, ex.target, ex.guess, method=method, options=options
+        )
 
 
 def finite_escape(bound: float) -> ControlAffineSystem:
@@ -252,7 +284,11 @@ def test_a_start_whose_simulation_diverges_is_a_status_not_an_exception():
     # with a given Jacobian the start is simulated state only, diverges (inf), and is
     # simulated again with sensitivities: the same failure
     given = solve_switching_times(
-        system, [1.0], [0.0], Schedule([1], [[1.0]], 1.5), jacobian=np.ones((1, 2))
+        system,
+        [1.0],
+        [0.0],
+        Schedule([1], [[1.0]], 1.5),
+        options=GaussNewtonOptions(jacobian=np.ones((1, 2))),
     )
     assert (given.status, given.message) == (result.status, result.message)
 

@@ -19,6 +19,7 @@ from ..system import DEFAULT_ATOL, DEFAULT_RTOL, ControlAffineSystem
 from ._gauss_newton import solve_gauss_newton
 from ._problem import Outcome, SwitchingTimeProblem
 from ._rosen import solve_rosen
+from .options import GaussNewtonOptions, ProjectionOptions
 
 Vector = NDArray[np.float64]
 
@@ -59,8 +60,8 @@ class SwitchingTimeResult:
     terminal_jacobian : ndarray, shape (n, p), or None
         :math:`\\partial X(t_f)/\\partial T` at ``schedule`` (eqs. 2.14-2.16,
         unweighted, at the solve's ``rtol``/``atol``) when Gauss-Newton converged
-        there, from its last simulation (always, unless ``final_jacobian`` was
-        False); else None.
+        there, from its last simulation (always, unless
+        ``GaussNewtonOptions.final_jacobian`` was False); else None.
     """
 
     schedule: Schedule
@@ -89,13 +90,10 @@ def solve_switching_times(
     gtol: float = 1e-12,
     maxiter: int | None = None,
     weights: ArrayLike | None = None,
-    active_tol: float = 1e-10,
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     max_time: float | None = None,
-    final_jacobian: bool = True,
-    step_memory: bool = False,
-    jacobian: ArrayLike | None = None,
+    options: GaussNewtonOptions | ProjectionOptions | None = None,
 ) -> SwitchingTimeResult:
     r"""Drive the terminal error to zero by adjusting the switch times and :math:`t_f`.
 
@@ -128,33 +126,16 @@ def solve_switching_times(
         Iteration limit; default 100 for Gauss-Newton, 2000 otherwise.
     weights : array_like, shape (n,), optional
         Residual weights (e.g. to balance positions and velocities); default 1.
-    active_tol
-        Slack [s] below which a constraint counts as active.
     rtol, atol
         Integrator tolerances.
     max_time
         Wall-time budget [s], checked before every simulation and at every
         integrator step: when it is spent the solve stops with status
         ``"time_limit"`` and the best schedule evaluated. Default: no budget.
-    final_jacobian
-        Gauss-Newton: whether a converged result carries ``terminal_jacobian``.
-        With False, a last step that the linearisation predicts to converge is
-        checked by a simulation without sensitivities (cheaper), and the
-        result's ``terminal_jacobian`` may be None.
-    step_memory
-        Gauss-Newton: start each iteration's backtracking at the step length
-        accepted in the previous iteration (doubled when that was a full
-        trial), not at the full step. From a start far from the target, where
-        full steps are rejected iteration after iteration, it spares a
-        simulation with sensitivities each time (:func:`lagbang.minimum_time`
-        uses it for its starts).
-    jacobian : array_like, shape (n, p), optional
-        Gauss-Newton: the terminal Jacobian at ``guess`` (unweighted; ``p`` the
-        length of ``guess.to_vector()``), e.g. from a simulation at looser
-        tolerances, for the first step; ``guess`` is then simulated without
-        sensitivities. Near the target a Jacobian accurate to ``1e-7`` (relative)
-        gives the same step to round-off: :func:`lagbang.minimum_time` polishes
-        with its search's last Jacobian.
+    options
+        The method's own options: a :class:`GaussNewtonOptions` for
+        ``"gauss-newton"``, a :class:`ProjectionOptions` for ``"seed"`` and
+        ``"steepest"``; default that class's defaults.
 
     Returns
     -------
@@ -164,13 +145,13 @@ def solve_switching_times(
     """
     if method not in METHODS:
         raise InvalidInputError("method", f"unknown method {method!r}; choose one of {METHODS}")
-    if method != "gauss-newton":
-        given = {"final_jacobian": not final_jacobian, "step_memory": bool(step_memory)}
-        given["jacobian"] = jacobian is not None
-        for name in (name for name, used in given.items() if used):
-            raise InvalidInputError(
-                name, f"applies to method='gauss-newton' only, not {method!r}; drop it"
-            )
+    kind = GaussNewtonOptions if method == "gauss-newton" else ProjectionOptions
+    if options is None:
+        options = kind()
+    elif not isinstance(options, kind):
+        raise InvalidInputError(
+            "options", f"method={method!r} takes lagbang.{kind.__name__}, got {options!r}"
+        )
     check_schedule(system, guess, "guess", moving=True)
     x0v = as_vector(x0, "x0", system.n_states)
     target_v = as_vector(target, "target", system.n_states)
@@ -182,7 +163,6 @@ def solve_switching_times(
     for name, value in (
         ("tol", tol),
         ("gtol", gtol),
-        ("active_tol", active_tol),
         ("rtol", rtol),
         ("atol", atol),
     ):
@@ -191,14 +171,17 @@ def solve_switching_times(
     if maxiter is not None:
         count(maxiter, "maxiter")
     start_jacobian = None
-    if jacobian is not None:
-        start_jacobian = as_array(jacobian, "jacobian")
+    if isinstance(options, GaussNewtonOptions) and options.jacobian is not None:
+        start_jacobian = as_array(options.jacobian, "options.jacobian")
         shape = (system.n_states, guess.to_vector().size)
         if start_jacobian.shape != shape or not np.isfinite(start_jacobian).all():
             raise InvalidInputError(
-                "jacobian", f"must be a finite array of shape {shape}, got {start_jacobian.shape}"
+                "options.jacobian",
+                f"must be a finite array of shape {shape}, got {start_jacobian.shape}",
             )
         start_jacobian = w[:, None] * start_jacobian
+    if isinstance(options, ProjectionOptions):
+        positive_number(options.active_tol, "options.active_tol")
     start = time.perf_counter()
     deadline = math.inf if max_time is None else start + float(max_time)
     problem = SwitchingTimeProblem(
@@ -207,15 +190,15 @@ def solve_switching_times(
     T0 = guess.to_vector()
     try:
         with time_budget(max_time):  # also inside each simulation
-            if method == "gauss-newton":
+            if isinstance(options, GaussNewtonOptions):
                 outcome = solve_gauss_newton(
                     problem,
                     T0,
                     tol,
                     gtol,
                     100 if maxiter is None else maxiter,
-                    final_jacobian,
-                    step_memory,
+                    options.final_jacobian,
+                    options.step_memory,
                     start_jacobian,
                 )
             else:
@@ -226,7 +209,7 @@ def solve_switching_times(
                     tol,
                     gtol,
                     2000 if maxiter is None else maxiter,
-                    active_tol,
+                    options.active_tol,
                 )
     except OutOfTime:
         T, r = problem.best[:2] if problem.best else (T0, np.full(target_v.size, np.inf))

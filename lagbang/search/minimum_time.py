@@ -71,7 +71,7 @@ from .._validation import as_vector, check_keywords, count, optional_duration, p
 from ..certificate import Certificate, certify
 from ..certificate.singular_arcs import describe_singular, singular_stretches
 from ..exceptions import InvalidInputError, OutOfTime
-from ..optimize import SwitchingTimeResult, solve_switching_times
+from ..optimize import GaussNewtonOptions, SwitchingTimeResult, solve_switching_times
 from ..schedule import Schedule
 from ..simulate import check_schedule, check_system
 from ..status import Status
@@ -260,7 +260,7 @@ def minimum_time(
                     candidate,
                     maxiter=START_ITERATIONS,
                     max_time=search.left(),
-                    step_memory=True,
+                    options=GaussNewtonOptions(step_memory=True),
                     **search_options,
                 )
                 iterations += reached.iterations

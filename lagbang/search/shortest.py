@@ -8,7 +8,7 @@ import logging
 import numpy as np
 from numpy.typing import NDArray
 
-from ..optimize import solve_switching_times
+from ..optimize import GaussNewtonOptions, solve_switching_times
 from ..optimize._final_time import Evaluation, minimise_final_time
 from ..schedule import Schedule
 from ..system import ControlAffineSystem
@@ -75,13 +75,20 @@ def shortest(
                 continue
             logger.debug("the smaller structure does not reach the target; keeping this one")
         polished = solve_switching_times(
-            system, x0, target, minimised, final_jacobian=False, jacobian=jacobian, **final
+            system,
+            x0,
+            target,
+            minimised,
+            options=GaussNewtonOptions(final_jacobian=False, jacobian=jacobian),
+            **final,
         )
         iterations += polished.iterations
         if polished.success:
             return polished.schedule, iterations
         logger.debug("SLSQP point does not polish (%s); polishing the start", polished.message)
-        start = solve_switching_times(system, x0, target, schedule, final_jacobian=False, **final)
+        start = solve_switching_times(
+            system, x0, target, schedule, options=GaussNewtonOptions(final_jacobian=False), **final
+        )
         return start.schedule, iterations + start.iterations
 
 
