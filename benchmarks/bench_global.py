@@ -63,6 +63,8 @@ SEED = 19
 INTERVALS = 100
 #: Relative gap to the reference within which a plan counts as the fastest.
 RTOL = 1e-6
+#: Relative margin under the reference from which a raw IPOPT t_f flags a faster basin.
+IPOPT_BELOW = 1e-3
 #: Robots: (builder, motions, joint-angle half-width [rad] of the sampling box).
 ROBOTS: dict[str, tuple[Callable[[], Robot], int, float]] = {
     "double_pendulum": (lambda: Robot.from_urdf(URDFS / "double_pendulum.urdf"), 9, 2.0),
@@ -124,15 +126,19 @@ def run_plan(
     }
 
 
-def reference(row: dict[str, Any]) -> tuple[float | None, str | None]:
-    """The lowest certified t_f [s] of a motion's runs and which run found it."""
+def reference(row: dict[str, Any]) -> tuple[float | None, list[str]]:
+    """The lowest certified t_f [s] of a motion's runs, and the runs that certified a t_f
+    within :data:`RTOL` of it."""
     found = [(e["final_time"], key) for key in ("plan", "thorough") for e in row[key]["extremals"]]
     found += [
         (s["refined"]["final_time"], f"transcription {s['start']}")
         for s in row["transcription"]
         if s["refined"]["status"] == "certified"
     ]
-    return min(found) if found else (None, None)
+    if not found:
+        return None, []
+    best = min(t for t, _ in found)
+    return best, sorted({key for t, key in found if t <= best * (1 + RTOL)})
 
 
 def motion_row(
@@ -154,7 +160,18 @@ def motion_row(
         None if row["reference"] is None else row["plan"]["final_time"] / row["reference"] - 1
     )
     row["within"] = certified and row["gap"] is not None and row["gap"] <= RTOL
+    solved = [s["final_time"] for s in row["transcription"] if s["success"]]
+    row["ipopt_best"] = min(solved, default=None)
     return row
+
+
+def _below_reference(row: dict[str, Any]) -> bool:
+    """Whether IPOPT's piecewise-constant torques reached the goal faster than
+    :data:`IPOPT_BELOW` relative under the reference (or with none): a faster basin
+    that no refinement certified (N = 100 piecewise-constant torques are otherwise
+    slower than the exact switches)."""
+    best, reference = row["ipopt_best"], row["reference"]
+    return best is not None and (reference is None or best < reference * (1 - IPOPT_BELOW))
 
 
 def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -170,6 +187,11 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "ipopt_succeeded": sum(s["success"] for s in ipopt),
         "ipopt_solves": len(ipopt),
         "refined_certified": sum(s["refined"]["status"] == "certified" for s in ipopt),
+        "reference_found_by": {
+            method: sum(any(k.startswith(method) for k in r["reference_from"]) for r in rows)
+            for method in ("plan", "thorough", "transcription")
+        },
+        "ipopt_below_reference": [i for i, r in enumerate(rows) if _below_reference(r)],
         "misses": [
             {
                 "motion": i,

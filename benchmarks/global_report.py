@@ -19,8 +19,12 @@ BEGIN, END = "<!-- global-summary -->", "<!-- /global-summary -->"
 
 def _miss(name: str, miss: dict[str, Any]) -> str:
     gap = miss["gap"]
-    how = "no certified reference" if gap is None else f"{gap:+.2e}"
-    return f"{name} #{miss['motion']} ({miss['plan_status']}, {how})"
+    if gap is None:
+        return f"{name} #{miss['motion']} ({miss['plan_status']}, no certified reference)"
+    runs = [k for k in miss["reference_from"] if not k.startswith("transcription")]
+    starts = len(miss["reference_from"]) - len(runs)
+    found = ", ".join(runs + ([f"{starts} of the transcription's starts"] if starts else []))
+    return f"{name} #{miss['motion']} ({miss['plan_status']}, {gap:+.2e}, by {found})"
 
 
 def summary_block(results: dict[str, Any]) -> str:
@@ -34,22 +38,29 @@ def summary_block(results: dict[str, Any]) -> str:
         f"at the start (2 cores).{partial}",
         "",
         "| robot | joints | motions | within 1e-6 of the reference | certified | median wall "
-        "[s] | IPOPT solves succeeded | refined and certified |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "[s] | reference found by plan / thorough / transcription | IPOPT solves succeeded "
+        "| refined and certified |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    misses = []
+    misses, below = [], []
     for name, entry in results["robots"].items():
         s = entry["summary"]
         lines.append(
             f"| {name} | {entry['joints']} | {s['motions']} | {s['within_share']:.0%} | "
             f"{s['certified_share']:.0%} | {s['median_wall_s']:.3g} | "
+            f"{' / '.join(str(k) for k in s['reference_found_by'].values())} | "
             f"{s['ipopt_succeeded']}/{s['ipopt_solves']} | {s['refined_certified']} |"
         )
         misses += [_miss(name, m) for m in s["misses"]]
+        below += [f"{name} #{i}" for i in s["ipopt_below_reference"]]
     lines += [
         "",
         "Default plans not within 1e-6 of the reference (solver status, relative gap "
-        f"t_f / reference - 1): {'; '.join(misses) if misses else 'none'}.",
+        f"t_f / reference - 1, runs that found the reference): "
+        f"{'; '.join(misses) if misses else 'none'}.",
+        "",
+        "A successful IPOPT solve more than 0.1 % faster than the reference (a faster "
+        f"basin nothing certified): {', '.join(below) if below else 'none'}.",
     ]
     return "\n".join([*lines, END])
 

@@ -106,9 +106,13 @@ def test_the_reference_is_the_fastest_certified_run():
             {"start": "bang-1", **refined("unreachable", 0.9)},
         ],
     }
-    assert reference(row) == (1.05, "transcription line-1")
+    assert reference(row) == (1.05, ["transcription line-1"])
+    row["transcription"] = [{"start": "line-2", **refined("certified", 1.1 * (1 + 1e-7))}]
+    assert reference(row) == (1.1, ["thorough", "transcription line-2"])
+    row["plan"]["extremals"] = row["thorough"]["extremals"] = []
+    assert reference(row) == (1.1 * (1 + 1e-7), ["transcription line-2"])
     row["transcription"] = []
-    assert reference(row) == (1.1, "thorough")
+    assert reference(row) == (None, [])
 
 
 @pytest.mark.slow  # loads UR5 and Panda
