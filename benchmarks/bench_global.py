@@ -167,7 +167,8 @@ def motion_row(
 
 def _below_reference(row: dict[str, Any]) -> bool:
     """Whether IPOPT's piecewise-constant torques reached the goal faster than
-    :data:`IPOPT_BELOW` relative under the reference (or with none): a faster basin
+    :data:`IPOPT_BELOW` relative under the reference, or at all when no run certified
+    one: a faster basin
     that no refinement certified (N = 100 piecewise-constant torques are otherwise
     slower than the exact switches)."""
     best, reference = row["ipopt_best"], row["reference"]

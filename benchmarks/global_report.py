@@ -60,7 +60,8 @@ def summary_block(results: dict[str, Any]) -> str:
         f"{'; '.join(misses) if misses else 'none'}.",
         "",
         "A successful IPOPT solve more than 0.1 % faster than the reference (a faster "
-        f"basin nothing certified): {', '.join(below) if below else 'none'}.",
+        "basin nothing certified), or any where nothing was certified: "
+        f"{', '.join(below) if below else 'none'}.",
     ]
     return "\n".join([*lines, END])
 
