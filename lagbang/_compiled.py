@@ -59,6 +59,18 @@ class CompiledArcs:
             states, self._compiled_controls(np.asarray(controls, dtype=float))
         )
 
+    def rk4_shooting(
+        self, x0: Vector, controls: Matrix, h: float
+    ) -> tuple[Vector, NDArray[np.float64], Vector]:
+        """RK4 single shooting and its derivatives in one compiled call.
+
+        The contract of :meth:`lagbang.ControlAffineSystem.rk4_shooting`.
+        """
+        x_end, by_inputs, by_step = self._flow.rk4_shooting(
+            x0, self._compiled_controls(np.asarray(controls, dtype=float)), h
+        )
+        return x_end, self._compiled_input_matrices(by_inputs), by_step
+
     def terminal_jacobian(
         self,
         node_states: Matrix,

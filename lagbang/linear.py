@@ -18,6 +18,7 @@ from ._compiled import CompiledArcs
 from ._validation import as_matrix, as_vector
 from .exceptions import InvalidInputError
 from .system import ControlAffineSystem
+from .system.shooting import Shooting
 
 Vector = NDArray[np.float64]
 Matrix = NDArray[np.float64]
@@ -70,6 +71,8 @@ class LinearSystem(CompiledArcs, ControlAffineSystem):
             state_dimension=n,
         )
         self._flow = _equations.LinearFlow(self.A, self.B)  # the arcs (CompiledArcs)
+
+    rk4_shooting = Shooting.rk4_shooting  # LinearFlow has none: the Python path
 
     def dynamics(self, x: Vector, u: Vector) -> Vector:
         return self.A @ x + self.B @ u

@@ -14,6 +14,7 @@
 #include <pybind11/pybind11.h>
 
 #include "arc_integrator.hpp"
+#include "coarse_transcription.hpp"
 #include "integration_errors.hpp"
 
 namespace lagbang {
@@ -97,6 +98,14 @@ py::tuple sample_arc(F &flow, const Vector &x, const Vector &u, double duration,
 template <class F>
 py::array_t<double> input_matrices(F &flow, const RowMatrix &states) {
   return to_array(flow.input_matrices(states));
+}
+
+/// (x_N, dx_N/du_k (N, n, m), dx_N/dh) of lagbang::rk4_shooting.
+template <class F>
+py::tuple shoot(F &flow, const Vector &x0, const RowMatrix &inputs, double h) {
+  ShootingEnd end = rk4_shooting(flow, x0, inputs, h);
+  return py::make_tuple(py::cast(std::move(end.x)), to_array(std::move(end.by_inputs)),
+                        py::cast(std::move(end.by_step)));
 }
 
 }  // namespace lagbang

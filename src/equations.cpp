@@ -43,6 +43,9 @@ py::class_<F> bind_generated_flow(py::module_ &m) {
            "F(x_k) of the rows of `states` (K, n), shape (K, n, m).")
       .def("velocities", &F::velocities, py::arg("states"), py::arg("controls"),
            "f(x_k, u_k) of the rows of `states` (K, n) and `controls` (K, m), shape (K, n).")
+      .def("rk4_shooting", &lagbang::shoot<F>, py::arg("x0"), py::arg("controls"), py::arg("h"),
+           "(x_N (n,), dx_N/du_k (N, n, m), dx_N/dh (n,)): row k of `controls` (N, m) held "
+           "for one RK4 step of h [s] (src/coarse_transcription.hpp).")
       .def(
           "input_jacobian",
           [](const F &flow, const Vector &x) { return lagbang::to_array(flow.input_jacobian(x)); },

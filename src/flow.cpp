@@ -393,6 +393,10 @@ the step the previous one would have taken next.
       .def("velocities", &ArcFlow::velocities, py::arg("states"), py::arg("torques"),
            "x' = [v; aba(q, v, tau)] (K, 2 nv) at the rows of `states` (K, 2 nv) and "
            "`torques` (K, nv).")
+      .def("rk4_shooting", &lagbang::shoot<ArcFlow>, py::arg("x0"), py::arg("torques"),
+           py::arg("h"),
+           "(x_N (2 nv,), dx_N/dtau_k (N, 2 nv, nv), dx_N/dh (2 nv,)): row k of `torques` "
+           "(N, nv) held for one RK4 step of h [s] (src/coarse_transcription.hpp).")
       .def("terminal_jacobian", &lagbang::terminal_jacobian<ArcFlow>, py::arg("nodes"),
            py::arg("transitions"), py::arg("torques"), py::arg("switch_node"), R"doc(
 dX(t_f)/dT (2 nv, S + 1) of arcs from propagate_arcs: column i is

@@ -20,11 +20,12 @@ from .._validation import as_vector, check_bounds, count
 from ..exceptions import InvalidInputError, PerformanceWarning
 from ._callables import central_differences, returned
 from .integration import DEFAULT_ATOL, DEFAULT_RTOL, ArcIntegration, Matrix, Vector
+from .shooting import Shooting
 
 __all__ = ["DEFAULT_ATOL", "DEFAULT_RTOL", "ControlAffineSystem", "Matrix", "Vector"]
 
 
-class ControlAffineSystem(ArcIntegration):
+class ControlAffineSystem(ArcIntegration, Shooting):
     r"""A system :math:`\dot X = G(X) + F(X) U`, :math:`lower \le U \le upper` (eq. 1.1).
 
     Parameters
