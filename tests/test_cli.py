@@ -107,7 +107,9 @@ def test_an_unknown_effort_is_refused_naming_the_levels():
     result = run("plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0.1", "0",
                  "--effort", "exhaustive")  # fmt: skip
     assert result.returncode == 2 and "Traceback" not in result.stderr
-    assert "invalid choice: 'exhaustive' (choose from 'quick', 'thorough')" in result.stderr
+    assert (
+        "invalid choice: 'exhaustive' (choose from 'global', 'quick', 'thorough')" in result.stderr
+    )
 
 
 def test_unreadable_urdf(tmp_path):
@@ -416,9 +418,10 @@ def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
         return clock["now"]
 
     monkeypatch.setattr(time_module, "perf_counter", tick)
+    # effort="quick": the clock readings are those of the generated starts alone
     with pytest.warns(UserWarning, match="the nearest attempt violates"):
-        missed = plan(robot, [0, 0], [-1.0, 2.0], max_time=6.5)
-    nothing = plan(robot, [0, 0], [-1.0, 2.0], max_time=0.5)
+        missed = plan(robot, [0, 0], [-1.0, 2.0], max_time=6.5, effort="quick")
+    nothing = plan(robot, [0, 0], [-1.0, 2.0], max_time=0.5, effort="quick")
     monkeypatch.undo()
     assert missed.status == nothing.status == "unreachable"
     text = summary(missed)
@@ -541,7 +544,10 @@ def test_a_tiny_torque_limit_is_refused_for_csv_and_stopped_for_a_plot(tmp_path)
     """--torque-limit 1e-12: t_f ~ 4e6 s. --csv tried to allocate 29.9 GiB and --plot ran
     > 120 s; now the CSV is refused up front (naming --dt) and the plot stops at the
     budget (naming --max-time), each within the budget plus BUDGET_MARGIN."""
-    args = ("plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--torque-limit", "1e-12")
+    # --effort quick: its generated starts reach a nearest attempt (t_f ~ 4e6 s) within the
+    # 1 s budget; the default's coarse transcriptions spend a quarter of it first.
+    args = ("plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--torque-limit", "1e-12",
+            "--effort", "quick")  # fmt: skip
     csv, elapsed = run_timed(*args, "--max-time", "1", "--csv", str(tmp_path / "a.csv"))
     assert elapsed < 1.0 + BUDGET_MARGIN
     assert_clean_failure(csv, "--dt: a step of 0.001 s over t_f = ", "raise --dt")
@@ -563,7 +569,7 @@ def test_a_huge_mass_plan_gives_messages_not_tracebacks(tmp_path):
         i1=('iyy="5"', 'iyy="1e150"'),
         i2=('iyy="3"', 'iyy="1e150"'),
     )
-    args = ("plan", str(heavy), *PENDULUM_MOTION, "--max-time", "1")
+    args = ("plan", str(heavy), *PENDULUM_MOTION, "--max-time", "1", "--effort", "quick")
     csv, _ = run_timed(*args, "--csv", str(tmp_path / "h.csv"))
     assert_clean_failure(csv, "--dt: a step of 0.001 s over t_f = ", "raise --dt")
     png, elapsed = run_timed(*args, "--plot", str(tmp_path / "h.png"))

@@ -15,7 +15,7 @@ from tests.resimulate import resimulate
 
 
 def test_an_unknown_effort_is_refused_naming_the_levels() -> None:
-    with pytest.raises(InvalidInputError, match=r"\['quick', 'thorough'\]"):
+    with pytest.raises(InvalidInputError, match=r"\['global', 'quick', 'thorough'\]"):
         effort_named("exhaustive")
     system = lagbang.LinearSystem([[0, 1], [0, 0]], [[0], [1]], lower=[-1], upper=[1])
     with pytest.raises(InvalidInputError, match="effort"):

@@ -12,7 +12,7 @@ import numpy as np
 
 from .._budget import DEFAULT_MAX_TIME
 from ..robot import EXAMPLE_ROBOTS
-from ..search.effort import EFFORTS
+from ..search.effort import EFFORTS, PLAN_EFFORT
 
 #: A joint value: a number, optionally with a ``deg`` or ``rad`` suffix.
 _VALUE = re.compile(r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(deg|rad)?\s*$")
@@ -161,10 +161,11 @@ def build_parser() -> argparse.ArgumentParser:
     planner.add_argument(
         "--effort",
         choices=sorted(EFFORTS),
-        default="quick",
-        help="quick (default): the first certified extremal ends the search; thorough: "
-        "more starts, every one taken, the fastest certified extremal kept (torque-only "
-        "plans)",
+        default=PLAN_EFFORT,
+        help="global (default): coarse transcriptions seed the search, the first certified "
+        "extremal ends it; quick: generated starts only; thorough: more coarse "
+        "transcriptions and starts, every one taken, the fastest certified extremal kept "
+        "(torque-only plans)",
     )
     planner.add_argument(
         "--strict-limits",

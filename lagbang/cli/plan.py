@@ -18,6 +18,7 @@ from ..plans import plan as make_plan
 from ..plans.limits import joint_units
 from ..plans.motion import limit_message
 from ..plans.sampling import sample_count
+from ..search.effort import PLAN_EFFORT
 from ..status import Status
 from .messages import for_cli
 from .play import frame_step, write_plan_html
@@ -127,7 +128,7 @@ def run_plan(args: argparse.Namespace) -> int:
                 strict_limits=args.strict_limits,
                 progress=report,
                 max_time=args.max_time,
-                **({} if args.effort == "quick" else {"effort": args.effort}),
+                **({} if args.effort == PLAN_EFFORT else {"effort": args.effort}),
             )
     print(summary(result))
     # Refused up front, before anything is written: outputs with too many samples.

@@ -31,6 +31,7 @@ from ..bounded.sampling import sample_bounded
 from ..exceptions import InvalidInputError, LimitViolationError, OutOfTime
 from ..robot import Robot
 from ..schedule import Schedule
+from ..search.effort import PLAN_EFFORT, effort_named
 from ..simulate import sample_states
 from ..status import Status
 from .limits import (
@@ -145,7 +146,9 @@ def plan(
     limit_tol
         Excess over a limit [rad, m, rad/s or m/s] tolerated as round-off.
     **solver_options
-        Passed to :func:`lagbang.minimum_time` (``guess``, tolerances, ...); its
+        Passed to :func:`lagbang.minimum_time` (``guess``, tolerances, ...), with
+        ``effort`` :data:`~lagbang.search.effort.PLAN_EFFORT` (``"global"``) by
+        default; its
         ``max_time`` [s] (default :data:`DEFAULT_MAX_TIME`, 60 s; None: no budget)
         covers the limit check after the solve too (which gets at least
         :data:`LIMIT_CHECK_SHARE` of it, so the call returns within that share past
@@ -179,9 +182,11 @@ def plan(
     started = time.monotonic()
     if bounds is None:
         check_keywords(solver_options, minimum_time, "solver_options", extra=("guess",))
-        switches = solver_options.get("max_switches")
-        switches = 2 if switches is None else min(2, count(switches, "max_switches"))
-        options = {"guess": joint_space_guess(robot, x0, target, switches), **solver_options}
+        options = {"effort": PLAN_EFFORT, **solver_options}
+        if not effort_named(options["effort"]).coarse_factors:  # no global phase: this guess
+            switches = solver_options.get("max_switches")
+            switches = 2 if switches is None else min(2, count(switches, "max_switches"))
+            options.setdefault("guess", joint_space_guess(robot, x0, target, switches))
         result = minimum_time(robot, x0, target, **options)  # which checks max_time
     else:
         from ..bounded.search import minimum_time_bounded

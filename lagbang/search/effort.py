@@ -21,20 +21,34 @@ class Effort:
         Starts that reach the target to take through the structure rounds (the
         default of ``max_starts``).
     stop_at_certified : bool
-        Whether the first certified extremal ends the search (``"quick"``) or every
-        start is taken and the fastest certified extremal kept (``"thorough"``).
+        Whether the first certified extremal ends the search (``"quick"``,
+        ``"global"``) or every start is taken and the fastest certified extremal kept
+        (``"thorough"``).
+    coarse_factors : tuple of float
+        The global phase: coarse transcriptions solved from these multiples of the
+        system's time scale, whose bang patterns are the first starts
+        (:mod:`lagbang.search.transcription`); empty: none.
     """
 
     name: str
     starts: int
     stop_at_certified: bool
+    coarse_factors: tuple[float, ...] = ()
 
 
 #: The effort levels of ``minimum_time(effort=...)`` and ``plan(effort=...)``.
 EFFORTS = {
     "quick": Effort("quick", starts=6, stop_at_certified=True),
-    "thorough": Effort("thorough", starts=24, stop_at_certified=False),
+    "global": Effort("global", starts=6, stop_at_certified=True, coarse_factors=(1.0, 2.0)),
+    "thorough": Effort(
+        "thorough", starts=24, stop_at_certified=False, coarse_factors=(0.75, 1.0, 1.5, 2.0, 3.0)
+    ),
 }
+
+#: The default effort of :func:`lagbang.plan` (and the CLI): :func:`lagbang.minimum_time`'s
+#: is ``"quick"``, whose thesis-size problems take milliseconds from generated starts
+#: where the global phase would add about 0.1 s (docs/search-effort.md).
+PLAN_EFFORT = "global"
 
 
 def effort_named(name: Any) -> Effort:

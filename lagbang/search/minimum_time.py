@@ -4,7 +4,10 @@ The thesis drives the terminal error to zero for a *given* switching
 structure; :func:`minimum_time` also minimises :math:`t_f` and finds the
 structure (initial signs and number of switches per control) itself:
 
-1. **Start.** From the user's guess, or from a generated one: each control
+1. **Start.** From the user's guess; then, with ``effort="global"`` or
+   ``"thorough"``, from the bang patterns of coarse direct transcriptions
+   (piecewise-constant controls on 20 intervals, minimum :math:`t_f` by SLSQP,
+   :mod:`lagbang.search.transcription`), fastest first; then from a generated one: each control
    starts at the bound that the sensitivity of the terminal error to a control
    pulse at :math:`t = 0` favours (and each one-control flip of that),
    with :math:`\lceil (n-1)/m \rceil` evenly spaced switches (an extremal
@@ -81,6 +84,7 @@ from .problem import SEARCH_ATOL, SEARCH_RTOL, SEARCH_TOL, START_ITERATIONS, Sea
 from .result import MinimumTimeResult, better, describe_structure, make_result
 from .rounds import Rounds, run_rounds
 from .starts import generated_guesses
+from .transcription import coarse_guesses
 
 
 @single_threaded_blas
@@ -128,9 +132,12 @@ def minimum_time(
         Starting schedules that reach the target to try (the guess first, then
         generated ones); default ``effort``'s.
     effort
-        ``"quick"`` (default: the first certified extremal ends the search, at most
-        6 starts) or ``"thorough"`` (24 starts, every one taken through its rounds,
-        the fastest certified extremal returned); :data:`lagbang.effort.EFFORTS`.
+        ``"quick"`` (default: generated starts, the first certified extremal ends
+        the search, at most 6 starts), ``"global"`` (the same after a global phase:
+        two coarse direct transcriptions whose bang patterns are the first starts,
+        :mod:`lagbang.search.transcription`) or ``"thorough"`` (five coarse
+        transcriptions, 24 starts, every one taken through its rounds, the fastest
+        certified extremal returned); :data:`lagbang.search.effort.EFFORTS`.
         Every distinct certified extremal found is in the result's ``extremals``.
     max_time
         Wall-time budget [s] of the whole call, checked before every simulation
@@ -241,7 +248,8 @@ def minimum_time(
         deadline=deadline,
     )
     generated = generated_guesses(search)
-    starts = itertools.chain([guess] if guess is not None else [], generated)
+    coarse = coarse_guesses(search, level.coarse_factors)
+    starts = itertools.chain([guess] if guess is not None else [], coarse, generated)
     iterations, feasible_starts = 0, 0
     extremals: list[Extremal] = []
     chatter: str | None = None

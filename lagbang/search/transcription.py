@@ -1,0 +1,198 @@
+r"""The global phase of :func:`lagbang.minimum_time`: a coarse direct transcription.
+
+Piecewise-constant controls on ``N`` equal intervals of :math:`t_f`, one classical
+Runge-Kutta step per interval, minimise :math:`t_f` subject to the discrete
+terminal state equalling the target (single shooting, SciPy's SLSQP). The
+controls are free inside their box, so one solve moves between switching
+structures that the switching-time problem keeps apart; the sign pattern of its
+controls (:func:`bang_pattern`) seeds the switching-time search, which refines it
+to exact switch times and certifies it.
+
+The gradient is exact for the discrete problem: each step's derivative with
+respect to its state, control and step length comes from the system's
+:meth:`~lagbang.ControlAffineSystem.dynamics_and_jacobian` and
+:meth:`~lagbang.ControlAffineSystem.input_matrix` at the four stages, and the
+terminal Jacobian is their product, accumulated backwards.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import minimize
+
+from ..schedule import Schedule
+from ..system import ControlAffineSystem
+from .problem import Search
+
+Vector = NDArray[np.float64]
+Matrix = NDArray[np.float64]
+
+#: Intervals of the coarse transcription, and SLSQP's iteration limit (docs/tuning.md).
+INTERVALS, ITERATIONS = 20, 300
+#: The time scale [s] of a system that has none (:meth:`ControlAffineSystem.time_scale`).
+UNIT_SCALE = 1.0
+#: A coarse solution seeds the search only if its terminal error is below this share
+#: of the distance from the start to the target (docs/tuning.md).
+MISS_SHARE = 0.1
+#: The global phase stops at this share of the time left in the search's budget, so
+#: that the generated starts keep the rest (docs/tuning.md).
+BUDGET_SHARE = 0.25
+#: The coarse t_f stays within a factor SPAN of its start (docs/tuning.md).
+SPAN = 4.0
+#: RK4 steps per interval (docs/tuning.md).
+SUBSTEPS = 3
+
+
+@dataclass(frozen=True)
+class CoarseSolution:
+    """A solved coarse transcription.
+
+    Attributes
+    ----------
+    controls : ndarray, shape (N, m)
+        The control on each interval.
+    final_time : float
+        :math:`t_f` [s].
+    terminal_error : float
+        Norm of the discrete terminal state minus the target (state units).
+    iterations : int
+        SLSQP iterations.
+    success : bool
+        Whether SLSQP reports convergence.
+    """
+
+    controls: Matrix
+    final_time: float
+    terminal_error: float
+    iterations: int
+    success: bool
+
+
+def solve_coarse(
+    system: ControlAffineSystem,
+    x0: Vector,
+    target: Vector,
+    final_time: float,
+    controls: Matrix | None = None,
+    *,
+    intervals: int = INTERVALS,
+    iterations: int = ITERATIONS,
+    tol: float = 1e-7,
+    deadline: float = math.inf,
+) -> CoarseSolution | None:
+    """Minimum :math:`t_f` of the coarse transcription, by SLSQP from ``final_time`` [s].
+
+    Parameters
+    ----------
+    controls : ndarray, shape (intervals, m), optional
+        Starting controls; default the middle of the box.
+    deadline
+        :func:`time.perf_counter` value after which SLSQP is stopped.
+
+    Returns
+    -------
+    CoarseSolution or None
+        None if the dynamics overflow or the deadline passes first.
+    """
+    m = system.n_controls
+    middle, half = 0.5 * (system.upper + system.lower), 0.5 * (system.upper - system.lower)
+    start = np.zeros((intervals, m)) if controls is None else (controls - middle) / half
+    z0 = np.append(np.clip(start, -1.0, 1.0).ravel(), final_time)
+    scale = float(np.max(np.abs(x0 - target))) or 1.0
+    unit = np.zeros(z0.size)
+    unit[-1] = 1.0 / final_time
+    cache: dict[bytes, tuple[Vector, Matrix]] = {}
+
+    class Expired(Exception):
+        pass
+
+    def evaluate(z: Vector) -> tuple[Vector, Matrix]:
+        key = z.tobytes()
+        if key not in cache:
+            if time.perf_counter() > deadline:
+                raise Expired
+            u = middle + half * z[:-1].reshape(intervals, m)
+            steps = intervals * SUBSTEPS
+            x_end, by_step_u, by_h = system.rk4_shooting(
+                x0, np.repeat(u, SUBSTEPS, axis=0), max(z[-1], 0.0) / steps
+            )
+            by_u = by_step_u.reshape(intervals, SUBSTEPS, len(x0), m).sum(axis=1)
+            jacobian = np.column_stack(
+                [(by_u * half).transpose(1, 0, 2).reshape(len(x0), -1), by_h / steps]
+            )
+            if not (np.all(np.isfinite(x_end)) and np.all(np.isfinite(jacobian))):
+                raise FloatingPointError
+            cache.clear()
+            cache[key] = ((x_end - target) / scale, jacobian / scale)
+        return cache[key]
+
+    bounds = [(-1.0, 1.0)] * (intervals * m) + [(final_time / SPAN, SPAN * final_time)]
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            solved = minimize(
+                lambda z: (z[-1] / final_time, unit),
+                z0,
+                jac=True,
+                method="SLSQP",
+                bounds=bounds,
+                constraints={
+                    "type": "eq",
+                    "fun": lambda z: evaluate(z)[0],
+                    "jac": lambda z: evaluate(z)[1],
+                },
+                options={"maxiter": iterations, "ftol": tol},
+            )
+        error = evaluate(solved.x)[0] * scale
+    except (Expired, FloatingPointError, ValueError):
+        return None
+    return CoarseSolution(
+        middle + half * solved.x[:-1].reshape(intervals, m),
+        float(solved.x[-1]),
+        float(np.linalg.norm(error)),
+        int(solved.nit),
+        bool(solved.success),
+    )
+
+
+def bang_pattern(system: ControlAffineSystem, controls: Matrix, final_time: float) -> Schedule:
+    """The bang-bang schedule nearest ``controls`` (N, m) on ``N`` equal intervals of
+    ``final_time`` [s]: each interval's nearer bound, a switch at each boundary where
+    it changes."""
+    N = len(controls)
+    middle = 0.5 * (system.upper + system.lower)
+    signs = np.where(controls >= middle, 1, -1)
+    switches = [np.flatnonzero(column[1:] != column[:-1]) + 1 for column in signs.T]
+    return Schedule(signs[0], [s * final_time / N for s in switches], final_time)
+
+
+def coarse_guesses(search: Search, factors: tuple[float, ...]) -> Iterator[Schedule]:
+    """The global phase's starts: the bang patterns of coarse transcriptions solved from
+    each of ``factors`` times the system's time scale (:data:`UNIT_SCALE` if it has
+    none), fastest coarse :math:`t_f` first.
+
+    A solution that misses the target by more than :data:`MISS_SHARE` of the distance,
+    or whose pattern has more than ``search.limit`` switches on a control, is dropped;
+    the phase ends at :data:`BUDGET_SHARE` of the time left to ``search.deadline``.
+    """
+    system, x0, target = search.system, search.x0, search.target
+    scale = system.time_scale(x0, target) or UNIT_SCALE
+    distance = float(np.linalg.norm(x0 - target))
+    now = time.perf_counter()
+    deadline = now + BUDGET_SHARE * (search.deadline - now)  # inf stays inf
+    solved = []
+    for factor in factors:
+        solution = solve_coarse(system, x0, target, factor * scale, deadline=deadline)
+        if solution is not None and solution.terminal_error <= MISS_SHARE * distance:
+            solved.append(solution)
+    for solution in sorted(solved, key=lambda s: s.final_time):
+        pattern = bang_pattern(system, solution.controls, solution.final_time)
+        if max(pattern.switch_counts) <= search.limit:
+            yield pattern

@@ -1,0 +1,71 @@
+"""The global phase's coarse transcription (lagbang/search/transcription.py)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import lagbang
+from lagbang import LinearSystem
+from lagbang.search.problem import Search
+from lagbang.search.transcription import bang_pattern, coarse_guesses, solve_coarse
+
+from .plans import pendulum_robot
+
+DOUBLE_INTEGRATOR = LinearSystem([[0, 1], [0, 0]], [[0], [1]], [-1], [1])
+
+
+def test_the_coarse_double_integrator_is_the_analytic_optimum() -> None:
+    """Rest-to-rest over 1 with |u| <= 1: t_f = 2, u = -1 then +1, switch at 1 s, a grid
+    point of the 20 equal intervals: the discrete optimum is the continuous one."""
+    system = DOUBLE_INTEGRATOR
+    x0, target = np.array([1.0, 0.0]), np.zeros(2)
+    solution = solve_coarse(system, x0, target, final_time=1.3)
+    assert solution is not None and solution.success
+    assert solution.final_time == pytest.approx(2.0, abs=1e-6)
+    assert solution.terminal_error < 1e-8
+    pattern = bang_pattern(system, solution.controls, solution.final_time)
+    assert list(pattern.initial) == [-1]
+    np.testing.assert_allclose(pattern.switch_times[0], [1.0], atol=1e-6)
+
+
+def test_the_bang_pattern_takes_each_interval_nearer_bound() -> None:
+    system = LinearSystem(np.zeros((2, 2)), np.eye(2), [-1, 0], [1, 4])
+    controls = np.array([[0.9, 3.0], [-0.2, 3.5], [-1.0, 1.0], [0.1, 0.5]])
+    pattern = bang_pattern(system, controls, 2.0)
+    assert list(pattern.initial) == [1, 1]
+    np.testing.assert_allclose(pattern.switch_times[0], [0.5, 1.5])
+    np.testing.assert_allclose(pattern.switch_times[1], [1.0])
+
+
+def test_a_diverging_coarse_problem_gives_no_seed() -> None:
+    """An unstable linear system the coarse horizons blow up on: no solution, no error."""
+    system = LinearSystem([[300.0]], [[1.0]], [-1], [1])
+    assert solve_coarse(system, np.array([1.0]), np.array([0.0]), final_time=20.0) is None
+
+
+def test_the_coarse_seeds_are_ordered_fastest_first_and_within_the_switch_limit() -> None:
+    robot = pendulum_robot()
+    x0, target = np.array([1.838, 1.165, 0, 0]), np.array([-1.312, 1.803, 0, 0])
+    seeds = list(coarse_guesses(Search(robot, x0, target, limit=8), (1.0, 2.0, 3.0)))
+    assert seeds, "no coarse transcription reached the target"
+    times = [s.final_time for s in seeds]
+    assert times == sorted(times)
+    assert all(max(s.switch_counts) <= 8 for s in seeds)
+    assert list(coarse_guesses(Search(robot, x0, target, limit=1), (1.0,))) == []
+
+
+def test_the_global_phase_certifies_the_issue_query_that_the_quick_search_does_not() -> None:
+    """Issue 19's double pendulum query: generated starts alone spend a 5 s budget
+    uncertified; the global phase certifies a plan that reaches the goal."""
+    robot = pendulum_robot()
+    start, goal = [1.838, 1.165], [-1.312, 1.803]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        quick = lagbang.plan(robot, start, goal, effort="quick", max_time=5.0)
+        made = lagbang.plan(robot, start, goal, max_time=5.0)
+    assert quick.solver.status != "certified"
+    assert made.solver.status == "certified", made.message
+    assert made.final_time < quick.final_time
