@@ -38,8 +38,9 @@ def test_the_report_keeps_distinct_extremals_fastest_first() -> None:
 
 
 # Double pendulum (robots/double_pendulum.urdf, gravity on) rest-to-rest motions with
-# several certified extremals (seeded scan, issue 19), and the t_f the quick default
-# returns on the first: the thorough search lists them and returns the fastest.
+# several certified extremals (seeded scan, issue 19); on the first the quick search
+# returns a slower one: the thorough search lists them and returns the fastest, and so
+# does the default plan (its global phase).
 MOTIONS = [
     ([0.4, 0.914], [-1.248, -1.779]),
     ([-0.954, -0.806], [1.257, -1.632]),
@@ -52,9 +53,11 @@ def test_a_thorough_plan_reports_every_extremal_and_returns_the_fastest(start, g
     robot = pendulum_robot()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        quick = lagbang.plan(robot, start, goal, max_time=10.0)
+        quick = lagbang.plan(robot, start, goal, effort="quick", max_time=10.0)
+        default = lagbang.plan(robot, start, goal, max_time=10.0)  # effort="global"
         thorough = lagbang.plan(robot, start, goal, effort="thorough", max_time=10.0)
-    assert quick.status == thorough.status == "certified", thorough.message
+    assert quick.status == default.status == thorough.status == "certified", thorough.message
+    assert default.final_time <= thorough.final_time * (1 + 1e-6)  # the global phase's
     times = [e.final_time for e in thorough.extremals]
     assert len(times) >= 2 and times == sorted(times)
     assert thorough.final_time == pytest.approx(times[0], rel=1e-12)

@@ -31,13 +31,18 @@ def test_the_coarse_double_integrator_is_the_analytic_optimum() -> None:
     np.testing.assert_allclose(pattern.switch_times[0], [1.0], atol=1e-6)
 
 
-def test_the_bang_pattern_takes_each_interval_nearer_bound() -> None:
+def test_the_bang_pattern_keeps_each_interval_mean_control() -> None:
     system = LinearSystem(np.zeros((2, 2)), np.eye(2), [-1, 0], [1, 4])
-    controls = np.array([[0.9, 3.0], [-0.2, 3.5], [-1.0, 1.0], [0.1, 0.5]])
+    controls = np.array([[0.95, 4.0], [-0.2, 4.0], [-1.0, 0.0], [0.1, 0.2]])
     pattern = bang_pattern(system, controls, 2.0)
+    # u1: at the upper bound (0.95 is within BANG_SHARE), then 40 % of interval 2 up
+    # first (it was up), then down, then 55 % of interval 4 up after the low part.
     assert list(pattern.initial) == [1, 1]
-    np.testing.assert_allclose(pattern.switch_times[0], [0.5, 1.5])
-    np.testing.assert_allclose(pattern.switch_times[1], [1.0])
+    np.testing.assert_allclose(pattern.switch_times[0], [0.7, 1.725])
+    np.testing.assert_allclose(pattern.switch_times[1], [1.0])  # 0.2 is within 10 % of 0
+    t = (np.arange(4000) + 0.5) * 2.0 / 4000
+    means = pattern.controls(t, system.lower, system.upper).reshape(4, 1000, 2).mean(axis=1)
+    np.testing.assert_allclose(means[:, 0], [1.0, -0.2, -1.0, 0.1], atol=2e-3)
 
 
 def test_a_diverging_coarse_problem_gives_no_seed() -> None:

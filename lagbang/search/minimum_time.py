@@ -17,7 +17,7 @@ structure (initial signs and number of switches per control) itself:
    horizon are tried before a long horizon, and within a horizon the start
    nearest the target goes first.
 2. **Reach the target** with :func:`lagbang.solve_switching_times` (default
-   constrained Gauss-Newton, with ``step_memory``).
+   constrained Gauss-Newton, with ``step_memory`` except from a coarse seed).
 3. **Minimise** :math:`t_f` subject to :math:`X(t_f) = X_d` and the ordering
    constraints of eq. (3.3), by SciPy's SLSQP on the switching-time vector
    (objective :math:`t_f` scaled by :math:`\min(1, 3\,\mathrm{s} / t_{f0})`), with the exact
@@ -249,7 +249,14 @@ def minimum_time(
     )
     generated = generated_guesses(search)
     coarse = coarse_guesses(search, level.coarse_factors)
-    starts = itertools.chain([guess] if guess is not None else [], coarse, generated)
+    # (start, step_memory): a coarse seed is close to the target, where the memory of the
+    # steps of a far start stalled Gauss-Newton (a Panda seed: stalled with it,
+    # converged in 31 iterations without)
+    starts = itertools.chain(
+        [(guess, True)] if guess is not None else [],
+        ((seed, False) for seed in coarse),
+        ((start, True) for start in generated),
+    )
     iterations, feasible_starts = 0, 0
     extremals: list[Extremal] = []
     chatter: str | None = None
@@ -258,7 +265,7 @@ def minimum_time(
     interrupted = False  # by the budget, inside a simulation
     try:
         with time_budget(max_time):
-            for candidate in starts:
+            for candidate, memory in starts:
                 if time.perf_counter() > deadline:
                     break
                 reached = solve_switching_times(
@@ -268,7 +275,7 @@ def minimum_time(
                     candidate,
                     maxiter=START_ITERATIONS,
                     max_time=search.left(),
-                    options=GaussNewtonOptions(step_memory=True),
+                    options=GaussNewtonOptions(step_memory=memory),
                     **search_options,
                 )
                 iterations += reached.iterations
