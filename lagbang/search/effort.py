@@ -39,9 +39,12 @@ class Effort:
 #: The effort levels of ``minimum_time(effort=...)`` and ``plan(effort=...)``.
 EFFORTS = {
     "quick": Effort("quick", starts=6, stop_at_certified=True),
-    "global": Effort("global", starts=6, stop_at_certified=True, coarse_factors=(1.0, 2.0)),
+    "global": Effort("global", starts=6, stop_at_certified=True, coarse_factors=(0.75, 1.0, 2.0)),
     "thorough": Effort(
-        "thorough", starts=24, stop_at_certified=False, coarse_factors=(0.75, 1.0, 1.5, 2.0, 3.0)
+        "thorough",
+        starts=24,
+        stop_at_certified=False,
+        coarse_factors=(0.5, 0.75, 1.0, 1.5, 2.0, 3.0),
     ),
 }
 

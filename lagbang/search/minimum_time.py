@@ -134,8 +134,8 @@ def minimum_time(
     effort
         ``"quick"`` (default: generated starts, the first certified extremal ends
         the search, at most 6 starts), ``"global"`` (the same after a global phase:
-        two coarse direct transcriptions whose bang patterns are the first starts,
-        :mod:`lagbang.search.transcription`) or ``"thorough"`` (five coarse
+        three coarse direct transcriptions whose bang patterns are the first starts,
+        :mod:`lagbang.search.transcription`) or ``"thorough"`` (six coarse
         transcriptions, 24 starts, every one taken through its rounds, the fastest
         certified extremal returned); :data:`lagbang.search.effort.EFFORTS`.
         Every distinct certified extremal found is in the result's ``extremals``.
