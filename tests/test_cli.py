@@ -434,6 +434,32 @@ def test_summary_of_an_unreachable_plan_labels_the_nearest_attempt(monkeypatch):
     assert "limits: not checked" in text
 
 
+def test_a_plan_with_no_trajectory_writes_nothing(monkeypatch, tmp_path, capsys):
+    """A budget spent before any start is simulated (a clock ticking 1 s per reading):
+    the placeholder schedule is not written as a plan (it was, with t_f = 1 s)."""
+    import time as time_module
+
+    from lagbang.cli.main import main
+
+    clock = {"now": 0.0}
+
+    def tick() -> float:
+        clock["now"] += 1.0
+        return clock["now"]
+
+    monkeypatch.setattr(time_module, "perf_counter", tick)
+    outputs = ["--json", str(tmp_path / "p.json"), "--csv", str(tmp_path / "p.csv")]
+    code = main(
+        ["plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--max-time", "0.5", *outputs]
+    )
+    monkeypatch.undo()
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "no start was simulated within --max-time 0.5 s" in err
+    assert "--json, --csv not written; raise --max-time" in err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_plan_with_velocity_limits_prints_the_arcs(tmp_path):
     path = tmp_path / "plan.json"
     result = run(
@@ -542,25 +568,23 @@ def test_a_csv_step_that_gives_too_many_samples_is_refused_before_writing(tmp_pa
 @pytest.mark.slow
 def test_a_tiny_torque_limit_is_refused_for_csv_and_stopped_for_a_plot(tmp_path):
     """--torque-limit 1e-12: t_f ~ 4e6 s. --csv tried to allocate 29.9 GiB and --plot ran
-    > 120 s; now the CSV is refused up front (naming --dt) and the plot stops at the
-    budget (naming --max-time), each within the budget plus BUDGET_MARGIN."""
-    # --effort quick: its generated starts reach a nearest attempt (t_f ~ 4e6 s) within the
-    # 1 s budget; the default's coarse transcriptions spend a quarter of it first.
-    args = ("plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--torque-limit", "1e-12",
-            "--effort", "quick")  # fmt: skip
-    csv, elapsed = run_timed(*args, "--max-time", "1", "--csv", str(tmp_path / "a.csv"))
-    assert elapsed < 1.0 + BUDGET_MARGIN
-    assert_clean_failure(csv, "--dt: a step of 0.001 s over t_f = ", "raise --dt")
-    png, elapsed = run_timed(*args, "--max-time", "2", "--plot", str(tmp_path / "a.png"))
-    assert elapsed < 2.0 + BUDGET_MARGIN
-    assert_clean_failure(png, "--max-time budget of 2 s ran out while writing --plot")
+    > 120 s on the nearest start, a schedule never simulated to its end (its terminal
+    error is inf); now neither is written, and the message says so and names
+    --max-time, within the budget plus BUDGET_MARGIN."""
+    args = ("plan", str(DOUBLE_PENDULUM_URDF), *PENDULUM_MOTION, "--torque-limit", "1e-12")
+    for budget, option, name in (("1", "--csv", "a.csv"), ("2", "--plot", "a.png")):
+        made, elapsed = run_timed(*args, "--max-time", budget, option, str(tmp_path / name))
+        assert elapsed < float(budget) + BUDGET_MARGIN
+        assert_clean_failure(made, f"no start was simulated within --max-time {budget} s",
+                             f"{option} not written; raise --max-time")  # fmt: skip
     assert sorted(p.name for p in tmp_path.iterdir()) == []
 
 
 @pytest.mark.slow
 def test_a_huge_mass_plan_gives_messages_not_tracebacks(tmp_path):
     """Masses of 1e150 kg give t_f ~ 1e74 s (1.8e149 in the fuzzing run): --csv raised
-    'Maximum allowed size exceeded', --plot a FloatingPointError."""
+    'Maximum allowed size exceeded', --plot a FloatingPointError, on a schedule never
+    simulated to its end; now neither is written."""
     heavy = pendulum_urdf(
         tmp_path,
         "heavy",
@@ -569,12 +593,11 @@ def test_a_huge_mass_plan_gives_messages_not_tracebacks(tmp_path):
         i1=('iyy="5"', 'iyy="1e150"'),
         i2=('iyy="3"', 'iyy="1e150"'),
     )
-    args = ("plan", str(heavy), *PENDULUM_MOTION, "--max-time", "1", "--effort", "quick")
-    csv, _ = run_timed(*args, "--csv", str(tmp_path / "h.csv"))
-    assert_clean_failure(csv, "--dt: a step of 0.001 s over t_f = ", "raise --dt")
-    png, elapsed = run_timed(*args, "--plot", str(tmp_path / "h.png"))
-    assert elapsed < 1.0 + BUDGET_MARGIN
-    assert_clean_failure(png, "ran out while writing --plot")
+    args = ("plan", str(heavy), *PENDULUM_MOTION, "--max-time", "1")
+    for option, name in (("--csv", "h.csv"), ("--plot", "h.png")):
+        made, elapsed = run_timed(*args, option, str(tmp_path / name))
+        assert elapsed < 1.0 + BUDGET_MARGIN
+        assert_clean_failure(made, "no start was simulated", f"{option} not written")
     assert not (tmp_path / "h.csv").exists() and not (tmp_path / "h.png").exists()
 
 

@@ -30,6 +30,12 @@ def _format_times(times: np.ndarray) -> str:
     return ", ".join(f"{t:.6g}" for t in times) if times.size else "(none)"
 
 
+def _simulated(plan: Plan) -> bool:
+    """Whether the plan has a trajectory: a failed search that simulated no start has a
+    placeholder schedule and an infinite terminal error."""
+    return bool(np.all(np.isfinite(plan.terminal_error)))
+
+
 def summary(plan: Plan) -> str:
     """The readable report printed by ``lagbang plan``."""
     robot = plan.robot
@@ -37,7 +43,7 @@ def summary(plan: Plan) -> str:
     width = max(len(name) for name in robot.joint_names)
     at_target = plan.solver.status == Status.AT_TARGET
     reached = plan.certificate is not None or at_target
-    attempted = bool(np.all(np.isfinite(plan.terminal_error)))  # else nothing was simulated
+    attempted = _simulated(plan)
     nearest = "" if reached else " of the nearest attempt, which misses the goal"
     solver = (
         f"solver: {plan.solver.status} after {plan.solver.iterations} iterations, "
@@ -131,6 +137,19 @@ def run_plan(args: argparse.Namespace) -> int:
                 **({} if args.effort == PLAN_EFFORT else {"effort": args.effort}),
             )
     print(summary(result))
+    requested = [
+        option
+        for option, path in (("--json", args.json), ("--csv", args.csv), ("--plot", args.plot),
+                             ("--html", args.html))
+        if path is not None
+    ]  # fmt: skip
+    if requested and not _simulated(result):
+        print(
+            f"lagbang plan: no start was simulated within --max-time {args.max_time:g} s, so "
+            f"there is no trajectory: {', '.join(requested)} not written; raise --max-time",
+            file=sys.stderr,
+        )
+        return 1
     # Refused up front, before anything is written: outputs with too many samples.
     if args.csv is not None:
         sample_count(result.final_time, args.dt, "--dt")
