@@ -1,18 +1,16 @@
-r"""The global phase of :func:`lagbang.minimum_time`: a coarse direct transcription.
+r"""The global phase of :func:`lagbang.minimum_time`: coarse direct transcriptions.
 
-Piecewise-constant controls on ``N`` equal intervals of :math:`t_f`, one classical
-Runge-Kutta step per interval, minimise :math:`t_f` subject to the discrete
-terminal state equalling the target (single shooting, SciPy's SLSQP). The
-controls are free inside their box, so one solve moves between switching
-structures that the switching-time problem keeps apart; the sign pattern of its
-controls (:func:`bang_pattern`) seeds the switching-time search, which refines it
-to exact switch times and certifies it.
+Piecewise-constant controls on :data:`INTERVALS` equal intervals of :math:`t_f`,
+:data:`SUBSTEPS` classical Runge-Kutta steps per interval, minimise :math:`t_f`
+subject to the discrete terminal state equalling the target (single shooting,
+SciPy's SLSQP). The controls are free inside their box, so one solve moves between
+switching structures that the switching-time problem keeps apart; the bang-bang
+schedule with the same mean control per interval (:func:`bang_pattern`) seeds the
+switching-time search, which refines it to exact switch times and certifies it.
 
-The gradient is exact for the discrete problem: each step's derivative with
-respect to its state, control and step length comes from the system's
-:meth:`~lagbang.ControlAffineSystem.dynamics_and_jacobian` and
-:meth:`~lagbang.ControlAffineSystem.input_matrix` at the four stages, and the
-terminal Jacobian is their product, accumulated backwards.
+The gradient is exact for the discrete problem
+(:meth:`lagbang.ControlAffineSystem.rk4_shooting`, one compiled call for robots and
+generated equations).
 """
 
 from __future__ import annotations
