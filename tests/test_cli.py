@@ -472,6 +472,14 @@ def test_plan_with_velocity_limits_prints_the_arcs(tmp_path):
     assert json.loads(path.read_text())["velocity_limits"] == [4.0, 6.0]
 
 
+def test_an_effort_with_velocity_limits_is_refused_naming_the_fix():
+    result = run(
+        "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0.1", "0.1",
+        "--velocity-limit", "4", "6", "--effort", "quick",
+    )  # fmt: skip
+    assert_clean_failure(result, "effort: sets the torque-only search", "drop effort")
+
+
 def test_bad_velocity_limit_is_one_line():
     result = run(
         "plan", str(DOUBLE_PENDULUM_URDF), "--start", "0", "0", "--goal", "0.1", "0.1",

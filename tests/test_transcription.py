@@ -10,11 +10,41 @@ import pytest
 import lagbang
 from lagbang import LinearSystem
 from lagbang.search.problem import Search
-from lagbang.search.transcription import bang_pattern, coarse_guesses, solve_coarse
+from lagbang.search.transcription import (
+    bang_pattern,
+    coarse_guesses,
+    coarse_terminal,
+    solve_coarse,
+)
 
 from .plans import pendulum_robot
+from .resimulate import resimulate
 
 DOUBLE_INTEGRATOR = LinearSystem([[0, 1], [0, 0]], [[0], [1]], [-1], [1])
+
+
+def test_the_coarse_jacobian_matches_central_differences() -> None:
+    """Two controls, so that a wrong order of the interval and control columns shows."""
+    robot = pendulum_robot()
+    rng = np.random.default_rng(5)
+    x0 = np.array([0.3, -0.2, 0.1, 0.4])
+    controls = rng.uniform(robot.lower, robot.upper, size=(4, 2))
+    _, jacobian = coarse_terminal(robot, x0, controls, 0.3)
+    assert jacobian.shape == (4, 4 * 2 + 1)
+    for column in range(9):
+        e = 1e-6 * (350.0 if column < 8 else 1.0)
+        up, down = controls.copy().ravel(), controls.copy().ravel()
+        tf_up = tf_down = 0.3
+        if column < 8:
+            up[column] += e
+            down[column] -= e
+        else:
+            tf_up, tf_down = 0.3 + e, 0.3 - e
+        numeric = (
+            coarse_terminal(robot, x0, up.reshape(4, 2), tf_up)[0]
+            - coarse_terminal(robot, x0, down.reshape(4, 2), tf_down)[0]
+        ) / (2 * e)
+        np.testing.assert_allclose(jacobian[:, column], numeric, rtol=1e-5, atol=1e-7)
 
 
 def test_the_coarse_double_integrator_is_the_analytic_optimum() -> None:
@@ -62,15 +92,15 @@ def test_the_coarse_seeds_are_ordered_fastest_first_and_within_the_switch_limit(
     assert list(coarse_guesses(Search(robot, x0, target, limit=1), (1.0,))) == []
 
 
-def test_the_global_phase_certifies_the_issue_query_that_the_quick_search_does_not() -> None:
-    """Issue 19's double pendulum query: generated starts alone spend a 5 s budget
-    uncertified; the global phase certifies a plan that reaches the goal."""
+def test_the_global_phase_certifies_the_issue_query() -> None:
+    """Issue 19's double pendulum query, which generated starts alone left uncertified
+    after 30 s (scratch run): the default plan certifies it within a 5 s budget, and an
+    independent re-simulation of its torques reaches the goal."""
     robot = pendulum_robot()
     start, goal = [1.838, 1.165], [-1.312, 1.803]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
-        quick = lagbang.plan(robot, start, goal, effort="quick", max_time=5.0)
         made = lagbang.plan(robot, start, goal, max_time=5.0)
-    assert quick.solver.status != "certified"
     assert made.solver.status == "certified", made.message
-    assert made.final_time < quick.final_time
+    x = resimulate(robot, np.concatenate([start, [0.0, 0.0]]), made.schedule)
+    np.testing.assert_allclose(x, np.concatenate([goal, [0.0, 0.0]]), atol=1e-6)

@@ -161,9 +161,8 @@ def build_parser() -> argparse.ArgumentParser:
     planner.add_argument(
         "--effort",
         choices=sorted(EFFORTS),
-        default=PLAN_EFFORT,
-        help="global (default): coarse transcriptions seed the search, the first certified "
-        "extremal ends it; quick: generated starts only; thorough: more coarse "
+        help=f"{PLAN_EFFORT} (default): coarse transcriptions seed the search, the first "
+        "certified extremal ends it; quick: generated starts only; thorough: more coarse "
         "transcriptions and starts, every one taken, the fastest certified extremal kept "
         "(torque-only plans)",
     )

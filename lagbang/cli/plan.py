@@ -18,7 +18,6 @@ from ..plans import plan as make_plan
 from ..plans.limits import joint_units
 from ..plans.motion import limit_message
 from ..plans.sampling import sample_count
-from ..search.effort import PLAN_EFFORT
 from ..status import Status
 from .messages import for_cli
 from .play import frame_step, write_plan_html
@@ -134,7 +133,7 @@ def run_plan(args: argparse.Namespace) -> int:
                 strict_limits=args.strict_limits,
                 progress=report,
                 max_time=args.max_time,
-                **({} if args.effort == PLAN_EFFORT else {"effort": args.effort}),
+                **({} if args.effort is None else {"effort": args.effort}),
             )
     print(summary(result))
     requested = [
@@ -146,7 +145,8 @@ def run_plan(args: argparse.Namespace) -> int:
     if requested and not _simulated(result):
         print(
             f"lagbang plan: no start was simulated within --max-time {args.max_time:g} s, so "
-            f"there is no trajectory: {', '.join(requested)} not written; raise --max-time",
+            f"there is no trajectory: {', '.join(requested)} not written; raise --max-time "
+            "(or, if the motion should be quick, check the model's masses and torque limits)",
             file=sys.stderr,
         )
         return 1

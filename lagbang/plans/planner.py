@@ -191,6 +191,12 @@ def plan(
     else:
         from ..bounded.search import minimum_time_bounded
 
+        if "effort" in solver_options:
+            raise InvalidInputError(
+                "effort",
+                "sets the torque-only search; a velocity-limited plan has one search of its "
+                "own (minimum_time_bounded): drop effort, or plan with velocity_limits=None",
+            )
         check_keywords(solver_options, minimum_time_bounded, "solver_options", extra=("guess",))
         bounds.check_state(x0, "start_velocity")
         bounds.check_state(target, "goal_velocity")

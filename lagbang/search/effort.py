@@ -50,7 +50,7 @@ EFFORTS = {
 
 #: The default effort of :func:`lagbang.plan` (and the CLI): :func:`lagbang.minimum_time`'s
 #: is ``"quick"``, whose thesis-size problems take milliseconds from generated starts
-#: where the global phase would add about 0.1 s (docs/search-effort.md).
+#: where the global phase would add tenths of a second (docs/search-effort.md).
 PLAN_EFFORT = "global"
 
 

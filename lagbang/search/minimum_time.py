@@ -129,8 +129,8 @@ def minimum_time(
         Limit on switches per control, ``>= 1``; default ``2 n`` or the most
         switches of one control of ``guess``. A guess with more is refused.
     max_starts
-        Starting schedules that reach the target to try (the guess first, then
-        generated ones); default ``effort``'s.
+        Starting schedules that reach the target to try (the guess first, then the
+        global phase's seeds, then generated ones); default ``effort``'s.
     effort
         ``"quick"`` (default: generated starts, the first certified extremal ends
         the search, at most 6 starts), ``"global"`` (the same after a global phase:
@@ -255,7 +255,7 @@ def minimum_time(
     starts = itertools.chain(
         [(guess, True)] if guess is not None else [],
         ((seed, False) for seed in coarse),
-        ((start, True) for start in generated),
+        ((generated_start, True) for generated_start in generated),
     )
     iterations, feasible_starts = 0, 0
     extremals: list[Extremal] = []

@@ -76,67 +76,92 @@ class CoarseSolution:
     success: bool
 
 
+class _Stopped(Exception):
+    """The coarse solve is abandoned: its deadline passed, or its shooting diverged."""
+
+
+def coarse_terminal(
+    system: ControlAffineSystem, x0: Vector, controls: Matrix, final_time: float
+) -> tuple[Vector, Matrix]:
+    """The coarse transcription's terminal state and its Jacobian.
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (n,)
+    controls : ndarray, shape (N, m)
+        The control on each of ``N`` equal intervals of ``final_time`` [s], each
+        integrated by :data:`SUBSTEPS` RK4 steps.
+
+    Returns
+    -------
+    x_end : ndarray, shape (n,)
+    jacobian : ndarray, shape (n, N m + 1)
+        :math:`\\partial x_N / \\partial (u_{0,0}, ..., u_{0,m-1}, u_{1,0}, ..., t_f)`:
+        the controls row by row, then :math:`t_f`.
+    """
+    N, m = controls.shape
+    steps = N * SUBSTEPS
+    x_end, by_step_u, by_h = system.rk4_shooting(
+        x0, np.repeat(controls, SUBSTEPS, axis=0), final_time / steps
+    )
+    by_u = by_step_u.reshape(N, SUBSTEPS, len(x0), m).sum(axis=1)  # (N, n, m)
+    return x_end, np.column_stack([by_u.transpose(1, 0, 2).reshape(len(x0), -1), by_h / steps])
+
+
 def solve_coarse(
     system: ControlAffineSystem,
     x0: Vector,
     target: Vector,
     final_time: float,
-    controls: Matrix | None = None,
     *,
     intervals: int = INTERVALS,
     iterations: int = ITERATIONS,
     tol: float = 1e-7,
     deadline: float = math.inf,
 ) -> CoarseSolution | None:
-    """Minimum :math:`t_f` of the coarse transcription, by SLSQP from ``final_time`` [s].
+    """Minimum :math:`t_f` of the coarse transcription, by SLSQP from ``final_time`` [s]
+    and the middle of the control box.
 
     Parameters
     ----------
-    controls : ndarray, shape (intervals, m), optional
-        Starting controls; default the middle of the box.
+    x0, target : ndarray, shape (n,)
+    intervals, iterations
+        The transcription's intervals and SLSQP's iteration limit.
+    tol
+        SLSQP's ``ftol`` on the objective :math:`t_f / t_{f0}`.
     deadline
         :func:`time.perf_counter` value after which SLSQP is stopped.
 
     Returns
     -------
     CoarseSolution or None
-        None if the dynamics overflow or the deadline passes first.
+        None if the shooting overflows or the deadline passes first.
     """
     m = system.n_controls
     middle, half = 0.5 * (system.upper + system.lower), 0.5 * (system.upper - system.lower)
-    start = np.zeros((intervals, m)) if controls is None else (controls - middle) / half
-    z0 = np.append(np.clip(start, -1.0, 1.0).ravel(), final_time)
+    z0 = np.append(np.zeros(intervals * m), final_time)
     scale = float(np.max(np.abs(x0 - target))) or 1.0
     unit = np.zeros(z0.size)
     unit[-1] = 1.0 / final_time
+    by_scaled = np.append(np.tile(half, intervals), 1.0)  # d(u, t_f)/dz
     cache: dict[bytes, tuple[Vector, Matrix]] = {}
 
-    class Expired(Exception):
-        pass
-
-    def evaluate(z: Vector) -> tuple[Vector, Matrix]:
+    def evaluate(z: Vector, timed: bool = True) -> tuple[Vector, Matrix]:
         key = z.tobytes()
         if key not in cache:
-            if time.perf_counter() > deadline:
-                raise Expired
+            if timed and time.perf_counter() > deadline:
+                raise _Stopped
             u = middle + half * z[:-1].reshape(intervals, m)
-            steps = intervals * SUBSTEPS
-            x_end, by_step_u, by_h = system.rk4_shooting(
-                x0, np.repeat(u, SUBSTEPS, axis=0), max(z[-1], 0.0) / steps
-            )
-            by_u = by_step_u.reshape(intervals, SUBSTEPS, len(x0), m).sum(axis=1)
-            jacobian = np.column_stack(
-                [(by_u * half).transpose(1, 0, 2).reshape(len(x0), -1), by_h / steps]
-            )
+            x_end, jacobian = coarse_terminal(system, x0, u, max(z[-1], 0.0))
             if not (np.all(np.isfinite(x_end)) and np.all(np.isfinite(jacobian))):
-                raise FloatingPointError
+                raise _Stopped
             cache.clear()
-            cache[key] = ((x_end - target) / scale, jacobian / scale)
+            cache[key] = ((x_end - target) / scale, jacobian * by_scaled / scale)
         return cache[key]
 
     bounds = [(-1.0, 1.0)] * (intervals * m) + [(final_time / SPAN, SPAN * final_time)]
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore", RuntimeWarning)
             solved = minimize(
                 lambda z: (z[-1] / final_time, unit),
@@ -151,8 +176,8 @@ def solve_coarse(
                 },
                 options={"maxiter": iterations, "ftol": tol},
             )
-        error = evaluate(solved.x)[0] * scale
-    except (Expired, FloatingPointError, ValueError):
+        error = evaluate(solved.x, timed=False)[0] * scale  # usually cached
+    except _Stopped:
         return None
     return CoarseSolution(
         middle + half * solved.x[:-1].reshape(intervals, m),

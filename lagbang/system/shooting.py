@@ -48,6 +48,7 @@ class Shooting:
         Parameters
         ----------
         x0 : ndarray, shape (n,)
+            The state at the start (state units).
         controls : ndarray, shape (N, m)
             Row k is held over step k.
         h
