@@ -1,12 +1,12 @@
-"""Quick against thorough search effort on seeded random motions (issue 19).
+"""The search effort levels against each other on seeded random motions (issue 19).
 
 For each of :data:`MOTIONS` seeded random rest-to-rest motions of the double
 pendulum (``robots/double_pendulum.urdf``, gravity on, joint angles uniform in
-[-2, 2] rad), :func:`lagbang.plan` with ``effort="quick"`` (the default) and
-``effort="thorough"``, each within :data:`BUDGET` seconds: status, t_f, wall
+[-2, 2] rad), :func:`lagbang.plan` at each of :data:`LEVELS` (``"global"`` is
+``plan``'s default), each within :data:`BUDGET` seconds: status, t_f, wall
 time (:func:`time.perf_counter`), starts taken and every certified extremal
-listed. The summary counts the motions with several certified extremals and
-those where the quick default returns a slower one than the thorough search.
+listed. The summary counts the motions with several certified extremals and,
+per level, those where it returns a slower one than the thorough search.
 
 Run ``python benchmarks/bench_effort.py``; results go to
 ``benchmarks/results/effort.json``.
@@ -35,6 +35,8 @@ URDF = HERE.parent / "robots" / "double_pendulum.urdf"
 SEED, MOTIONS = 1, 12
 #: Wall-time budget [s] of each plan.
 BUDGET = 10.0
+#: The effort levels run on every motion.
+LEVELS = ["quick", "global", "thorough"]
 
 
 def motions() -> list[tuple[list[float], list[float]]]:
@@ -69,21 +71,17 @@ def main() -> dict[str, Any]:
     rows = []
     for start, goal in motions():
         row: dict[str, Any] = {"start": start, "goal": goal}
-        for effort in ("quick", "thorough"):
+        for effort in LEVELS:
             row[effort] = run(robot, start, goal, effort)
-        quick = row["quick"]
         print(
-            f"{np.round(start, 3)} -> {np.round(goal, 3)}: quick {quick['final_time']:.6g} s"
-            f" ({quick['status']}, {quick['wall_s']:.2f} s), thorough "
-            f"{row['thorough']['final_time']:.6g} s ({len(row['thorough']['extremals'])} "
-            "extremals)",
+            f"{np.round(start, 3)} -> {np.round(goal, 3)}: "
+            + ", ".join(
+                f"{e} {row[e]['final_time']:.6g} s ({row[e]['status']}, {row[e]['wall_s']:.2f} s)"
+                for e in LEVELS
+            ),
             flush=True,
         )
         rows.append(row)
-    both = [r for r in rows if r["quick"]["status"] == r["thorough"]["status"] == "certified"]
-    slower = [
-        r for r in both if r["quick"]["final_time"] > r["thorough"]["final_time"] * (1 + 1e-6)
-    ]
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], cwd=HERE, capture_output=True, text=True
     ).stdout.strip()
@@ -92,23 +90,30 @@ def main() -> dict[str, Any]:
         "started": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         "python": platform.python_version(),
         "machine": platform.machine(),
-        "settings": {"seed": SEED, "motions": MOTIONS, "budget_s": BUDGET},
+        "settings": {"seed": SEED, "motions": MOTIONS, "budget_s": BUDGET, "levels": LEVELS},
         "summary": {
-            "certified_both": len(both),
             "several_extremals": sum(len(r["thorough"]["extremals"]) > 1 for r in rows),
-            "quick_slower_than_thorough": len(slower),
-            "worst_quick_over_thorough": max(
-                (r["quick"]["final_time"] / r["thorough"]["final_time"] for r in both),
-                default=None,
-            ),
-            "median_wall_quick_s": statistics.median(r["quick"]["wall_s"] for r in rows),
-            "median_wall_thorough_s": statistics.median(r["thorough"]["wall_s"] for r in rows),
+            **{effort: level_summary(rows, effort) for effort in LEVELS},
         },
         "motions": rows,
     }
     RESULTS.write_text(json.dumps(results, indent=1) + "\n")
     print(json.dumps(results["summary"], indent=1))
     return results
+
+
+def level_summary(rows: list[dict[str, Any]], effort: str) -> dict[str, Any]:
+    """Certified motions, median wall time and, on the motions both certify, how often
+    and by how much ``effort`` returned a slower extremal than the thorough search."""
+    both = [r for r in rows if r[effort]["status"] == r["thorough"]["status"] == "certified"]
+    ratios = [r[effort]["final_time"] / r["thorough"]["final_time"] for r in both]
+    return {
+        "certified": sum(r[effort]["status"] == "certified" for r in rows),
+        "median_wall_s": statistics.median(r[effort]["wall_s"] for r in rows),
+        "certified_with_thorough": len(both),
+        "slower_than_thorough": sum(q > 1 + 1e-6 for q in ratios),
+        "worst_over_thorough": max(ratios, default=None),
+    }
 
 
 DOC = HERE.parent / "docs" / "search-effort.md"
@@ -119,16 +124,24 @@ def summary_block(results: dict[str, Any]) -> str:
     """The Markdown that ``docs/search-effort.md`` quotes between :data:`BEGIN` and
     :data:`END`, from ``results`` (the JSON's contents), without the markers."""
     s, settings = results["summary"], results["settings"]
-    worst = s["worst_quick_over_thorough"]
-    return (
+    rows = [
         f"{settings['motions']} motions (seed {settings['seed']}, budget "
-        f"{settings['budget_s']:g} s each, commit {results['commit']}): both levels certified "
-        f"{s['certified_both']}; several certified extremals on {s['several_extremals']}; "
-        f"the quick default returned a slower extremal than the thorough search on "
-        f"{s['quick_slower_than_thorough']} (worst by a factor {worst:.4g}). Median wall "
-        f"time: quick {s['median_wall_quick_s']:.3g} s, thorough "
-        f"{s['median_wall_thorough_s']:.3g} s (it takes its starts until the budget)."
-    )
+        f"{settings['budget_s']:g} s each, commit {results['commit']}); several certified "
+        f"extremals on {s['several_extremals']}.",
+        "",
+        "| effort | certified | slower than thorough (of both certified) | worst t_f / "
+        "thorough's | median wall [s] |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for effort in settings["levels"]:
+        level = s[effort]
+        worst = level["worst_over_thorough"]
+        rows.append(
+            f"| {effort} | {level['certified']} | {level['slower_than_thorough']} of "
+            f"{level['certified_with_thorough']} | "
+            f"{'-' if worst is None else f'{worst:.4g}'} | {level['median_wall_s']:.3g} |"
+        )
+    return "\n".join(rows)
 
 
 def write_doc(results: dict[str, Any]) -> None:

@@ -120,6 +120,7 @@ def run_plan(
         "wall_s": time.perf_counter() - began,
         "starts": made.starts,
         "limit_violations": len(made.limit_violations),
+        "singular_arc_named": "singular arc" in made.message,
         "extremals": [
             {"final_time": e.final_time, "structure": e.structure} for e in made.extremals
         ],
@@ -185,6 +186,10 @@ def summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "certified_share": sum(r["plan"]["solver_status"] == "certified" for r in rows) / n,
         "median_wall_s": statistics.median(r["plan"]["wall_s"] for r in rows),
         "no_reference": sum(r["reference"] is None for r in rows),
+        "uncertified_naming_a_singular_arc": sum(
+            r["plan"]["solver_status"] != "certified" and r["plan"]["singular_arc_named"]
+            for r in rows
+        ),
         "ipopt_succeeded": sum(s["success"] for s in ipopt),
         "ipopt_solves": len(ipopt),
         "refined_certified": sum(s["refined"]["status"] == "certified" for s in ipopt),

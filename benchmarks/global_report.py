@@ -42,7 +42,7 @@ def summary_block(results: dict[str, Any]) -> str:
         "| refined and certified |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    misses, below = [], []
+    misses, below, singular = [], [], []
     for name, entry in results["robots"].items():
         s = entry["summary"]
         lines.append(
@@ -53,11 +53,18 @@ def summary_block(results: dict[str, Any]) -> str:
         )
         misses += [_miss(name, m) for m in s["misses"]]
         below += [f"{name} #{i}" for i in s["ipopt_below_reference"]]
+        uncertified = s["motions"] - round(s["certified_share"] * s["motions"])
+        if uncertified:
+            singular.append(f"{name} {s['uncertified_naming_a_singular_arc']} of {uncertified}")
     lines += [
         "",
         "Default plans not within 1e-6 of the reference (solver status, relative gap "
         f"t_f / reference - 1, runs that found the reference): "
         f"{'; '.join(misses) if misses else 'none'}.",
+        "",
+        "Uncertified default plans whose message names a likely singular arc (a switching "
+        "function near zero over a stretch, which no bang-bang schedule certifies): "
+        f"{'; '.join(singular) if singular else 'none uncertified'}.",
         "",
         "A successful IPOPT solve more than 0.1 % faster than the reference (a faster "
         "basin nothing certified), or any where nothing was certified: "
