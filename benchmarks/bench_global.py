@@ -9,7 +9,7 @@ are the torque-only optima (the URDF velocity and position limits are only check
 and a plan that leaves them says ``limit_violation``; "certified" below is the
 solver's certificate). Per motion:
 
-- the default :func:`lagbang.plan` (``effort="quick"``, its 60 s budget): status,
+- the default :func:`lagbang.plan` (``effort="global"``, its 60 s budget): status,
   t_f, wall time (:func:`time.perf_counter`), starts and certified extremals;
 - the exhaustive lagbang run: ``effort="thorough"`` with :data:`THOROUGH_BUDGET`;
 - the direct transcription (:mod:`global_transcription`, N = :data:`INTERVALS`)

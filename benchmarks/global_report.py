@@ -1,8 +1,9 @@
 """The global benchmark's summary (issue 19) in ``docs/search-effort.md``, from its JSON.
 
 ``python benchmarks/bench_global.py --report`` rewrites the block of :data:`DOC`
-between :data:`BEGIN` and :data:`END` from ``results/global.json``, so the doc quotes
-exactly the run it names (``tests/test_global_benchmark.py`` checks that it does).
+between :data:`BEGIN` and :data:`END`, and the README's shorter one, from
+``results/global.json``, so both quote exactly the run they name
+(``tests/test_global_benchmark.py`` checks that they do).
 Needs only the standard library.
 """
 
@@ -15,6 +16,9 @@ HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results" / "global.json"
 DOC = HERE.parent / "docs" / "search-effort.md"
 BEGIN, END = "<!-- global-summary -->", "<!-- /global-summary -->"
+#: The README's shorter quote: the per-robot figures the issue's targets name.
+README = HERE.parent / "README.md"
+README_BEGIN, README_END = "<!-- global-readme -->", "<!-- /global-readme -->"
 
 
 def _miss(name: str, miss: dict[str, Any]) -> str:
@@ -62,8 +66,9 @@ def summary_block(results: dict[str, Any]) -> str:
         f"t_f / reference - 1, runs that found the reference): "
         f"{'; '.join(misses) if misses else 'none'}.",
         "",
-        "Uncertified default plans whose message names a likely singular arc (a switching "
-        "function near zero over a stretch, which no bang-bang schedule certifies): "
+        "Uncertified default plans whose message says that no bang-bang schedule certifies "
+        "the optimum (a switching function near zero over a stretch, a likely singular "
+        "arc, or rounds that chatter; `singular_arc_named` in the JSON): "
         f"{'; '.join(singular) if singular else 'none uncertified'}.",
         "",
         "A successful IPOPT solve more than 0.1 % faster than the reference (a faster "
@@ -73,9 +78,44 @@ def summary_block(results: dict[str, Any]) -> str:
     return "\n".join([*lines, END])
 
 
+def readme_block(results: dict[str, Any]) -> str:
+    """The Markdown that :data:`README` quotes between :data:`README_BEGIN` and
+    :data:`README_END`: per robot, the default plan's share within 1e-6 of the
+    reference, its share certified and its median wall time."""
+    total = sum(e["summary"]["motions"] for e in results["robots"].values())
+    within = sum(
+        round(e["summary"]["within_share"] * e["summary"]["motions"])
+        for e in results["robots"].values()
+    )
+    nothing = sum(e["summary"]["no_reference"] for e in results["robots"].values())
+    lines = [
+        README_BEGIN,
+        f"`benchmarks/results/global.json` (commit {results['commit']}): the default `plan` "
+        f"is within 1e-6 of the fastest certified plan known on {within} of {total} "
+        f"seeded motions; no run certified any plan of {nothing} of them (targets: 95 %, "
+        "under 1 s median for 2-3 joints, 5 s for 6-7).",
+        "",
+        "| robot | motions | within 1e-6 of the reference | certified | median wall [s] |",
+        "|---|---:|---:|---:|---:|",
+    ]
+    for name, entry in results["robots"].items():
+        s = entry["summary"]
+        lines.append(
+            f"| {name} | {s['motions']} | {s['within_share']:.0%} | "
+            f"{s['certified_share']:.0%} | {s['median_wall_s']:.3g} |"
+        )
+    return "\n".join([*lines, README_END])
+
+
+def _replace(path: Path, begin: str, end: str, block: str) -> None:
+    text = path.read_text()
+    head, rest = text.split(begin, 1)
+    tail = rest.split(end, 1)[1] if end in rest else rest
+    path.write_text(head + block + tail)
+
+
 def write_doc(results: dict[str, Any]) -> None:
-    """Replace the block of :data:`DOC` by :func:`summary_block`."""
-    text = DOC.read_text()
-    head, rest = text.split(BEGIN, 1)
-    tail = rest.split(END, 1)[1] if END in rest else rest
-    DOC.write_text(head + summary_block(results) + tail)
+    """Replace the blocks of :data:`DOC` and :data:`README` by :func:`summary_block` and
+    :func:`readme_block`."""
+    _replace(DOC, BEGIN, END, summary_block(results))
+    _replace(README, README_BEGIN, README_END, readme_block(results))

@@ -37,6 +37,16 @@ def test_the_doc_quotes_the_committed_global_json():
     )
 
 
+def test_the_readme_quotes_the_committed_global_json():
+    from global_report import README, README_BEGIN, README_END, RESULTS, readme_block
+
+    block = readme_block(json.loads(RESULTS.read_text()))
+    assert block.startswith(README_BEGIN) and block.endswith(README_END)
+    assert block in README.read_text(), (
+        "README.md is stale: run `python benchmarks/bench_global.py --report`"
+    )
+
+
 def test_the_bang_pattern_merges_equal_signs_and_switches_at_the_boundaries():
     pytest.importorskip("casadi")
     from global_transcription import bang_pattern
