@@ -38,6 +38,8 @@ ShootingEnd rk4_shooting(Flow &flow, const Vector &x0, const RowMatrix &inputs, 
   std::array<RowMatrix, 4> derivative;
   std::vector<RowMatrix> step_derivative(static_cast<std::size_t>(steps));
   Vector x = x0, z(n), u(m);
+  // rhs reads y = [z; Phi] and writes dy = [f; (df/dx) Phi]: with Phi = I, df/dx itself.
+  Eigen::Map<RowMatrix>(y.data() + n, n, n).setIdentity();
   for (long k = 0; k < steps; ++k) {
     u = inputs.row(k).transpose();
     flow.check_arc(x, u);
@@ -52,8 +54,6 @@ ShootingEnd rk4_shooting(Flow &flow, const Vector &x0, const RowMatrix &inputs, 
         dz.col(width - 1) += kNode[static_cast<std::size_t>(s)] * slope[static_cast<std::size_t>(s - 1)];
       }
       std::copy(z.data(), z.data() + n, y.begin());
-      Eigen::Map<RowMatrix> phi(y.data() + n, n, n);
-      phi.setIdentity();
       flow.rhs(y, dy, u);
       const Eigen::Map<const RowMatrix> A(dy.data() + n, n, n);
       F.setZero();
@@ -75,7 +75,7 @@ ShootingEnd rk4_shooting(Flow &flow, const Vector &x0, const RowMatrix &inputs, 
     x += h * rate;
   }
   ShootingEnd end{x, MatrixStack(steps, n, m), Vector::Zero(n)};
-  RowMatrix to_end = RowMatrix::Identity(n, n), by_input(n, m);
+  RowMatrix to_end = RowMatrix::Identity(n, n);
   for (long k = steps - 1; k >= 0; --k) {
     const RowMatrix &D = step_derivative[static_cast<std::size_t>(k)];
     Eigen::Map<RowMatrix>(end.by_inputs.matrix(k), n, m).noalias() = to_end * D.middleCols(n, m);
