@@ -1,6 +1,7 @@
 """The engine's entry points run BLAS single-threaded (lagbang/_threads.py)."""
 
 import numpy as np
+import pytest
 from threadpoolctl import threadpool_info
 
 from lagbang import ControlAffineSystem, Schedule, solve_switching_times
@@ -60,3 +61,39 @@ def test_no_limit_is_set_when_every_pool_already_runs_one_thread(monkeypatch):
     if any(n > 1 for n in blas_threads()):  # a machine with more than one core
         assert all(n == 1 for n in entry())
         assert calls == [1]
+
+
+def test_the_limit_holds_until_the_last_thread_leaves():
+    """OpenBLAS has one thread count per process: a thread that finishes first must
+    not restore it under another still running (which made plans in a thread pool
+    differ from plans made one after the other)."""
+    import threading
+
+    from lagbang import _threads
+
+    if all(n == 1 for n in blas_threads()):
+        pytest.skip("every BLAS pool runs one thread already")
+    before = blas_threads()
+    first_inside, second_inside, first_left = (threading.Event() for _ in range(3))
+    seen: list[list[int]] = []
+
+    @_threads.single_threaded_blas
+    def first() -> None:
+        first_inside.set()
+        second_inside.wait(10)
+
+    @_threads.single_threaded_blas
+    def second() -> None:
+        second_inside.set()
+        first_left.wait(10)
+        seen.append(blas_threads())
+
+    worker = threading.Thread(target=second)
+    waiter = threading.Thread(target=lambda: (first_inside.wait(10), worker.start()))
+    waiter.start()
+    first()
+    first_left.set()
+    waiter.join(10)
+    worker.join(10)
+    assert seen and all(n == 1 for n in seen[0])
+    assert blas_threads() == before
