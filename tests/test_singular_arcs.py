@@ -39,3 +39,27 @@ def test_a_singular_optimum_comes_back_named_within_its_budget() -> None:
     assert result.certificate is not None
     (stretch,) = singular_stretches(result.certificate)
     assert stretch.control == 0 and stretch.start < 0.6 and stretch.end > 1.0
+
+
+def test_a_singular_arm_optimum_is_reported_well_inside_the_budget() -> None:
+    """A three-link motion of the global benchmark (three_link #3) whose first start
+    ends on singular stretches of the shoulder and wrist. Every later start missed
+    the target, so the search spent the 60 s budget (44 s on this machine) before
+    the default effort stopped :data:`AFTER_UNPROVABLE` starts after it; thorough
+    does not stop there."""
+    from pathlib import Path
+
+    from lagbang.search.effort import AFTER_UNPROVABLE, EFFORTS
+
+    robot = lagbang.Robot.from_urdf(Path(__file__).parents[1] / "robots" / "three_link.urdf")
+    start = [1.1293067054958552, 1.3637675224006194, -0.40146793964716854]
+    goal = [0.61959808847035, -1.5956240766832233, 0.12113913317400749]
+    began = time.perf_counter()
+    made = lagbang.plan(robot, start, goal, velocity_limits=None, strict_limits=False)
+    assert time.perf_counter() - began < 30.0  # of the default 60 s
+    assert made.solver.status == "not_certified"
+    assert "singular arc" in made.message
+    assert f"the search stopped {AFTER_UNPROVABLE} starts after the first" in made.message
+    assert "stopped at the time budget" not in made.message
+    assert made.certificate is not None and singular_stretches(made.certificate)
+    assert EFFORTS["thorough"].after_unprovable is None

@@ -28,18 +28,33 @@ class Effort:
         The global phase: coarse transcriptions solved from these multiples of the
         system's time scale, whose bang patterns are the first starts
         (:mod:`lagbang.search.transcription`); empty: none.
+    after_unprovable : int or None
+        Starts tried (reaching the target or not) after the first whose rounds end
+        on a singular arc or chatter, while none is certified; None: no limit. Such
+        an optimum has no bang-bang certificate, and the starts after it spent the
+        rest of the budget failing to reach the target (docs/search-effort.md).
     """
 
     name: str
     starts: int
     stop_at_certified: bool
     coarse_factors: tuple[float, ...] = ()
+    after_unprovable: int | None = None
 
+
+#: ``after_unprovable`` of the quick and global levels (docs/tuning.md).
+AFTER_UNPROVABLE = 12
 
 #: The effort levels of ``minimum_time(effort=...)`` and ``plan(effort=...)``.
 EFFORTS = {
-    "quick": Effort("quick", starts=6, stop_at_certified=True),
-    "global": Effort("global", starts=6, stop_at_certified=True, coarse_factors=(0.75, 1.0, 2.0)),
+    "quick": Effort("quick", starts=6, stop_at_certified=True, after_unprovable=AFTER_UNPROVABLE),
+    "global": Effort(
+        "global",
+        starts=6,
+        stop_at_certified=True,
+        coarse_factors=(0.75, 1.0, 2.0),
+        after_unprovable=AFTER_UNPROVABLE,
+    ),
     "thorough": Effort(
         "thorough",
         starts=24,

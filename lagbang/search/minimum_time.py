@@ -257,17 +257,28 @@ def minimum_time(
         ((seed, False) for seed in coarse),
         ((generated_start, True) for generated_start in generated),
     )
-    iterations, feasible_starts = 0, 0
+    iterations, feasible_starts, tried = 0, 0, 0
+    unprovable_at: int | None = None  # starts tried when one first ended unprovable
     extremals: list[Extremal] = []
     chatter: str | None = None
     best: Rounds | None = None
     nearest: SwitchingTimeResult | None = None  # of the starts, when none is certified-checked
     interrupted = False  # by the budget, inside a simulation
+    gave_up = False  # after an unprovable start
     try:
         with time_budget(max_time):
             for candidate, memory in starts:
                 if time.perf_counter() > deadline:
                     break
+                if (
+                    level.after_unprovable is not None
+                    and unprovable_at is not None
+                    and not extremals
+                    and tried - unprovable_at >= level.after_unprovable
+                ):
+                    gave_up = True
+                    break
+                tried += 1
                 reached = solve_switching_times(
                     system,
                     x0v,
@@ -288,6 +299,9 @@ def minimum_time(
                 iterations += rounds.iterations
                 chatter = rounds.chatter or chatter
                 schedule, certificate = rounds.schedule, rounds.certificate
+                if unprovable_at is None and not certificate.ok:
+                    if rounds.chatter is not None or singular_stretches(certificate):
+                        unprovable_at = tried
                 if certificate.ok:
                     found = Extremal(schedule.final_time, describe_structure(schedule), schedule)
                     add_extremal(extremals, found)
@@ -305,6 +319,11 @@ def minimum_time(
         if out_of_time
         else ""
     )
+    if gave_up:
+        budget += (
+            f"; the search stopped {level.after_unprovable} starts after the first that ended "
+            f"on a singular arc or chatter: effort='thorough' tries every start"
+        )
     if best is None:
         return make_result(
             start,
