@@ -187,7 +187,8 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
         nv_(model_.nv),
         continuous_(model_.nq != model_.nv),
         neutral_(pinocchio::neutral(model_)),
-        configuration_(neutral_) {}
+        configuration_(neutral_),
+        minv_at_(Vector::Zero(model_.nv)) {}
 
   long nq() const { return model_.nq; }
   long nv() const { return nv_; }
@@ -195,6 +196,7 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   /// Joint accelerations qdd = aba(q, v, tau), shape (nv,).
   Vector acceleration(const Vector &q, const Vector &v, const Vector &tau) {
     check_sizes(q, v, tau);
+    minv_valid_ = false;
     return pinocchio::aba(model_, data_, configure(q.data()), v, tau);
   }
 
@@ -202,6 +204,7 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   std::pair<RowMatrix, RowMatrix> acceleration_derivatives(const Vector &q, const Vector &v,
                                                            const Vector &tau) {
     check_sizes(q, v, tau);
+    minv_valid_ = false;
     pinocchio::computeABADerivatives(model_, data_, configure(q.data()), v, tau);
     return {data_.ddq_dq, data_.ddq_dv};
   }
@@ -210,8 +213,14 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   long inputs() const { return nv_; }
 
   /// F = [0; M^-1] for joint torques, into the zeroed row-major F (2 nv, nv).
+  ///
+  /// The ABA derivatives of the last rhs already hold M^-1 (bit for bit what
+  /// computeMinverse gives: tests/test_flow.py); at the same q it is reused.
   void fill_input_matrix(const double *x, double *F) {
-    pinocchio::computeMinverse(model_, data_, configure(x));
+    if (!minv_current(x)) {
+      pinocchio::computeMinverse(model_, data_, configure(x));
+      mark_minv(x);
+    }
     // Pinocchio fills only the upper triangle of Minv.
     Eigen::Map<RowMatrix> minv(F + nv_ * nv_, nv_, nv_);
     minv = data_.Minv.triangularView<Eigen::Upper>();
@@ -237,11 +246,13 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
     const Eigen::Map<const Vector> v(y.data() + nv, nv);
     std::copy(y.data() + nv, y.data() + n, dy.data());
     Eigen::Map<Vector> ddq(dy.data() + nv, nv);
+    minv_valid_ = false;
     if (y.size() == static_cast<std::size_t>(n)) {
       ddq = pinocchio::aba(model_, data_, configure(y.data()), v, tau);
       return;
     }
     pinocchio::computeABADerivatives(model_, data_, configure(y.data()), v, tau);
+    mark_minv(y.data());
     ddq = data_.ddq;
     // Phi' = [[0, I], [A, B]] Phi: the top rows are Phi's bottom rows.
     const Eigen::Map<const RowMatrix> phi(y.data() + n, n, n);
@@ -264,6 +275,7 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
     std::copy(y.data() + nv, y.data() + n, dy.data());
     Eigen::Map<Vector> ddq(dy.data() + nv, nv);
     const Vector &q = configure(y.data());
+    minv_valid_ = false;
     held_.clear();
     for (long j = 0; j < nv; ++j)
       if (std::isnan(tau[j])) held_.push_back(j);
@@ -313,6 +325,16 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
                                   " entries each");
   }
 
+  /// Whether data_.Minv is M^-1 at state coordinates q.
+  bool minv_current(const double *q) const {
+    return minv_valid_ && std::equal(q, q + nv_, minv_at_.data());
+  }
+
+  void mark_minv(const double *q) {
+    std::copy(q, q + nv_, minv_at_.data());
+    minv_valid_ = true;
+  }
+
   /// Pinocchio configuration of state coordinates q (tangent at neutral for continuous joints).
   const Vector &configure(const double *q) {
     const Eigen::Map<const Vector> tangent(q, nv_);
@@ -329,6 +351,9 @@ class ArcFlow : public lagbang::ArcIntegrator<ArcFlow> {
   bool continuous_ = false;
   Vector neutral_;
   Vector configuration_;
+  // where data_.Minv holds M^-1 (see fill_input_matrix)
+  bool minv_valid_ = false;
+  Vector minv_at_;
   // workspace of held_rhs
   std::vector<long> held_;
   Vector torque_;

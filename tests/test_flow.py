@@ -373,3 +373,30 @@ def test_a_budget_left_unset_is_no_budget(robots: dict[str, Robot]) -> None:
     np.testing.assert_array_equal(x_end, budgeted)
     with pytest.raises(ValueError, match="max_time must be a duration"):
         flow.propagate(np.zeros(4), np.ones(2), 0.1, False, 1e-10, 1e-12, -1.0)
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_the_input_matrix_is_m_inverse_whatever_ran_before(
+    robots: dict[str, Robot], name: str
+) -> None:
+    """The compiled flow reuses the M^-1 that the ABA derivatives of its last rhs left,
+    at the same q only (src/flow.cpp, fill_input_matrix): Pinocchio's ABA derivatives
+    hold M^-1 bit for bit as computeMinverse gives it, so the reuse changes no result,
+    and a shooting elsewhere in between does not leak into the input matrix."""
+    robot = robots[name]
+    model, data, n = robot.model, robot.model.createData(), robot.n_joints
+    rng = np.random.default_rng(4)
+    (x, u), (y, w) = random_arc(robot, rng), random_arc(robot, rng)
+    q = robot.configuration(x[:n])
+    pin.computeABADerivatives(model, data, q, x[n:], robot._torque(u).copy())
+    by_derivatives = np.triu(data.Minv).copy()
+    pin.computeMinverse(model, data, q)
+    np.testing.assert_array_equal(by_derivatives, np.triu(data.Minv))
+    cold = robot.input_matrices(x[None])[0]
+    robot.rk4_shooting(y, np.tile(w, (3, 1)), 1e-3)  # leaves the M^-1 of a state near y
+    np.testing.assert_array_equal(robot.input_matrices(x[None])[0], cold)
+    robot.rk4_shooting(x, u[None], 0.0)  # every stage at x
+    np.testing.assert_array_equal(robot.input_matrices(x[None])[0], cold)
+    minv = np.triu(data.Minv) + np.triu(data.Minv, 1).T
+    selection = np.eye(n)[:, [robot.joint_names.index(j) for j in robot.actuated_joint_names]]
+    np.testing.assert_allclose(cold[n:], minv @ selection, rtol=1e-13, atol=1e-15)
