@@ -31,6 +31,32 @@ def _miss(name: str, miss: dict[str, Any]) -> str:
     return f"{name} #{miss['motion']} ({miss['plan_status']}, {gap:+.2e}, by {found})"
 
 
+def uncertified_below(name: str, row: dict[str, Any]) -> str | None:
+    """The fastest schedule of ``row`` (one motion) that reaches the goal without a
+    certificate (status ``not_certified``: the default plan, the thorough plan or a
+    refined transcription) faster than the certified reference, described; None if
+    there is none or no reference. Such a schedule bounds the optimum from above: it
+    lies below the reference, likely on a singular arc."""
+    reference = row["reference"]
+    if reference is None:
+        return None
+    runs = [
+        (row[run]["final_time"], run)
+        for run in ("plan", "thorough")
+        if row[run]["solver_status"] == "not_certified"
+    ]
+    runs += [
+        (solve["refined"]["final_time"], f"transcription {solve['start']} refined")
+        for solve in row["transcription"]
+        if solve["refined"]["status"] == "not_certified"
+    ]
+    below = [(t, run) for t, run in runs if t < reference * (1 - 1e-6)]
+    if not below:
+        return None
+    final_time, run = min(below)
+    return f"{name} #{row['index']} ({run}, t_f {final_time:.6g} s, {final_time / reference - 1:+.2e})"
+
+
 def summary_block(results: dict[str, Any]) -> str:
     """The Markdown that :data:`DOC` quotes between :data:`BEGIN` and :data:`END`, from
     ``results`` (the JSON's contents)."""
@@ -46,7 +72,7 @@ def summary_block(results: dict[str, Any]) -> str:
         "| refined and certified |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
-    misses, below, singular = [], [], []
+    misses, below, singular, faster = [], [], [], []
     for name, entry in results["robots"].items():
         s = entry["summary"]
         lines.append(
@@ -57,6 +83,11 @@ def summary_block(results: dict[str, Any]) -> str:
         )
         misses += [_miss(name, m) for m in s["misses"]]
         below += [f"{name} #{i}" for i in s["ipopt_below_reference"]]
+        faster += [
+            text
+            for i, row in enumerate(entry["motions"])
+            if (text := uncertified_below(name, {**row, "index": i})) is not None
+        ]
         uncertified = s["motions"] - round(s["certified_share"] * s["motions"])
         if uncertified:
             singular.append(f"{name} {s['uncertified_naming_a_singular_arc']} of {uncertified}")
@@ -74,6 +105,11 @@ def summary_block(results: dict[str, Any]) -> str:
         "A successful IPOPT solve more than 0.1 % faster than the reference (a faster "
         "basin nothing certified), or any where nothing was certified: "
         f"{', '.join(below) if below else 'none'}.",
+        "",
+        "A schedule that reaches the goal faster than the certified reference without a "
+        "certificate (so the optimum is below the reference, likely on a singular arc; the "
+        "fastest such run, t_f and its gap to the reference): "
+        f"{'; '.join(faster) if faster else 'none'}.",
     ]
     return "\n".join([*lines, END])
 

@@ -139,3 +139,30 @@ def test_there_are_forty_motions_inside_the_position_limits():
         assert motions(robot, name, 1) == motions(robot, name, count)[:1]  # subsets agree
         total += count
     assert total >= 40
+
+
+def test_an_uncertified_schedule_below_the_reference_is_named():
+    """A refined transcription that reaches the goal faster than the certified
+    reference without a certificate bounds the optimum from above: the report says so."""
+    from global_report import uncertified_below
+
+    def run(status, final_time):
+        return {"solver_status": status, "final_time": final_time}
+
+    row = {
+        "index": 1,
+        "reference": 0.2562,
+        "plan": run("certified", 0.2617),
+        "thorough": run("not_certified", 0.2600),  # slower than the reference
+        "transcription": [
+            {"start": "line-1", "refined": {"status": "certified", "final_time": 0.2562}},
+            {"start": "bang-0.75", "refined": {"status": "not_certified", "final_time": 0.2552}},
+            {"start": "bang-1.5", "refined": {"status": "unreachable", "final_time": 0.2}},
+        ],
+    }
+    assert uncertified_below("ur5", row) == (
+        "ur5 #1 (transcription bang-0.75 refined, t_f 0.2552 s, -3.90e-03)"
+    )
+    row["transcription"][1]["refined"]["status"] = "certified"
+    assert uncertified_below("ur5", row) is None
+    assert uncertified_below("ur5", {**row, "reference": None}) is None
