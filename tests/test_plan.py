@@ -342,10 +342,17 @@ def test_the_limit_check_after_the_solve_is_inside_max_time(monkeypatch):
 # -- issue 23: honest results and typed errors ----------------------------------------
 @needs_minimum_time
 def test_limits_are_checked_on_an_attempt_that_misses_the_goal():
-    """--goal-velocity 19 19: no start reaches it; the nearest attempt leaves the limits."""
+    """--goal-velocity 19 19: no start reaches it; the nearest attempt leaves the limits.
+    The quick effort's first start is the joint-space guess, simulated at once; the global
+    phase would first take up to a quarter of the 2 s (the test flaked under load)."""
     with pytest.warns(UserWarning, match="the nearest attempt violates"):
         made = plan(
-            pendulum_robot(), [0.0, 0.0], [0.0, 0.0], goal_velocity=[19.0, 19.0], max_time=2.0
+            pendulum_robot(),
+            [0.0, 0.0],
+            [0.0, 0.0],
+            goal_velocity=[19.0, 19.0],
+            max_time=2.0,
+            effort="quick",
         )
     assert made.solver.status == made.status == "unreachable"
     assert made.limits_checked and made.limit_violations
