@@ -54,7 +54,8 @@ def uncertified_below(name: str, row: dict[str, Any]) -> str | None:
     if not below:
         return None
     final_time, run = min(below)
-    return f"{name} #{row['index']} ({run}, t_f {final_time:.6g} s, {final_time / reference - 1:+.2e})"
+    gap = final_time / reference - 1
+    return f"{name} #{row['index']} ({run}, t_f {final_time:.6g} s, {gap:+.2e})"
 
 
 def summary_block(results: dict[str, Any]) -> str:
