@@ -48,7 +48,7 @@ def _blas_pools() -> list[LibController]:
 
 
 def _release_control() -> None:
-    """Let any thread set OpenBLAS's limit next: threadpoolctl >= 3.6 lets only the
+    """Let any thread set OpenBLAS's limit next: recent threadpoolctl (3.8 here) lets only the
     thread that last set it change it, and the last thread out may be another one."""
     clear = getattr(threadpoolctl.OpenBLASController, "clear_controlling_thread", None)
     if clear is not None:
