@@ -44,7 +44,7 @@ def test_a_singular_optimum_comes_back_named_within_its_budget() -> None:
 def test_a_singular_arm_optimum_is_reported_well_inside_the_budget() -> None:
     """A three-link motion of the global benchmark (three_link #3) whose first start
     ends on singular stretches of the shoulder and wrist. Every later start missed
-    the target, so the search spent the 60 s budget (44 s on this machine) before
+    the target, so the search spent the 60 s budget (global.json at commit 4f10160) before
     the default effort stopped :data:`AFTER_UNPROVABLE` starts after it; thorough
     does not stop there."""
     from pathlib import Path

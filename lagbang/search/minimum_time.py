@@ -137,7 +137,9 @@ def minimum_time(
         three coarse direct transcriptions whose bang patterns are the first starts,
         :mod:`lagbang.search.transcription`) or ``"thorough"`` (six coarse
         transcriptions, 24 starts, every one taken through its rounds, the fastest
-        certified extremal returned); :data:`lagbang.search.effort.EFFORTS`.
+        certified extremal returned); :data:`lagbang.search.effort.EFFORTS`. Quick and
+        global stop 12 starts after one that ends on a singular arc or chatter while
+        none is certified (``Effort.after_unprovable``); thorough tries every start.
         Every distinct certified extremal found is in the result's ``extremals``.
     max_time
         Wall-time budget [s] of the whole call, checked before every simulation
