@@ -154,7 +154,9 @@ def arms_block(results: dict[str, Any]) -> str:
     t_f against both peers' (certified or not) and the largest speed and torque ratios."""
     rows = [row for row in results["motions"] if row["motion"].startswith(("UR5", "Panda"))]
     certified = sum(row["lagbang"].get("status") == "certified" for row in rows)
-    commits = listing(sorted({str(row["lagbang"].get("commit", "–")) for row in rows}))
+    commits = listing(
+        sorted({str(row["lagbang"].get("commit", results["commit"])) for row in rows})
+    )
     lines = [
         f"Committed run (lagbang's rows at commit {commits}): **{certified} of {len(rows)} "
         "arm motions certified**. The ratios compare t_f whatever the status; speeds and "
