@@ -1,0 +1,390 @@
+r"""A probe of singular arcs (issue 19): indirect shooting on a bang-singular structure.
+
+On the r-theta motions of ``results/global.json`` that nothing certifies, ``plan``'s
+best schedule chatters: :math:`\tau_\theta` switches many times where its switching
+function :math:`\sigma_\theta = \lambda^T F_\theta` stays near zero. This probe asks
+whether the optimum there is a singular arc, and how far the bang-bang schedule is from
+it. It is not part of lagbang (``docs/limitations.md`` says what a robot would need).
+
+- :func:`singular_structure` replaces each cluster of chattering switches of a control
+  (at least :data:`CLUSTER_SWITCHES` switches, each within :data:`CLUSTER_GAP` of
+  :math:`t_f` of the next) by a singular arc ``"S"``, from its first to its last switch.
+- On an ``"S"`` arc the control keeps :math:`\sigma_j = 0`: :math:`\ddot\sigma_j` is
+  affine in :math:`u_j` (an order-1 singular arc), so :math:`u_j(x, \lambda)` solves
+  :math:`\ddot\sigma_j = 0`; state and costate are integrated together
+  (:math:`\dot\lambda = -\partial H / \partial x`, :math:`H = 1 + \lambda^T f`).
+- Unknowns: :math:`\lambda(0)` and the arc durations. Conditions: the target,
+  :math:`H(t_f) = 0`, :math:`\sigma_j = 0` at each switch of a bang arc, and
+  :math:`\sigma_j = \dot\sigma_j = 0` at each entry of a singular arc. Levenberg-Marquardt
+  on CasADi's exact Jacobian through :data:`STEPS` RK4 steps per arc, from the costate
+  and switch times of ``plan``'s certificate.
+- :func:`check` re-integrates state and costate by DOP853 at 1e-12 and samples every
+  necessary condition (the minimum principle on the bang arcs, :math:`\sigma_j = 0` and
+  the singular control inside its bounds on the singular arcs, Kelley's condition
+  :math:`\partial \ddot\sigma_j / \partial u_j < 0`, :math:`H \equiv 0`); :func:`replay`
+  drives ``pinocchio.aba`` + SciPy with the controls and reports the terminal error.
+
+``python benchmarks/singular_probe.py`` (needs ``pip install -e ".[bench]"``) writes
+``benchmarks/results/singular_probe.json`` and prints its rows.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import importlib.util
+import json
+import platform
+import subprocess
+import sys
+import time
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+if importlib.util.find_spec("casadi") is None:
+    sys.exit('singular_probe.py needs CasADi: pip install -e ".[bench]"')
+
+import casadi as ca
+import numpy as np
+import pinocchio as pin
+import sympy
+from bench_global import ROBOTS
+from scipy.integrate import solve_ivp
+
+import lagbang
+from lagbang.symbolic import SymbolicModel, build_model, examples
+
+#: RK4 steps per arc of the Gauss-Newton solve (400 moved r-theta #1's t_f by 3e-12 s).
+STEPS = 200
+#: A chattering cluster: at least this many switches of one control ...
+CLUSTER_SWITCHES = 3
+#: ... each within this share of t_f of the next.
+CLUSTER_GAP = 0.1
+#: Samples per arc of :func:`check` and :func:`replay`.
+SAMPLES = 200
+#: An extremal: the solve's residual below 1e-10 and every sampled condition below this.
+TOLERANCE = 1e-8
+RESULTS = Path(__file__).parent / "results" / "singular_probe.json"
+
+Kinds = list[Any]  # per control: -1, 1 or "S"
+
+
+def sympy_field(
+    model: SymbolicModel, states: list[int], controls: list[int]
+) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """``model``'s rates in CasADi, state and control ``k`` of ``model`` at ``states[k]``,
+    ``controls[k]`` of the robot's order."""
+    x, u = ca.SX.sym("x", len(states)), ca.SX.sym("u", len(controls))
+    rates = sympy.lambdify(
+        [*model.x, *model.u], list(model.rates), modules=[{"sin": ca.sin, "cos": ca.cos}]
+    )(*[x[i] for i in states], *[u[i] for i in controls])
+    f = [ca.SX(0)] * len(states)
+    for k, rate in enumerate(rates):
+        f[states[k]] = rate
+    return x, u, ca.vertcat(*f)
+
+
+#: The robots with a SymPy model in the robot's joint order: (model, states, controls).
+#: Eq. 5.4's state is (r, r', theta, theta'), its controls (F_r, tau_theta); the URDF's
+#: are (theta, r, theta', r') and (tau_theta, F_r). Eq. 5.6's is (q1, q1', q2, q2').
+FIELDS = {
+    "r_theta": (lambda: build_model(*examples.r_theta_rates()), [1, 3, 0, 2], [1, 0]),
+    "double_pendulum": (examples.double_pendulum_model, [0, 2, 1, 3], [0, 1]),
+}
+
+
+@dataclass
+class Model:
+    """The state-costate field of ``x' = f(x, u)``, ``|u_j| <= 1``, and its switching functions."""
+
+    n: int
+    z: ca.SX
+    u: ca.SX
+    rates: ca.SX
+    sigma_accel: ca.SX  # sigma'' with u held
+    switching: ca.Function  # (z, u) -> sigma, sigma', H
+    lower: np.ndarray
+    upper: np.ndarray
+
+    @classmethod
+    def of(cls, x: ca.SX, u: ca.SX, f: ca.SX, lower, upper) -> Model:
+        lam = ca.SX.sym("lam", x.shape[0])
+        hamiltonian = 1 + ca.dot(lam, f)
+        lam_rate = -ca.gradient(hamiltonian, x)
+        sigma = ca.gradient(hamiltonian, u)
+        z = ca.vertcat(x, lam)
+        rates = ca.vertcat(f, lam_rate)
+
+        def rate_of(e: ca.SX) -> ca.SX:  # d/dt with u held
+            return ca.jacobian(e, z) @ rates
+
+        sigma_rate = rate_of(sigma)
+        switching = ca.Function("s", [z, u], [sigma, sigma_rate, hamiltonian])
+        return cls(x.shape[0], z, u, rates, rate_of(sigma_rate), switching, lower, upper)
+
+    def value(self, j: int, kind: Any) -> float:
+        """Control ``j`` on a bang arc of ``kind`` (1: upper bound, -1: lower), 0 on ``"S"``."""
+        return 0.0 if kind == "S" else float(self.upper[j] if kind == 1 else self.lower[j])
+
+    def arc(self, kinds: Kinds) -> tuple[ca.Function, ca.Function, ca.Function]:
+        """Rates, controls and Kelley's gain (d sigma_S''/d u_S) on an arc of these kinds."""
+        bang = ca.SX(ca.vertcat(*[self.value(j, k) for j, k in enumerate(kinds)]))
+        singular = [j for j, k in enumerate(kinds) if k == "S"]
+        if singular:
+            accel = ca.vertcat(*[self.sigma_accel[j] for j in singular])
+            gain = ca.jacobian(accel, ca.vertcat(*[self.u[j] for j in singular]))
+            gain, offset = ca.substitute(gain, self.u, bang), ca.substitute(accel, self.u, bang)
+            held = -ca.solve(gain, offset)
+            controls = ca.vertcat(
+                *[
+                    held[singular.index(j)] if k == "S" else self.value(j, k)
+                    for j, k in enumerate(kinds)
+                ]
+            )
+            kelley = ca.diag(gain)
+        else:
+            controls, kelley = bang, ca.SX.zeros(0)
+        rates = ca.substitute(self.rates, self.u, controls)
+        return (
+            ca.Function("g", [self.z], [rates]),
+            ca.Function("u", [self.z], [controls]),
+            ca.Function("k", [self.z], [kelley]),
+        )
+
+
+@dataclass
+class Structure:
+    """Arcs in time order: the kinds of every control on each, and what happens at its end."""
+
+    arcs: list[Kinds]
+    events: list[tuple[int, str]]  # (control, "switch" | "entry" | "exit") at the end of arc k
+    times: list[float]  # the guessed end of every arc, the last is t_f
+
+
+def singular_structure(schedule: lagbang.Schedule) -> Structure:
+    """Each chattering cluster of a bang-bang schedule as one singular arc."""
+    tf = schedule.final_time
+    per_control: list[list[tuple[float, str, Any]]] = []  # (time, event, kind after)
+    for j, switches in enumerate(schedule.switch_times):
+        kind = int(schedule.initial[j])
+        kinds_after = [kind * (-1) ** (k + 1) for k in range(len(switches))]
+        events: list[tuple[float, str, Any]] = []
+        k = 0
+        while k < len(switches):
+            end = k
+            while end + 1 < len(switches) and switches[end + 1] - switches[end] < CLUSTER_GAP * tf:
+                end += 1
+            if end - k + 1 >= CLUSTER_SWITCHES:
+                events += [(switches[k], "entry", "S"), (switches[end], "exit", kinds_after[end])]
+            else:
+                events += [(switches[i], "switch", kinds_after[i]) for i in range(k, end + 1)]
+            k = end + 1
+        per_control.append(events)
+    merged = sorted((t, j, e, kind) for j, evs in enumerate(per_control) for t, e, kind in evs)
+    kinds: Kinds = [int(k) for k in schedule.initial]
+    arcs: list[Kinds] = []
+    order: list[tuple[int, str]] = []
+    times: list[float] = []
+    for t, j, event, kind in merged:
+        arcs.append(list(kinds))
+        order.append((j, event))
+        times.append(float(t))
+        kinds[j] = kind
+    arcs.append(list(kinds))
+    times.append(tf)
+    return Structure(arcs, order, times)
+
+
+def _rk4(rates: ca.Function, z: ca.SX, duration: ca.SX, steps: int) -> ca.SX:
+    h = duration / steps
+    for _ in range(steps):
+        k1 = rates(z)
+        k2 = rates(z + h / 2 * k1)
+        k3 = rates(z + h / 2 * k2)
+        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + rates(z + h * k3))
+    return z
+
+
+def conditions(
+    model: Model, structure: Structure, x0: np.ndarray, goal: np.ndarray
+) -> ca.Function:
+    """``p = (lambda(0), durations) -> (residual, its Jacobian)``."""
+    lam0 = ca.SX.sym("lam0", model.n)
+    durations = ca.SX.sym("d", len(structure.arcs))
+    z = ca.vertcat(ca.DM(x0), lam0)
+    rows = []
+    arcs = [model.arc(kinds) for kinds in structure.arcs]
+    for k, (rates, controls, _) in enumerate(arcs):
+        z = _rk4(rates, z, durations[k], STEPS)
+        if k < len(structure.events):
+            j, event = structure.events[k]
+            sigma, sigma_rate, _ = model.switching(z, controls(z))
+            rows += {"switch": [sigma[j]], "entry": [sigma[j], sigma_rate[j]], "exit": []}[event]
+    hamiltonian = model.switching(z, arcs[-1][1](z))[2]
+    residual = ca.vertcat(z[: model.n] - ca.DM(goal), hamiltonian, *rows)
+    p = ca.vertcat(lam0, durations)
+    return ca.Function("R", [p], [residual, ca.jacobian(residual, p)])
+
+
+def solve(residual: ca.Function, p: np.ndarray, iterations: int = 60) -> tuple[np.ndarray, int]:
+    """Levenberg-Marquardt to a residual below 1e-12; returns the unknowns and the iterations."""
+    damping = 1e-3
+    for iteration in range(iterations):
+        r, jac = (np.asarray(a, float) for a in residual(p))
+        r = r.ravel()
+        if np.linalg.norm(r) < 1e-12:
+            return p, iteration
+        while damping < 1e8:
+            step = np.linalg.solve(jac.T @ jac + damping * np.eye(p.size), -jac.T @ r)
+            if np.linalg.norm(np.asarray(residual(p + step)[0]).ravel()) < np.linalg.norm(r):
+                p, damping = p + step, max(damping / 10, 1e-12)
+                break
+            damping *= 10
+        else:
+            return p, iteration
+    return p, iterations
+
+
+def _arcs(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray):
+    """Yield, per arc, its kinds, functions, DOP853 dense solution and time span."""
+    z, t = np.concatenate([x0, p[: model.n]]), 0.0
+    for kinds, duration in zip(structure.arcs, p[model.n :]):
+        rates, controls, kelley = model.arc(kinds)
+        sol = solve_ivp(
+            lambda _t, z, g=rates: np.asarray(g(z)).ravel(),
+            (t, t + duration),
+            z,
+            method="DOP853",
+            rtol=1e-12,
+            atol=1e-12,
+            dense_output=True,
+        )
+        yield kinds, controls, kelley, sol.sol, (t, t + duration)
+        z, t = sol.y[:, -1], t + duration
+
+
+def check(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray, goal: np.ndarray):
+    """The necessary conditions sampled along a DOP853 re-integration (worst values)."""
+    worst = {"wrong_sign": 0.0, "sigma_on_singular": 0.0, "hamiltonian": 0.0}
+    worst |= {"singular_control": 0.0, "kelley": -np.inf}
+    for kinds, controls, kelley, sol, (a, b) in _arcs(model, structure, p, x0):
+        for t in np.linspace(a, b, SAMPLES):
+            z = sol(t)
+            u = np.asarray(controls(z)).ravel()
+            sigma, _, hamiltonian = (np.asarray(v).ravel() for v in model.switching(z, u))
+            worst["hamiltonian"] = max(worst["hamiltonian"], abs(hamiltonian[0]))
+            for j, kind in enumerate(kinds):
+                if kind == "S":
+                    worst["sigma_on_singular"] = max(worst["sigma_on_singular"], abs(sigma[j]))
+                    middle, half = (
+                        (model.upper[j] + model.lower[j]) / 2,
+                        (model.upper[j] - model.lower[j]) / 2,
+                    )
+                    share = abs(u[j] - middle) / half  # 1 on a bound
+                    worst["singular_control"] = max(worst["singular_control"], share)
+                else:  # u_j = -sign(sigma_j) minimises H
+                    worst["wrong_sign"] = max(worst["wrong_sign"], kind * sigma[j])
+            if any(kind == "S" for kind in kinds):
+                worst["kelley"] = max(worst["kelley"], float(np.max(np.asarray(kelley(z)))))
+    worst["terminal_error"] = float(np.abs(sol(b)[: model.n] - goal).max())
+    worst["shortest_arc"] = float(np.min(p[model.n :]))
+    return {k: float(v) for k, v in worst.items()}
+
+
+def replay(robot: lagbang.Robot, model: Model, structure: Structure, p, x0, goal) -> float:
+    """Terminal error of ``pinocchio.aba`` + SciPy (RK45, 1e-10) driven by the probe's controls."""
+    nq = robot.model.nq
+    data = robot.model.createData()
+    x = np.array(x0, float)
+    for _, controls, _, sol, (a, b) in _arcs(model, structure, p, x0):
+
+        def rates(t, x, controls=controls, sol=sol):
+            tau = np.asarray(controls(sol(t))).ravel()
+            return np.concatenate([x[nq:], pin.aba(robot.model, data, x[:nq], x[nq:], tau)])
+
+        x = solve_ivp(rates, (a, b), x, rtol=1e-10, atol=1e-10).y[:, -1]
+    return float(np.abs(x - goal).max())
+
+
+def probe(name: str, robot: lagbang.Robot, start, goal) -> dict[str, Any]:
+    """Plan the motion, replace its chattering by singular arcs, solve, check and replay."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plan = lagbang.plan(robot, start, goal, velocity_limits=None)
+    x0 = np.concatenate([start, np.zeros(len(start))])
+    xg = np.concatenate([goal, np.zeros(len(goal))])
+    symbolic, states, controls = FIELDS[name]
+    model = Model.of(*sympy_field(symbolic(), states, controls), robot.lower, robot.upper)
+    structure = singular_structure(plan.schedule)
+    guess = np.concatenate([plan.certificate.costates[0], np.diff([0.0, *structure.times])])
+    clock = time.perf_counter()
+    residual = conditions(model, structure, x0, xg)
+    p, iterations = solve(residual, guess)
+    wall = time.perf_counter() - clock
+    final_time = float(np.sum(p[model.n :]))
+    row = {
+        "plan": {
+            "status": str(plan.status),
+            "final_time": plan.final_time,
+            "switches": [len(s) for s in plan.schedule.switch_times],
+        },
+        "structure": [[str(k) for k in kinds] for kinds in structure.arcs],
+        "events": [list(e) for e in structure.events],
+        "final_time": final_time,
+        "arc_ends": np.cumsum(p[model.n :]).tolist(),
+        "costate_0": p[: model.n].tolist(),
+        "residual": float(np.linalg.norm(np.asarray(residual(p)[0]))),
+        "iterations": iterations,
+        "wall_s": wall,
+        "check": check(model, structure, p, x0, xg),
+        "replay_terminal_error": replay(robot, model, structure, p, x0, xg),
+        "below_plan": plan.final_time - final_time,
+    }
+    row["extremal"] = is_extremal(row)
+    return row
+
+
+def is_extremal(row: dict[str, Any]) -> bool:
+    """Every necessary condition holds: solved, sampled conditions within :data:`TOLERANCE`,
+    the singular controls inside their bounds, Kelley's condition strict, no negative arc."""
+    check = row["check"]
+    worst = max(check[k] for k in ("wrong_sign", "sigma_on_singular", "hamiltonian"))
+    return bool(
+        row["residual"] < 1e-10
+        and max(worst, check["terminal_error"], row["replay_terminal_error"]) < TOLERANCE
+        and check["singular_control"] <= 1
+        and check["kelley"] < 0
+        and check["shortest_arc"] > 0
+    )
+
+
+def main() -> dict[str, Any]:
+    robots = json.loads((RESULTS.parent / "global.json").read_text())["robots"]
+    rows = []
+    for name in FIELDS:
+        robot = ROBOTS[name][0]()
+        for index, motion in enumerate(robots[name]["motions"]):
+            if motion["reference"] is not None:
+                continue
+            row = {"robot": name, "motion": index, "ipopt_best": motion["ipopt_best"]}
+            row |= probe(name, robot, np.array(motion["start"]), np.array(motion["goal"]))
+            rows.append(row)
+            print(name, index, row["plan"]["final_time"], row["final_time"], row["check"])
+    commit = subprocess.run(
+        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
+    )
+    return {
+        "commit": commit.stdout.strip(),
+        "python": platform.python_version(),
+        "casadi": importlib.metadata.version("casadi"),
+        "steps": STEPS,
+        "motions": rows,
+    }
+
+
+if __name__ == "__main__":
+    results = main()
+    tmp = RESULTS.with_suffix(".tmp")
+    tmp.write_text(json.dumps(results, indent=1) + "\n")
+    tmp.replace(RESULTS)

@@ -1,0 +1,72 @@
+"""The singular-arc probe (``benchmarks/singular_probe.py``): on an r-theta motion that
+``plan`` does not certify, a bang-singular extremal satisfies every necessary condition,
+``pinocchio.aba`` driven by its controls reaches the goal, and it is faster than ``plan``'s
+best bang-bang schedule."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import lagbang
+
+BENCHMARKS = Path(__file__).resolve().parents[1] / "benchmarks"
+
+pytest.importorskip("casadi")
+
+
+@pytest.fixture(scope="module")
+def probe_module():
+    with pytest.MonkeyPatch.context() as patch:
+        patch.syspath_prepend(str(BENCHMARKS))
+        import singular_probe
+
+        yield singular_probe
+
+
+@pytest.mark.parametrize("name", ["r_theta", "double_pendulum"])
+def test_the_probe_fields_are_pinocchios(probe_module, name):
+    import casadi as ca
+
+    symbolic, states, controls = probe_module.FIELDS[name]
+    x, u, f = probe_module.sympy_field(symbolic(), states, controls)
+    rates = ca.Function("f", [x, u], [f])
+    robot = probe_module.ROBOTS[name][0]()
+    data = robot.model.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        q, v = rng.uniform([-3, 0.3], [3, 1.9]), rng.normal(size=2)
+        tau = rng.uniform(robot.lower, robot.upper)
+        expected = pin.aba(robot.model, data, q, v, tau)
+        got = np.asarray(rates(np.concatenate([q, v]), tau)).ravel()
+        np.testing.assert_allclose(got, np.concatenate([v, expected]), rtol=1e-10, atol=1e-10)
+
+
+def test_a_chattering_cluster_becomes_one_singular_arc(probe_module):
+    schedule = lagbang.Schedule([1, -1], [[0.1, 0.12, 0.14, 0.16, 0.6], [0.7]], 1.0)
+    structure = probe_module.singular_structure(schedule)
+    assert structure.arcs == [[1, -1], ["S", -1], [1, -1], [-1, -1], [-1, 1]]
+    assert structure.events == [(0, "entry"), (0, "exit"), (0, "switch"), (1, "switch")]
+    assert structure.times == [0.1, 0.16, 0.6, 0.7, 1.0]
+
+
+@pytest.mark.slow
+def test_a_singular_extremal_beats_the_best_bang_bang_plan(probe_module):
+    # r-theta motion #1 of benchmarks/results/global.json, which no run certified
+    from bench_global import ROBOTS, motions
+
+    start, goal = motions(ROBOTS["r_theta"][0](), "r_theta", 2)[1]
+    row = probe_module.probe("r_theta", ROBOTS["r_theta"][0](), np.array(start), np.array(goal))
+    assert row["plan"]["status"] == "not_certified"
+    assert row["structure"][4] == ["S", "-1"]
+    check = row["check"]
+    assert row["residual"] < 1e-10
+    assert check["terminal_error"] < 1e-8 and row["replay_terminal_error"] < 1e-8
+    assert check["wrong_sign"] < 1e-8 and check["sigma_on_singular"] < 1e-8
+    assert check["hamiltonian"] < 1e-8 and check["shortest_arc"] > 0
+    assert check["singular_control"] < 1 and check["kelley"] < 0
+    # t_f 2.0489485 s against the plan's 2.0492725 s in the committed run
+    assert row["final_time"] < row["plan"]["final_time"] - 1e-4
