@@ -263,6 +263,34 @@ def structure_search(results: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def singular_probe(results: dict[str, Any]) -> str:
+    """``results/singular_probe.json``: bang-singular extremals where none bang-bang certifies."""
+    lines = [
+        f"Commit `{results['commit']}`, CasADi {results['casadi']}, {results['steps']} RK4 steps "
+        "per arc in the solve, conditions sampled on a DOP853 re-integration (1e-12).",
+        "",
+        "| motion | plan | plan t_f [s] (switches) | probe t_f [s] | extremal "
+        "| below plan [s] | IPOPT N=100 t_f [s] | residual | worst condition "
+        "| max u_S / bound | max Kelley gain | aba replay error |",
+        "|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for row in results["motions"]:
+        check = row["check"]
+        worst = max(
+            check[k] for k in ("wrong_sign", "sigma_on_singular", "hamiltonian", "terminal_error")
+        )
+        switches = "+".join(str(n) for n in row["plan"]["switches"])
+        lines.append(
+            f"| {row['robot']} #{row['motion']} | {row['plan']['status']} "
+            f"| {row['plan']['final_time']:.7f} "
+            f"({switches}) | {row['final_time']:.7f} | {'yes' if row['extremal'] else 'no'} "
+            f"| {row['below_plan']:.2e} | {row['ipopt_best']:.7f} | {row['residual']:.1e} "
+            f"| {worst:.1e} | {check['singular_control']:.3f} "
+            f"| {check['kelley']:.3g} | {row['replay_terminal_error']:.1e} |"
+        )
+    return "\n".join(lines)
+
+
 @dataclass(frozen=True)
 class Block:
     """A block of :data:`DOC` and the function that renders it from its JSON."""
@@ -287,6 +315,7 @@ BLOCKS = (
     Block("minimum_time.json", minimum_time),
     Block("structure_search.json", structure_search),
     Block("velocity_limits.json", velocity_limits),
+    Block("singular_probe.json", singular_probe),
 )
 
 
