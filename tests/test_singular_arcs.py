@@ -5,6 +5,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+import pytest
 
 import lagbang
 from lagbang.certificate.singular_arcs import singular_stretches
@@ -55,7 +56,8 @@ def test_a_singular_arm_optimum_is_reported_well_inside_the_budget() -> None:
     start = [1.1293067054958552, 1.3637675224006194, -0.40146793964716854]
     goal = [0.61959808847035, -1.5956240766832233, 0.12113913317400749]
     began = time.perf_counter()
-    made = lagbang.plan(robot, start, goal, velocity_limits=None, strict_limits=False)
+    with pytest.warns(UserWarning, match="the trajectory violates"):  # torque only: speeds
+        made = lagbang.plan(robot, start, goal, velocity_limits=None, strict_limits=False)
     assert time.perf_counter() - began < 30.0  # of the default 60 s
     assert made.solver.status == "not_certified"
     assert "singular arc" in made.message
