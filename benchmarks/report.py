@@ -275,11 +275,18 @@ def singular_probe(results: dict[str, Any]) -> str:
         "|---|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for row in results["motions"]:
+        switches = "+".join(str(n) for n in row["plan"]["switches"])
+        if row["structure"] is None:
+            lines.append(
+                f"| {row['robot']} #{row['motion']} | {row['plan']['status']} "
+                f"| {row['plan']['final_time']:.7f} ({switches}) | no chattering cluster "
+                "| – | – | " + f"{row['ipopt_best']:.7f} |" + " – |" * 5
+            )
+            continue
         check = row["check"]
         worst = max(
             check[k] for k in ("wrong_sign", "sigma_on_singular", "hamiltonian", "terminal_error")
         )
-        switches = "+".join(str(n) for n in row["plan"]["switches"])
         lines.append(
             f"| {row['robot']} #{row['motion']} | {row['plan']['status']} "
             f"| {row['plan']['final_time']:.7f} "

@@ -1,14 +1,16 @@
 r"""A probe of singular arcs (issue 19): indirect shooting on a bang-singular structure.
 
-On the r-theta motions of ``results/global.json`` that nothing certifies, ``plan``'s
-best schedule chatters: :math:`\tau_\theta` switches many times where its switching
-function :math:`\sigma_\theta = \lambda^T F_\theta` stays near zero. This probe asks
-whether the optimum there is a singular arc, and how far the bang-bang schedule is from
-it. It is not part of lagbang (``docs/limitations.md`` says what a robot would need).
+On most motions of ``results/global.json`` that nothing certifies, ``plan``'s best
+schedule chatters: a control switches many times where its switching function
+:math:`\sigma_j = \lambda^T F_j` stays near zero. This probe asks whether the optimum
+there is a singular arc, and how far the bang-bang schedule is from it, on the robots of
+:data:`PROBED` (dynamics in CasADi from the ``pin.Model``, :func:`robot_field`). It is
+not part of lagbang (``docs/limitations.md`` says what a robot would need).
 
 - :func:`singular_structure` replaces each cluster of chattering switches of a control
   (at least :data:`CLUSTER_SWITCHES` switches, each within :data:`CLUSTER_GAP` of
-  :math:`t_f` of the next) by a singular arc ``"S"``, from its first to its last switch.
+  :math:`t_f` of the next) by a singular arc ``"S"``, from its first to its last switch;
+  a schedule without such a cluster is not probed.
 - On an ``"S"`` arc the control keeps :math:`\sigma_j = 0`: :math:`\ddot\sigma_j` is
   affine in :math:`u_j` (an order-1 singular arc), so :math:`u_j(x, \lambda)` solves
   :math:`\ddot\sigma_j = 0`; state and costate are integrated together
@@ -48,12 +50,11 @@ if importlib.util.find_spec("casadi") is None:
 import casadi as ca
 import numpy as np
 import pinocchio as pin
-import sympy
+from _velocity_peers.casadi_dynamics import forward_dynamics
 from bench_global import ROBOTS
 from scipy.integrate import solve_ivp
 
 import lagbang
-from lagbang.symbolic import SymbolicModel, build_model, examples
 
 #: RK4 steps per arc of the Gauss-Newton solve (400 moved r-theta #1's t_f by 3e-12 s).
 STEPS = 200
@@ -70,28 +71,16 @@ RESULTS = Path(__file__).parent / "results" / "singular_probe.json"
 Kinds = list[Any]  # per control: -1, 1 or "S"
 
 
-def sympy_field(
-    model: SymbolicModel, states: list[int], controls: list[int]
-) -> tuple[ca.SX, ca.SX, ca.SX]:
-    """``model``'s rates in CasADi, state and control ``k`` of ``model`` at ``states[k]``,
-    ``controls[k]`` of the robot's order."""
-    x, u = ca.SX.sym("x", len(states)), ca.SX.sym("u", len(controls))
-    rates = sympy.lambdify(
-        [*model.x, *model.u], list(model.rates), modules=[{"sin": ca.sin, "cos": ca.cos}]
-    )(*[x[i] for i in states], *[u[i] for i in controls])
-    f = [ca.SX(0)] * len(states)
-    for k, rate in enumerate(rates):
-        f[states[k]] = rate
-    return x, u, ca.vertcat(*f)
+def robot_field(robot: lagbang.Robot) -> tuple[ca.SX, ca.SX, ca.SX]:
+    """The robot's state rates ``[v; M^-1 (tau - h)]`` in CasADi
+    (``_velocity_peers/casadi_dynamics.py``: RNEA written out from the ``pin.Model``)."""
+    n = robot.model.nv
+    x, u = ca.SX.sym("x", 2 * n), ca.SX.sym("u", n)
+    return x, u, forward_dynamics(robot.model)(x, u)
 
 
-#: The robots with a SymPy model in the robot's joint order: (model, states, controls).
-#: Eq. 5.4's state is (r, r', theta, theta'), its controls (F_r, tau_theta); the URDF's
-#: are (theta, r, theta', r') and (tau_theta, F_r). Eq. 5.6's is (q1, q1', q2, q2').
-FIELDS = {
-    "r_theta": (lambda: build_model(*examples.r_theta_rates()), [1, 3, 0, 2], [1, 0]),
-    "double_pendulum": (examples.double_pendulum_model, [0, 2, 1, 3], [0, 1]),
-}
+#: The robots of ``global.json`` the probe takes (the arms' expressions are too large).
+PROBED = ("r_theta", "double_pendulum", "three_link", "three_link_no_gravity")
 
 
 @dataclass
@@ -307,16 +296,22 @@ def replay(robot: lagbang.Robot, model: Model, structure: Structure, p, x0, goal
     return float(np.abs(x - goal).max())
 
 
-def probe(name: str, robot: lagbang.Robot, start, goal) -> dict[str, Any]:
+def probe(robot: lagbang.Robot, start, goal) -> dict[str, Any]:
     """Plan the motion, replace its chattering by singular arcs, solve, check and replay."""
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         plan = lagbang.plan(robot, start, goal, velocity_limits=None)
     x0 = np.concatenate([start, np.zeros(len(start))])
     xg = np.concatenate([goal, np.zeros(len(goal))])
-    symbolic, states, controls = FIELDS[name]
-    model = Model.of(*sympy_field(symbolic(), states, controls), robot.lower, robot.upper)
+    summary = {
+        "status": str(plan.status),
+        "final_time": plan.final_time,
+        "switches": [len(s) for s in plan.schedule.switch_times],
+    }
     structure = singular_structure(plan.schedule)
+    if not any("S" in kinds for kinds in structure.arcs):
+        return {"plan": summary, "structure": None, "extremal": False}  # no cluster: no probe
+    model = Model.of(*robot_field(robot), robot.lower, robot.upper)
     guess = np.concatenate([plan.certificate.costates[0], np.diff([0.0, *structure.times])])
     clock = time.perf_counter()
     residual = conditions(model, structure, x0, xg)
@@ -324,11 +319,7 @@ def probe(name: str, robot: lagbang.Robot, start, goal) -> dict[str, Any]:
     wall = time.perf_counter() - clock
     final_time = float(np.sum(p[model.n :]))
     row = {
-        "plan": {
-            "status": str(plan.status),
-            "final_time": plan.final_time,
-            "switches": [len(s) for s in plan.schedule.switch_times],
-        },
+        "plan": summary,
         "structure": [[str(k) for k in kinds] for kinds in structure.arcs],
         "events": [list(e) for e in structure.events],
         "final_time": final_time,
@@ -362,15 +353,15 @@ def is_extremal(row: dict[str, Any]) -> bool:
 def main() -> dict[str, Any]:
     robots = json.loads((RESULTS.parent / "global.json").read_text())["robots"]
     rows = []
-    for name in FIELDS:
+    for name in PROBED:
         robot = ROBOTS[name][0]()
         for index, motion in enumerate(robots[name]["motions"]):
             if motion["reference"] is not None:
                 continue
             row = {"robot": name, "motion": index, "ipopt_best": motion["ipopt_best"]}
-            row |= probe(name, robot, np.array(motion["start"]), np.array(motion["goal"]))
+            row |= probe(robot, np.array(motion["start"]), np.array(motion["goal"]))
             rows.append(row)
-            print(name, index, row["plan"]["final_time"], row["final_time"], row["check"])
+            print(name, index, row["plan"]["final_time"], row.get("final_time"), row["extremal"])
     commit = subprocess.run(
         ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
     )

@@ -27,19 +27,19 @@ def probe_module():
         yield singular_probe
 
 
-@pytest.mark.parametrize("name", ["r_theta", "double_pendulum"])
+@pytest.mark.parametrize("name", ["r_theta", "three_link"])
 def test_the_probe_fields_are_pinocchios(probe_module, name):
     import casadi as ca
 
-    symbolic, states, controls = probe_module.FIELDS[name]
-    x, u, f = probe_module.sympy_field(symbolic(), states, controls)
-    rates = ca.Function("f", [x, u], [f])
     robot = probe_module.ROBOTS[name][0]()
+    x, u, f = probe_module.robot_field(robot)
+    rates = ca.Function("f", [x, u], [f])
     data = robot.model.createData()
     rng = np.random.default_rng(3)
+    n = robot.model.nv
     for _ in range(5):
-        q, v = rng.uniform([-3, 0.3], [3, 1.9]), rng.normal(size=2)
-        tau = rng.uniform(robot.lower, robot.upper)
+        q = rng.uniform(np.maximum(robot.position_lower, -2), np.minimum(robot.position_upper, 2))
+        v, tau = rng.normal(size=n), rng.uniform(robot.lower, robot.upper)
         expected = pin.aba(robot.model, data, q, v, tau)
         got = np.asarray(rates(np.concatenate([q, v]), tau)).ravel()
         np.testing.assert_allclose(got, np.concatenate([v, expected]), rtol=1e-10, atol=1e-10)
@@ -59,7 +59,7 @@ def test_a_singular_extremal_beats_the_best_bang_bang_plan(probe_module):
     from bench_global import ROBOTS, motions
 
     start, goal = motions(ROBOTS["r_theta"][0](), "r_theta", 2)[1]
-    row = probe_module.probe("r_theta", ROBOTS["r_theta"][0](), np.array(start), np.array(goal))
+    row = probe_module.probe(ROBOTS["r_theta"][0](), np.array(start), np.array(goal))
     assert row["plan"]["status"] == "not_certified"
     assert row["structure"][4] == ["S", "-1"]
     check = row["check"]
