@@ -79,7 +79,8 @@ def robot_field(robot: lagbang.Robot) -> tuple[ca.SX, ca.SX, ca.SX]:
     return x, u, forward_dynamics(robot.model)(x, u)
 
 
-#: The robots of ``global.json`` the probe takes (the arms' expressions are too large).
+#: The robots of ``global.json`` the probe takes. Not the arms: every RK4 step is unrolled
+#: into the expression, and one UR5 field evaluation is 35 thousand nodes.
 PROBED = ("r_theta", "double_pendulum", "three_link", "three_link_no_gravity")
 
 
