@@ -35,14 +35,15 @@ from __future__ import annotations
 import importlib.metadata
 import importlib.util
 import json
+import os
 import platform
-import subprocess
 import sys
 import time
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 if importlib.util.find_spec("casadi") is None:
     sys.exit('singular_probe.py needs CasADi: pip install -e ".[bench]"')
@@ -51,12 +52,13 @@ import casadi as ca
 import numpy as np
 import pinocchio as pin
 from _velocity_peers.casadi_dynamics import forward_dynamics
-from bench_global import ROBOTS
+from bench_global import ROBOTS, _commit
 from scipy.integrate import solve_ivp
 
 import lagbang
+from lagbang._files import atomic_write
 
-#: RK4 steps per arc of the Gauss-Newton solve (400 moved r-theta #1's t_f by 3e-12 s).
+#: RK4 steps per arc of the Levenberg-Marquardt solve.
 STEPS = 200
 #: A chattering cluster: at least this many switches of one control ...
 CLUSTER_SWITCHES = 3
@@ -64,11 +66,14 @@ CLUSTER_SWITCHES = 3
 CLUSTER_GAP = 0.1
 #: Samples per arc of :func:`check` and :func:`replay`.
 SAMPLES = 200
-#: An extremal: the solve's residual below 1e-10 and every sampled condition below this.
-TOLERANCE = 1e-8
+#: An extremal: the solve's residual below :data:`RESIDUAL` and every sampled condition
+#: below :data:`TOLERANCE`, in the units of H (none) and of the switching functions
+#: sigma = dH/du [1/(N m) or 1/N], unscaled.
+RESIDUAL, TOLERANCE = 1e-10, 1e-8
 RESULTS = Path(__file__).parent / "results" / "singular_probe.json"
 
-Kinds = list[Any]  # per control: -1, 1 or "S"
+Kind = Literal[-1, 1, "S"]  # the lower bound, the upper bound, singular
+Kinds = list[Kind]  # one per control
 
 
 def robot_field(robot: lagbang.Robot) -> tuple[ca.SX, ca.SX, ca.SX]:
@@ -79,14 +84,18 @@ def robot_field(robot: lagbang.Robot) -> tuple[ca.SX, ca.SX, ca.SX]:
     return x, u, forward_dynamics(robot.model)(x, u)
 
 
-#: The robots of ``global.json`` the probe takes. Not the arms: every RK4 step is unrolled
-#: into the expression, and one UR5 field evaluation is 35 thousand nodes.
+#: The robots of ``global.json`` the probe takes. Not the arms, whose motions nothing
+#: certifies are the Panda's: :func:`conditions` unrolls :data:`STEPS` RK4 steps per arc,
+#: and the Panda's state-costate field on a singular arc is about 81 thousand nodes.
 PROBED = ("r_theta", "double_pendulum", "three_link", "three_link_no_gravity")
 
 
 @dataclass
 class Model:
-    """The state-costate field of ``x' = f(x, u)``, ``|u_j| <= 1``, and its switching functions."""
+    """The state-costate field of ``x' = f(x, u)``, ``lower <= u <= upper``, and its
+    switching functions. Where the input fields depend on the positions only (a robot:
+    ``F = [0; M(q)^-1]``), their brackets vanish and sigma' has no control in it, so it
+    may be evaluated with the controls of either side of an event."""
 
     n: int
     z: ca.SX
@@ -98,7 +107,8 @@ class Model:
     upper: np.ndarray
 
     @classmethod
-    def of(cls, x: ca.SX, u: ca.SX, f: ca.SX, lower, upper) -> Model:
+    def of(cls, x: ca.SX, u: ca.SX, f: ca.SX, lower: np.ndarray, upper: np.ndarray) -> Model:
+        """From states ``x`` (n,), controls ``u`` (m,), rates ``f(x, u)`` and the bounds."""
         lam = ca.SX.sym("lam", x.shape[0])
         hamiltonian = 1 + ca.dot(lam, f)
         lam_rate = -ca.gradient(hamiltonian, x)
@@ -113,12 +123,13 @@ class Model:
         switching = ca.Function("s", [z, u], [sigma, sigma_rate, hamiltonian])
         return cls(x.shape[0], z, u, rates, rate_of(sigma_rate), switching, lower, upper)
 
-    def value(self, j: int, kind: Any) -> float:
+    def value(self, j: int, kind: Kind) -> float:
         """Control ``j`` on a bang arc of ``kind`` (1: upper bound, -1: lower), 0 on ``"S"``."""
         return 0.0 if kind == "S" else float(self.upper[j] if kind == 1 else self.lower[j])
 
     def arc(self, kinds: Kinds) -> tuple[ca.Function, ca.Function, ca.Function]:
-        """Rates, controls and Kelley's gain (d sigma_S''/d u_S) on an arc of these kinds."""
+        """Rates, controls and Kelley's gain matrix (d sigma_S''/d u_S) on an arc of these
+        kinds, each a function of the state-costate z (2n,)."""
         bang = ca.SX(ca.vertcat(*[self.value(j, k) for j, k in enumerate(kinds)]))
         singular = [j for j, k in enumerate(kinds) if k == "S"]
         if singular:
@@ -132,7 +143,7 @@ class Model:
                     for j, k in enumerate(kinds)
                 ]
             )
-            kelley = ca.diag(gain)
+            kelley = gain
         else:
             controls, kelley = bang, ca.SX.zeros(0)
         rates = ca.substitute(self.rates, self.u, controls)
@@ -172,7 +183,7 @@ def singular_structure(schedule: lagbang.Schedule) -> Structure:
             k = end + 1
         per_control.append(events)
     merged = sorted((t, j, e, kind) for j, evs in enumerate(per_control) for t, e, kind in evs)
-    kinds: Kinds = [int(k) for k in schedule.initial]
+    kinds: Kinds = [1 if k > 0 else -1 for k in schedule.initial]
     arcs: list[Kinds] = []
     order: list[tuple[int, str]] = []
     times: list[float] = []
@@ -218,7 +229,8 @@ def conditions(
 
 
 def solve(residual: ca.Function, p: np.ndarray, iterations: int = 60) -> tuple[np.ndarray, int]:
-    """Levenberg-Marquardt to a residual below 1e-12; returns the unknowns and the iterations."""
+    """Levenberg-Marquardt (damping from 1e-3, divided by 10 on a decrease, times 10
+    otherwise, given up at 1e8) to a residual below 1e-12; the unknowns and the iterations."""
     damping = 1e-3
     for iteration in range(iterations):
         r, jac = (np.asarray(a, float) for a in residual(p))
@@ -236,8 +248,11 @@ def solve(residual: ca.Function, p: np.ndarray, iterations: int = 60) -> tuple[n
     return p, iterations
 
 
-def _arcs(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray):
-    """Yield, per arc, its kinds, functions, DOP853 dense solution and time span."""
+def _arcs(
+    model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray
+) -> Iterator[tuple[Kinds, ca.Function, ca.Function, Any, tuple[float, float]]]:
+    """Per arc: its kinds, controls and Kelley functions, DOP853 dense solution of z (2n,)
+    and time span [s], for the unknowns ``p = (lambda(0), durations)``."""
     z, t = np.concatenate([x0, p[: model.n]]), 0.0
     for kinds, duration in zip(structure.arcs, p[model.n :]):
         rates, controls, kelley = model.arc(kinds)
@@ -254,7 +269,9 @@ def _arcs(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray):
         z, t = sol.y[:, -1], t + duration
 
 
-def check(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray, goal: np.ndarray):
+def check(
+    model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray, goal: np.ndarray
+) -> dict[str, float]:
     """The necessary conditions sampled along a DOP853 re-integration (worst values)."""
     worst = {"wrong_sign": 0.0, "sigma_on_singular": 0.0, "hamiltonian": 0.0}
     worst |= {"singular_control": 0.0, "kelley": -np.inf}
@@ -276,13 +293,22 @@ def check(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray, goa
                 else:  # u_j = -sign(sigma_j) minimises H
                     worst["wrong_sign"] = max(worst["wrong_sign"], kind * sigma[j])
             if any(kind == "S" for kind in kinds):
-                worst["kelley"] = max(worst["kelley"], float(np.max(np.asarray(kelley(z)))))
+                gain = np.atleast_2d(np.asarray(kelley(z)))  # negative definite wanted
+                largest = float(np.linalg.eigvalsh((gain + gain.T) / 2).max())
+                worst["kelley"] = max(worst["kelley"], largest)
     worst["terminal_error"] = float(np.abs(sol(b)[: model.n] - goal).max())
     worst["shortest_arc"] = float(np.min(p[model.n :]))
     return {k: float(v) for k, v in worst.items()}
 
 
-def replay(robot: lagbang.Robot, model: Model, structure: Structure, p, x0, goal) -> float:
+def replay(
+    robot: lagbang.Robot,
+    model: Model,
+    structure: Structure,
+    p: np.ndarray,
+    x0: np.ndarray,
+    goal: np.ndarray,
+) -> float:
     """Terminal error of ``pinocchio.aba`` + SciPy (RK45, 1e-10) driven by the probe's controls."""
     nq = robot.model.nq
     data = robot.model.createData()
@@ -297,10 +323,10 @@ def replay(robot: lagbang.Robot, model: Model, structure: Structure, p, x0, goal
     return float(np.abs(x - goal).max())
 
 
-def probe(robot: lagbang.Robot, start, goal) -> dict[str, Any]:
+def probe(robot: lagbang.Robot, start: np.ndarray, goal: np.ndarray) -> dict[str, Any]:
     """Plan the motion, replace its chattering by singular arcs, solve, check and replay."""
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
+    with warnings.catch_warnings(record=True) as caught:  # torque only: speed warnings
+        warnings.simplefilter("always")
         plan = lagbang.plan(robot, start, goal, velocity_limits=None)
     x0 = np.concatenate([start, np.zeros(len(start))])
     xg = np.concatenate([goal, np.zeros(len(goal))])
@@ -308,6 +334,7 @@ def probe(robot: lagbang.Robot, start, goal) -> dict[str, Any]:
         "status": str(plan.status),
         "final_time": plan.final_time,
         "switches": [len(s) for s in plan.schedule.switch_times],
+        "warnings": [str(w.message).split(":")[0] for w in caught],
     }
     structure = singular_structure(plan.schedule)
     if not any("S" in kinds for kinds in structure.arcs):
@@ -343,7 +370,7 @@ def is_extremal(row: dict[str, Any]) -> bool:
     check = row["check"]
     worst = max(check[k] for k in ("wrong_sign", "sigma_on_singular", "hamiltonian"))
     return bool(
-        row["residual"] < 1e-10
+        row["residual"] < RESIDUAL
         and max(worst, check["terminal_error"], row["replay_terminal_error"]) < TOLERANCE
         and check["singular_control"] <= 1
         and check["kelley"] < 0
@@ -363,11 +390,8 @@ def main() -> dict[str, Any]:
             row |= probe(robot, np.array(motion["start"]), np.array(motion["goal"]))
             rows.append(row)
             print(name, index, row["plan"]["final_time"], row.get("final_time"), row["extremal"])
-    commit = subprocess.run(
-        ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True
-    )
     return {
-        "commit": commit.stdout.strip(),
+        "commit": _commit(),
         "python": platform.python_version(),
         "casadi": importlib.metadata.version("casadi"),
         "steps": STEPS,
@@ -376,7 +400,9 @@ def main() -> dict[str, Any]:
 
 
 if __name__ == "__main__":
+    load, clock = os.getloadavg()[0], time.perf_counter()
     results = main()
-    tmp = RESULTS.with_suffix(".tmp")
-    tmp.write_text(json.dumps(results, indent=1) + "\n")
-    tmp.replace(RESULTS)
+    results |= {"load_average_start": load, "load_average_end": os.getloadavg()[0]}
+    results["wall_s"] = time.perf_counter() - clock
+    with atomic_write(RESULTS) as stream:
+        stream.write(json.dumps(results, indent=1) + "\n")

@@ -149,14 +149,19 @@ def _ratio(row: dict[str, Any], peer: str) -> float | None:
     return float(mine) / float(theirs)
 
 
+def _row_commit(results: dict[str, Any], row: dict[str, Any]) -> str:
+    """The commit of ``row``'s lagbang run: its own, else that of the last invocation that
+    ran its motion (``--append`` keeps the others' rows), else the file's."""
+    ran = [i["commit"] for i in results.get("invocations", []) if row["motion"] in i["motions"]]
+    return str(row["lagbang"].get("commit", ran[-1] if ran else results["commit"]))
+
+
 def arms_block(results: dict[str, Any]) -> str:
     """What ``docs/velocity-limits.md`` quotes: lagbang's verdict on each arm motion, its
     t_f against both peers' (certified or not) and the largest speed and torque ratios."""
     rows = [row for row in results["motions"] if row["motion"].startswith(("UR5", "Panda"))]
     certified = sum(row["lagbang"].get("status") == "certified" for row in rows)
-    commits = listing(
-        sorted({str(row["lagbang"].get("commit", results["commit"])) for row in rows})
-    )
+    commits = listing(sorted({_row_commit(results, row) for row in rows}))
     lines = [
         f"Committed run (lagbang's rows at commit {commits}): **{certified} of {len(rows)} "
         "arm motions certified**. The ratios compare t_f whatever the status; speeds and "

@@ -47,3 +47,19 @@ def test_a_stale_block_is_found_and_rewritten(tmp_path: Path) -> None:
     assert not write_block(doc, begin, end, "new 1.3 ms")  # already current
     with pytest.raises(ValueError, match="add both markers"):
         quoted(doc, *markers("y.json", "make"))
+
+
+def test_a_velocity_row_names_the_commit_of_the_run_that_made_it() -> None:
+    from velocity_report import _row_commit
+
+    results = {
+        "commit": "ccc",
+        "invocations": [
+            {"commit": "aaa", "motions": ["UR5-M1", "UR5-M2"]},
+            {"commit": "bbb", "motions": ["UR5-M2"]},  # --append of one motion
+        ],
+    }
+    assert _row_commit(results, {"motion": "UR5-M1", "lagbang": {}}) == "aaa"
+    assert _row_commit(results, {"motion": "UR5-M2", "lagbang": {}}) == "bbb"
+    assert _row_commit(results, {"motion": "UR5-M3", "lagbang": {}}) == "ccc"
+    assert _row_commit(results, {"motion": "UR5-M1", "lagbang": {"commit": "ddd"}}) == "ddd"

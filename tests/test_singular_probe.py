@@ -27,7 +27,8 @@ def probe_module():
         yield singular_probe
 
 
-@pytest.mark.parametrize("name", ["r_theta", "three_link"])
+# r_theta, the double pendulum and the arms: tests/test_velocity_peers.py
+@pytest.mark.parametrize("name", ["three_link", "three_link_no_gravity"])
 def test_the_probe_fields_are_pinocchios(probe_module, name):
     import casadi as ca
 
@@ -53,6 +54,39 @@ def test_a_chattering_cluster_becomes_one_singular_arc(probe_module):
     assert structure.times == [0.1, 0.16, 0.6, 0.7, 1.0]
 
 
+def test_a_cluster_needs_enough_switches_each_close_to_the_next(probe_module):
+    gap = probe_module.CLUSTER_GAP
+    two = lagbang.Schedule([1], [[0.1, 0.1 + gap / 2]], 1.0)
+    assert "S" not in sum(probe_module.singular_structure(two).arcs, [])
+    spread = lagbang.Schedule([1], [[0.1, 0.1 + gap, 0.1 + 2 * gap]], 1.0)  # not closer
+    assert "S" not in sum(probe_module.singular_structure(spread).arcs, [])
+    three = lagbang.Schedule([1], [[0.1, 0.1 + gap / 2, 0.1 + gap]], 1.0)
+    assert probe_module.singular_structure(three).arcs == [[1], ["S"], [-1]]
+
+
+def test_an_extremal_needs_every_condition(probe_module):
+    check = {
+        "wrong_sign": 0.0,
+        "sigma_on_singular": 0.0,
+        "hamiltonian": 0.0,
+        "terminal_error": 0.0,
+        "singular_control": 0.5,
+        "kelley": -0.3,
+        "shortest_arc": 0.1,
+    }
+    row = {"residual": 0.0, "replay_terminal_error": 0.0, "check": check}
+    assert probe_module.is_extremal(row)
+    for key, bad in [
+        ("wrong_sign", 1e-6),
+        ("singular_control", 1.01),
+        ("kelley", 0.0),
+        ("shortest_arc", -1e-9),
+    ]:
+        assert not probe_module.is_extremal(row | {"check": check | {key: bad}}), key
+    assert not probe_module.is_extremal(row | {"residual": 1e-9})
+    assert not probe_module.is_extremal(row | {"replay_terminal_error": 1e-7})
+
+
 @pytest.mark.slow
 def test_a_singular_extremal_beats_the_best_bang_bang_plan(probe_module):
     # r-theta motion #1 of benchmarks/results/global.json, which no run certified
@@ -61,12 +95,23 @@ def test_a_singular_extremal_beats_the_best_bang_bang_plan(probe_module):
     start, goal = motions(ROBOTS["r_theta"][0](), "r_theta", 2)[1]
     row = probe_module.probe(ROBOTS["r_theta"][0](), np.array(start), np.array(goal))
     assert row["plan"]["status"] == "not_certified"
-    assert row["structure"][4] == ["S", "-1"]
+    assert any(kinds[0] == "S" for kinds in row["structure"])  # tau_theta's chattering
+    assert all(kinds[1] != "S" for kinds in row["structure"])
     check = row["check"]
     assert row["residual"] < 1e-10
     assert check["terminal_error"] < 1e-8 and row["replay_terminal_error"] < 1e-8
     assert check["wrong_sign"] < 1e-8 and check["sigma_on_singular"] < 1e-8
     assert check["hamiltonian"] < 1e-8 and check["shortest_arc"] > 0
     assert check["singular_control"] < 1 and check["kelley"] < 0
-    # t_f 2.0489485 s against the plan's 2.0492725 s in the committed run
     assert row["final_time"] < row["plan"]["final_time"] - 1e-4
+    # the check sees a bang arc of F_r on the wrong bound
+    robot = ROBOTS["r_theta"][0]()
+    model = probe_module.Model.of(*probe_module.robot_field(robot), robot.lower, robot.upper)
+    arcs = [[k if k == "S" else int(k) for k in kinds] for kinds in row["structure"]]
+    events = [tuple(e) for e in row["events"]]
+    p = np.concatenate([row["costate_0"], np.diff([0.0, *row["arc_ends"]])])
+    x0, xg = np.concatenate([start, [0, 0]]), np.concatenate([goal, [0, 0]])
+    flipped = [list(kinds) for kinds in arcs]
+    flipped[0][1] = -flipped[0][1]
+    wrong = probe_module.Structure(flipped, events, row["arc_ends"])
+    assert probe_module.check(model, wrong, p, x0, xg)["wrong_sign"] > 1e-3
