@@ -266,8 +266,10 @@ def structure_search(results: dict[str, Any]) -> str:
 def singular_probe(results: dict[str, Any]) -> str:
     """``results/singular_probe.json``: bang-singular extremals where none bang-bang certifies."""
     lines = [
-        f"Commit `{results['commit']}`, CasADi {results['casadi']}, {results['steps']} RK4 steps "
-        "per arc in the solve, conditions sampled on a DOP853 re-integration (1e-12).",
+        f"Commit `{results['commit']}`, {results['wall_s']:.0f} s, 1-minute load "
+        f"{results['load_average_start']:.1f} at the start; CasADi {results['casadi']}, "
+        f"{results['steps']} RK4 steps per arc in the solve, conditions sampled on a DOP853 "
+        "re-integration (1e-12).",
         "",
         "| motion | plan | plan t_f [s] (switches) | probe t_f [s] | extremal "
         "| below plan [s] | IPOPT N=100 t_f [s] | residual | worst condition "
