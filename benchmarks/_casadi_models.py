@@ -43,6 +43,19 @@ from lagbang.thesis import PENDULUM, SATELLITE_GAIN, SATELLITE_INERTIA, ThesisEx
 Vector = NDArray[np.float64]
 
 
+def rk4(rates: Callable[[ca.SX], ca.SX], y: ca.SX, duration: ca.SX, steps: int) -> ca.SX:
+    """``steps`` classical Runge-Kutta steps of ``y' = rates(y)`` over ``duration``, as one
+    expression (unrolled)."""
+    dt = duration / steps
+    for _ in range(steps):
+        k1 = rates(y)
+        k2 = rates(y + 0.5 * dt * k1)
+        k3 = rates(y + 0.5 * dt * k2)
+        k4 = rates(y + dt * k3)
+        y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
 def shooting_nlp(
     dynamics: ca.Function, n: int, m: int, intervals: int, substeps: int = 1
 ) -> dict[str, Any]:
@@ -52,14 +65,7 @@ def shooting_nlp(
     ``substeps`` M > 1, M RK4 steps of :math:`t_f/(N M)` per interval (the same controls,
     an integration error :math:`M^4` times smaller)."""
     x, u, h = ca.SX.sym("x", n), ca.SX.sym("u", m), ca.SX.sym("h")
-    y, dt = x, h / substeps
-    for _ in range(substeps):
-        k1 = dynamics(y, u)
-        k2 = dynamics(y + 0.5 * dt * k1, u)
-        k3 = dynamics(y + 0.5 * dt * k2, u)
-        k4 = dynamics(y + dt * k3, u)
-        y = y + dt / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
-    step = ca.Function("rk4", [x, u, h], [y])
+    step = ca.Function("rk4", [x, u, h], [rk4(lambda y: dynamics(y, u), x, h, substeps)])
     tf = ca.MX.sym("tf")
     X = ca.MX.sym("X", n, intervals + 1)
     U = ca.MX.sym("U", m, intervals)

@@ -51,6 +51,7 @@ if importlib.util.find_spec("casadi") is None:
 import casadi as ca
 import numpy as np
 import pinocchio as pin
+from _casadi_models import rk4
 from _velocity_peers.casadi_dynamics import forward_dynamics
 from bench_global import ROBOTS, _commit
 from scipy.integrate import solve_ivp
@@ -197,16 +198,6 @@ def singular_structure(schedule: lagbang.Schedule) -> Structure:
     return Structure(arcs, order, times)
 
 
-def _rk4(rates: ca.Function, z: ca.SX, duration: ca.SX, steps: int) -> ca.SX:
-    h = duration / steps
-    for _ in range(steps):
-        k1 = rates(z)
-        k2 = rates(z + h / 2 * k1)
-        k3 = rates(z + h / 2 * k2)
-        z = z + h / 6 * (k1 + 2 * k2 + 2 * k3 + rates(z + h * k3))
-    return z
-
-
 def conditions(
     model: Model, structure: Structure, x0: np.ndarray, goal: np.ndarray
 ) -> ca.Function:
@@ -217,7 +208,7 @@ def conditions(
     rows = []
     arcs = [model.arc(kinds) for kinds in structure.arcs]
     for k, (rates, controls, _) in enumerate(arcs):
-        z = _rk4(rates, z, durations[k], STEPS)
+        z = rk4(rates, z, durations[k], STEPS)
         if k < len(structure.events):
             j, event = structure.events[k]
             sigma, sigma_rate, _ = model.switching(z, controls(z))
