@@ -40,8 +40,7 @@ import platform
 import sys
 import time
 import warnings
-from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -85,10 +84,19 @@ def robot_field(robot: lagbang.Robot) -> tuple[ca.SX, ca.SX, ca.SX]:
     return x, u, forward_dynamics(robot.model)(x, u)
 
 
-#: The robots of ``global.json`` the probe takes. Not the arms, whose motions nothing
-#: certifies are the Panda's: :func:`conditions` unrolls :data:`STEPS` RK4 steps per arc,
-#: and the Panda's state-costate field on a singular arc is about 81 thousand nodes.
+#: The robots of ``global.json`` the probe takes; not :data:`ARMS`, since
+#: :func:`conditions` unrolls :data:`STEPS` RK4 steps per arc into one expression (the
+#: JSON's ``arm_field_nodes`` measures one field evaluation of theirs).
 PROBED = ("r_theta", "double_pendulum", "three_link", "three_link_no_gravity")
+ARMS = ("ur5", "panda")
+
+
+def field_nodes(robot: lagbang.Robot) -> int:
+    """CasADi nodes of the state-costate field on an arc where the first joint is singular."""
+    model = Model.of(*robot_field(robot), robot.lower, robot.upper)
+    upper: Kind = 1
+    kinds: Kinds = ["S", *[upper] * (robot.n_joints - 1)]
+    return int(model.arc(kinds)[0].n_nodes())
 
 
 @dataclass
@@ -106,6 +114,9 @@ class Model:
     switching: ca.Function  # (z, u) -> sigma, sigma', H
     lower: np.ndarray
     upper: np.ndarray
+    _arcs: dict[tuple[Kind, ...], tuple[ca.Function, ca.Function, ca.Function]] = field(
+        default_factory=dict, repr=False, compare=False
+    )
 
     @classmethod
     def of(cls, x: ca.SX, u: ca.SX, f: ca.SX, lower: np.ndarray, upper: np.ndarray) -> Model:
@@ -130,7 +141,13 @@ class Model:
 
     def arc(self, kinds: Kinds) -> tuple[ca.Function, ca.Function, ca.Function]:
         """Rates, controls and Kelley's gain matrix (d sigma_S''/d u_S) on an arc of these
-        kinds, each a function of the state-costate z (2n,)."""
+        kinds, each a function of the state-costate z (2n,); built once per kinds."""
+        key = tuple(kinds)
+        if key not in self._arcs:
+            self._arcs[key] = self._arc(kinds)
+        return self._arcs[key]
+
+    def _arc(self, kinds: Kinds) -> tuple[ca.Function, ca.Function, ca.Function]:
         bang = ca.SX(ca.vertcat(*[self.value(j, k) for j, k in enumerate(kinds)]))
         singular = [j for j, k in enumerate(kinds) if k == "S"]
         if singular:
@@ -200,8 +217,8 @@ def singular_structure(schedule: lagbang.Schedule) -> Structure:
 
 def conditions(
     model: Model, structure: Structure, x0: np.ndarray, goal: np.ndarray
-) -> ca.Function:
-    """``p = (lambda(0), durations) -> (residual, its Jacobian)``."""
+) -> tuple[ca.Function, ca.Function]:
+    """``p = (lambda(0), durations) -> residual``, and ``p -> its Jacobian``."""
     lam0 = ca.SX.sym("lam0", model.n)
     durations = ca.SX.sym("d", len(structure.arcs))
     z = ca.vertcat(ca.DM(x0), lam0)
@@ -216,21 +233,23 @@ def conditions(
     hamiltonian = model.switching(z, arcs[-1][1](z))[2]
     residual = ca.vertcat(z[: model.n] - ca.DM(goal), hamiltonian, *rows)
     p = ca.vertcat(lam0, durations)
-    return ca.Function("R", [p], [residual, ca.jacobian(residual, p)])
+    return ca.Function("R", [p], [residual]), ca.Function("J", [p], [ca.jacobian(residual, p)])
 
 
-def solve(residual: ca.Function, p: np.ndarray, iterations: int = 60) -> tuple[np.ndarray, int]:
+def solve(
+    residual: ca.Function, jacobian: ca.Function, p: np.ndarray, iterations: int = 60
+) -> tuple[np.ndarray, int]:
     """Levenberg-Marquardt (damping from 1e-3, divided by 10 on a decrease, times 10
     otherwise, given up at 1e8) to a residual below 1e-12; the unknowns and the iterations."""
     damping = 1e-3
     for iteration in range(iterations):
-        r, jac = (np.asarray(a, float) for a in residual(p))
-        r = r.ravel()
+        r = np.asarray(residual(p), float).ravel()
         if np.linalg.norm(r) < 1e-12:
             return p, iteration
+        jac = np.asarray(jacobian(p), float)
         while damping < 1e8:
             step = np.linalg.solve(jac.T @ jac + damping * np.eye(p.size), -jac.T @ r)
-            if np.linalg.norm(np.asarray(residual(p + step)[0]).ravel()) < np.linalg.norm(r):
+            if np.linalg.norm(np.asarray(residual(p + step)).ravel()) < np.linalg.norm(r):
                 p, damping = p + step, max(damping / 10, 1e-12)
                 break
             damping *= 10
@@ -239,11 +258,13 @@ def solve(residual: ca.Function, p: np.ndarray, iterations: int = 60) -> tuple[n
     return p, iterations
 
 
-def _arcs(
-    model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray
-) -> Iterator[tuple[Kinds, ca.Function, ca.Function, Any, tuple[float, float]]]:
+Arc = tuple[Kinds, ca.Function, ca.Function, Any, tuple[float, float]]
+
+
+def trajectory(model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray) -> list[Arc]:
     """Per arc: its kinds, controls and Kelley functions, DOP853 dense solution of z (2n,)
     and time span [s], for the unknowns ``p = (lambda(0), durations)``."""
+    arcs: list[Arc] = []
     z, t = np.concatenate([x0, p[: model.n]]), 0.0
     for kinds, duration in zip(structure.arcs, p[model.n :]):
         rates, controls, kelley = model.arc(kinds)
@@ -256,17 +277,16 @@ def _arcs(
             atol=1e-12,
             dense_output=True,
         )
-        yield kinds, controls, kelley, sol.sol, (t, t + duration)
+        arcs.append((kinds, controls, kelley, sol.sol, (t, t + duration)))
         z, t = sol.y[:, -1], t + duration
+    return arcs
 
 
-def check(
-    model: Model, structure: Structure, p: np.ndarray, x0: np.ndarray, goal: np.ndarray
-) -> dict[str, float]:
-    """The necessary conditions sampled along a DOP853 re-integration (worst values)."""
+def check(model: Model, arcs: list[Arc], goal: np.ndarray) -> dict[str, float]:
+    """The necessary conditions sampled along a :func:`trajectory` (worst values)."""
     worst = {"wrong_sign": 0.0, "sigma_on_singular": 0.0, "hamiltonian": 0.0}
     worst |= {"singular_control": 0.0, "kelley": -np.inf}
-    for kinds, controls, kelley, sol, (a, b) in _arcs(model, structure, p, x0):
+    for kinds, controls, kelley, sol, (a, b) in arcs:
         for t in np.linspace(a, b, SAMPLES):
             z = sol(t)
             u = np.asarray(controls(z)).ravel()
@@ -288,23 +308,16 @@ def check(
                 largest = float(np.linalg.eigvalsh((gain + gain.T) / 2).max())
                 worst["kelley"] = max(worst["kelley"], largest)
     worst["terminal_error"] = float(np.abs(sol(b)[: model.n] - goal).max())
-    worst["shortest_arc"] = float(np.min(p[model.n :]))
+    worst["shortest_arc"] = min(b - a for *_, (a, b) in arcs)
     return {k: float(v) for k, v in worst.items()}
 
 
-def replay(
-    robot: lagbang.Robot,
-    model: Model,
-    structure: Structure,
-    p: np.ndarray,
-    x0: np.ndarray,
-    goal: np.ndarray,
-) -> float:
+def replay(robot: lagbang.Robot, arcs: list[Arc], x0: np.ndarray, goal: np.ndarray) -> float:
     """Terminal error of ``pinocchio.aba`` + SciPy (RK45, 1e-10) driven by the probe's controls."""
     nq = robot.model.nq
     data = robot.model.createData()
     x = np.array(x0, float)
-    for _, controls, _, sol, (a, b) in _arcs(model, structure, p, x0):
+    for _, controls, _, sol, (a, b) in arcs:
 
         def rates(t, x, controls=controls, sol=sol):
             tau = np.asarray(controls(sol(t))).ravel()
@@ -333,10 +346,11 @@ def probe(robot: lagbang.Robot, start: np.ndarray, goal: np.ndarray) -> dict[str
     model = Model.of(*robot_field(robot), robot.lower, robot.upper)
     guess = np.concatenate([plan.certificate.costates[0], np.diff([0.0, *structure.times])])
     clock = time.perf_counter()
-    residual = conditions(model, structure, x0, xg)
-    p, iterations = solve(residual, guess)
+    residual, jacobian = conditions(model, structure, x0, xg)
+    p, iterations = solve(residual, jacobian, guess)
     wall = time.perf_counter() - clock
     final_time = float(np.sum(p[model.n :]))
+    arcs = trajectory(model, structure, p, x0)
     row = {
         "plan": summary,
         "structure": [[str(k) for k in kinds] for kinds in structure.arcs],
@@ -344,11 +358,11 @@ def probe(robot: lagbang.Robot, start: np.ndarray, goal: np.ndarray) -> dict[str
         "final_time": final_time,
         "arc_ends": np.cumsum(p[model.n :]).tolist(),
         "costate_0": p[: model.n].tolist(),
-        "residual": float(np.linalg.norm(np.asarray(residual(p)[0]))),
+        "residual": float(np.linalg.norm(np.asarray(residual(p)))),
         "iterations": iterations,
         "wall_s": wall,
-        "check": check(model, structure, p, x0, xg),
-        "replay_terminal_error": replay(robot, model, structure, p, x0, xg),
+        "check": check(model, arcs, xg),
+        "replay_terminal_error": replay(robot, arcs, x0, xg),
         "below_plan": plan.final_time - final_time,
     }
     row["extremal"] = is_extremal(row)
@@ -387,6 +401,7 @@ def main() -> dict[str, Any]:
         "casadi": importlib.metadata.version("casadi"),
         "steps": STEPS,
         "motions": rows,
+        "arm_field_nodes": {name: field_nodes(ROBOTS[name][0]()) for name in ARMS},
     }
 
 

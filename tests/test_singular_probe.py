@@ -114,4 +114,5 @@ def test_a_singular_extremal_beats_the_best_bang_bang_plan(probe_module):
     flipped = [list(kinds) for kinds in arcs]
     flipped[0][1] = -flipped[0][1]
     wrong = probe_module.Structure(flipped, events, row["arc_ends"])
-    assert probe_module.check(model, wrong, p, x0, xg)["wrong_sign"] > 1e-3
+    arcs = probe_module.trajectory(model, wrong, p, x0)
+    assert probe_module.check(model, arcs, xg)["wrong_sign"] > 1e-3
