@@ -297,6 +297,13 @@ def singular_probe(results: dict[str, Any]) -> str:
             f"| {worst:.1e} | {check['singular_control']:.3f} "
             f"| {check['kelley']:.3g} | {row['replay_terminal_error']:.1e} |"
         )
+    nodes = ", ".join(f"{name} {count:,}" for name, count in results["arm_field_nodes"].items())
+    lines += [
+        "",
+        "Not probed: the arms. One evaluation of the state-costate field on an arc where the "
+        f"first joint is singular is {nodes} CasADi nodes, and the probe unrolls "
+        f"{results['steps']} RK4 steps of it per arc into one expression.",
+    ]
     return "\n".join(lines)
 
 
